@@ -1,0 +1,52 @@
+//! `graspmap demo`: the README's first command — maps of the generated apple and cube.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use graspmap::cloud::generate::{generate, Shape};
+use graspmap::cloud::{encode, CloudFormat, Encoding};
+use graspmap::{Backend, Directions, Inputs, Sampling};
+
+/// Arguments of `graspmap demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Output folder.
+    #[arg(long, default_value = "graspmap-demo", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Points per generated object.
+    #[arg(long, default_value_t = 20000, value_name = "N")]
+    pub points: usize,
+    /// Directions on the Fibonacci sphere.
+    #[arg(long, default_value_t = 4096, value_name = "K")]
+    pub directions: usize,
+    /// Rolls per direction.
+    #[arg(long, default_value_t = 16, value_name = "M")]
+    pub rolls: usize,
+    /// Scoring engine.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+}
+
+/// Runs `graspmap demo`.
+pub fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
+    std::fs::create_dir_all(&args.out)?;
+    for (name, shape) in [("apple", Shape::Apple), ("cube", Shape::Cube)] {
+        let cloud_path = args.out.join(format!("{name}.ply"));
+        let (points, normals) = generate(shape, args.points, 0.0, 0);
+        graspmap::map::write_atomic(&cloud_path, &encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe)))?;
+        let mut inputs = Inputs::new(&cloud_path);
+        inputs.backend = args.backend;
+        let prepared = graspmap::prepare(&inputs)?;
+        let sampling = Sampling { directions: Directions::Fibonacci(args.directions), radii: vec![prepared.default_radius()], rolls: args.rolls };
+        let bar = super::progress_bar(sampling.count(), 1e9, quiet, name);
+        let mut map = prepared.map(&sampling, &|done| bar.set_position(done as u64))?;
+        bar.finish_and_clear();
+        let dir = args.out.join(name);
+        map.write(&dir)?;
+        if !quiet {
+            println!("{name}: {}", super::summary_line(&map));
+            println!("{name}: wrote {}, {} and {}", cloud_path.display(), dir.join("map.csv").display(), dir.join("map.json").display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,113 @@
+//! `graspmap gen`: the project's generated objects as cloud files.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use glam::Vec3;
+use graspmap::cloud::generate::{generate, Shape};
+use graspmap::cloud::{encode, CloudFormat, Encoding};
+
+/// Which generated object.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ShapeName {
+    /// An apple-like surface of revolution about +z, ~75 mm across, with a stem dimple.
+    Apple,
+    /// A 57.5 mm axis-aligned cube with 2 mm rounded edges.
+    Cube,
+    /// A sphere of --radius.
+    Sphere,
+    /// An axis-aligned box of --size.
+    Box,
+}
+
+/// A cloud file format to write.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum FormatName {
+    /// PLY, binary little-endian.
+    Ply,
+    /// PLY, ascii.
+    PlyAscii,
+    /// PLY, binary big-endian.
+    PlyBe,
+    /// `x y z nx ny nz` text.
+    Xyz,
+    /// PCD, binary.
+    Pcd,
+    /// PCD, ascii.
+    PcdAscii,
+}
+
+impl FormatName {
+    fn format(self) -> CloudFormat {
+        match self {
+            FormatName::Ply => CloudFormat::Ply(Encoding::BinaryLe),
+            FormatName::PlyAscii => CloudFormat::Ply(Encoding::Ascii),
+            FormatName::PlyBe => CloudFormat::Ply(Encoding::BinaryBe),
+            FormatName::Xyz => CloudFormat::Xyz,
+            FormatName::Pcd => CloudFormat::Pcd { binary: true },
+            FormatName::PcdAscii => CloudFormat::Pcd { binary: false },
+        }
+    }
+}
+
+/// Arguments of `graspmap gen`.
+#[derive(Debug, Args)]
+pub struct GenArgs {
+    /// The object.
+    #[arg(value_enum)]
+    pub shape: ShapeName,
+    /// About how many points.
+    #[arg(long, default_value_t = 20000, value_name = "N")]
+    pub points: usize,
+    /// Gaussian position noise, standard deviation in metres per axis.
+    #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
+    pub noise: f32,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Sphere radius in metres.
+    #[arg(long, default_value_t = 0.04)]
+    pub radius: f32,
+    /// Box sizes X,Y,Z in metres.
+    #[arg(long, value_parser = super::parse_vec3, default_value = "0.06,0.04,0.1", value_name = "X,Y,Z")]
+    pub size: Vec3,
+    /// File format [default: by the extension of --out; .ply is binary little-endian].
+    #[arg(long, value_enum)]
+    pub format: Option<FormatName>,
+    /// The file to write (.ply, .xyz, .pcd).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// The library shape for a name and its size options.
+pub fn shape(name: ShapeName, radius: f32, size: Vec3) -> anyhow::Result<Shape> {
+    Ok(match name {
+        ShapeName::Apple => Shape::Apple,
+        ShapeName::Cube => Shape::Cube,
+        ShapeName::Sphere => {
+            anyhow::ensure!(radius.is_finite() && radius > 0.0, "invalid --radius: must be > 0, got {radius}");
+            Shape::Sphere(radius)
+        }
+        ShapeName::Box => {
+            anyhow::ensure!(size.is_finite() && size.min_element() > 0.0, "invalid --size: every size must be > 0");
+            Shape::Box(size)
+        }
+    })
+}
+
+/// Runs `graspmap gen`.
+pub fn run(args: GenArgs, quiet: bool) -> anyhow::Result<()> {
+    anyhow::ensure!(args.points >= 2, "invalid --points: needs at least 2, got {}", args.points);
+    anyhow::ensure!(args.noise.is_finite() && args.noise >= 0.0, "invalid --noise: must be ≥ 0");
+    let shape = shape(args.shape, args.radius, args.size)?;
+    let format = match args.format {
+        Some(f) => f.format(),
+        None => CloudFormat::from_path(&args.out)?,
+    };
+    let (points, normals) = generate(shape, args.points, args.noise, args.seed);
+    graspmap::map::write_atomic(&args.out, &encode(&points, Some(&normals), format))?;
+    if !quiet {
+        println!("wrote {} points to {}", points.len(), args.out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,59 @@
+//! `graspmap map`: every pose on shells about the object.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use graspmap::{Directions, Sampling};
+
+use super::{CloudArgs, ScoreArgs};
+
+/// Arguments of `graspmap map`.
+#[derive(Debug, Args)]
+pub struct MapArgs {
+    /// The object and how to read it.
+    #[command(flatten)]
+    pub cloud: CloudArgs,
+    /// Scoring options.
+    #[command(flatten)]
+    pub score: ScoreArgs,
+    /// Directions on the Fibonacci sphere.
+    #[arg(long, default_value_t = 4096, value_name = "K")]
+    pub directions: usize,
+    /// Direction grid instead of --directions: fibonacci:K or latlong:NLAT,NLON.
+    #[arg(long, value_name = "SPEC")]
+    pub grid: Option<String>,
+    /// Rolls per direction (ψ = mπ/M).
+    #[arg(long, default_value_t = 16, value_name = "M")]
+    pub rolls: usize,
+    /// Shell radii about the centre of mass in metres, comma-separated [default: R_max + 0.005].
+    #[arg(long, value_delimiter = ',', value_name = "R[,R…]")]
+    pub radius: Vec<f32>,
+    /// Output folder for map.csv and map.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// Runs `graspmap map`.
+pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
+    let inputs = super::inputs(&args.cloud, &args.score)?;
+    let directions = match &args.grid {
+        Some(spec) => Directions::parse(spec)?,
+        None => Directions::Fibonacci(args.directions),
+    };
+    let prepared = graspmap::prepare(&inputs)?;
+    super::warn_all(&prepared.cloud.warnings);
+    let radii = if args.radius.is_empty() { vec![prepared.default_radius()] } else { args.radius.clone() };
+    let sampling = Sampling { directions, radii, rolls: args.rolls };
+    sampling.validate()?;
+    super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
+    let work = sampling.count() as f64 * prepared.scene.total_points() as f64;
+    let bar = super::progress_bar(sampling.count(), work, quiet, "scoring");
+    let mut map = prepared.map(&sampling, &|done| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    map.write(&args.out)?;
+    if !quiet {
+        println!("{}", super::summary_line(&map));
+        println!("wrote {} and {}", args.out.join("map.csv").display(), args.out.join("map.json").display());
+    }
+    Ok(())
+}

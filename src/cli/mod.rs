@@ -1,0 +1,205 @@
+//! Command-line arguments and the dispatch to one file per subcommand.
+
+mod demo;
+mod gen;
+mod gripper;
+mod info;
+mod map;
+mod score;
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use glam::Vec3;
+use graspmap::cloud::{LoadOptions, NormalsMode, Units};
+use graspmap::{Backend, Gripper, Inputs};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Graspability maps of two-finger parallel-jaw grasps from 3D point clouds.
+#[derive(Debug, Parser)]
+#[command(name = "graspmap", version, about, long_about = None)]
+pub struct Cli {
+    /// Print nothing but errors and warnings (no progress bar, no summary).
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Score every pose on shells about the object and write DIR/map.csv and DIR/map.json.
+    Map(map::MapArgs),
+    /// Score the poses listed in a CSV (px,py,pz,qx,qy,qz,qw) and write DIR/map.csv and DIR/map.json.
+    Score(score::ScoreArgs),
+    /// Describe a cloud: points, extents, centre of mass, R_max, normals.
+    Info(info::InfoArgs),
+    /// Write one of the project's generated objects (apple, cube, sphere, box) as a cloud file.
+    Gen(gen::GenArgs),
+    /// Generate an apple and a cube and map both into ./graspmap-demo/ (no argument needed).
+    Demo(demo::DemoArgs),
+    /// Print a gripper preset or TOML file as TOML.
+    Gripper(gripper::GripperArgs),
+}
+
+/// Runs the chosen subcommand.
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    let quiet = cli.quiet;
+    match cli.command {
+        Command::Map(a) => map::run(a, quiet),
+        Command::Score(a) => score::run(a, quiet),
+        Command::Info(a) => info::run(a),
+        Command::Gen(a) => gen::run(a, quiet),
+        Command::Demo(a) => demo::run(a, quiet),
+        Command::Gripper(a) => gripper::run(a),
+    }
+}
+
+/// Parses `X,Y,Z`.
+pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> = s.split(',').map(|t| t.trim().parse::<f32>().map_err(|_| format!("'{t}' is not a number"))).collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got '{s}'")),
+    }
+}
+
+/// How the object's file is read (shared by every command that reads a cloud).
+#[derive(Debug, Clone, Args)]
+pub struct CloudArgs {
+    /// The object: .ply, .xyz/.txt/.csv, .pcd, .obj or .stl.
+    pub cloud: PathBuf,
+    /// The file's length unit.
+    #[arg(long, value_enum, default_value = "m")]
+    pub units: Units,
+    /// Sample N area-weighted surface points of a mesh instead of using its vertices.
+    #[arg(long, value_name = "N")]
+    pub sample: Option<usize>,
+    /// Seed of --sample (the same seed gives the same points).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Where normals come from: auto (the file's when it has them), file, or estimate.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub normals: NormalsMode,
+    /// Neighbours used to estimate a normal (the point included).
+    #[arg(long, default_value_t = 20, value_name = "K")]
+    pub knn: usize,
+    /// Turn estimated normals towards a sensor at X,Y,Z instead of away from the centre of mass.
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z")]
+    pub viewpoint: Option<Vec3>,
+    /// Centre of mass X,Y,Z in metres [default: mesh volume centroid, else point centroid].
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z")]
+    pub com: Option<Vec3>,
+}
+
+impl CloudArgs {
+    /// The library's load options.
+    pub fn load_options(&self) -> anyhow::Result<LoadOptions> {
+        anyhow::ensure!(self.knn >= 3, "invalid --knn: needs at least 3 neighbours, got {}", self.knn);
+        Ok(LoadOptions {
+            units: self.units,
+            sample: self.sample,
+            seed: self.seed,
+            normals: self.normals,
+            knn: self.knn,
+            viewpoint: self.viewpoint,
+            com: self.com,
+        })
+    }
+}
+
+/// The scoring options `map` and `score` share (SPEC §9).
+#[derive(Debug, Clone, Args)]
+pub struct ScoreArgs {
+    /// The gripper: a preset name (jaw-100) or a TOML file with SPEC §2's keys.
+    #[arg(long, default_value = "jaw-100", value_name = "FILE.toml|PRESET")]
+    pub gripper: String,
+    /// Friction coefficient μ (> 0).
+    #[arg(long, default_value_t = 0.5)]
+    pub mu: f32,
+    /// Contact patch depth δ in metres (0: the extreme points only).
+    #[arg(long, default_value_t = 0.001)]
+    pub contact_depth: f32,
+    /// Peduncle axis u_p X,Y,Z (PAO and the roll reference).
+    #[arg(long, value_parser = parse_vec3, default_value = "0,0,1", value_name = "X,Y,Z")]
+    pub peduncle: Vec3,
+    /// Largest object feature L in metres [default: 2 R_max].
+    #[arg(long, value_name = "L")]
+    pub largest_feature: Option<f32>,
+    /// Scoring engine: auto (a real GPU when present, else the CPU), cpu or gpu.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// An obstacle cloud (branches, a table): its points collide, never contact.
+    #[arg(long, value_name = "CLOUD")]
+    pub obstacles: Option<PathBuf>,
+    /// Also write the object's points with the normals used, as PLY.
+    #[arg(long, value_name = "FILE.ply")]
+    pub normals_out: Option<PathBuf>,
+}
+
+/// The library inputs of a cloud and scoring options.
+pub fn inputs(cloud: &CloudArgs, s: &ScoreArgs) -> anyhow::Result<Inputs> {
+    let mut inputs = Inputs::new(&cloud.cloud);
+    inputs.load = cloud.load_options()?;
+    inputs.gripper = Gripper::resolve(&s.gripper)?;
+    inputs.mu = s.mu;
+    inputs.contact_depth = s.contact_depth;
+    inputs.peduncle = s.peduncle;
+    inputs.largest_feature = s.largest_feature;
+    inputs.backend = s.backend;
+    inputs.obstacles = s.obstacles.clone();
+    Ok(inputs)
+}
+
+/// Prints the cloud's warnings to stderr.
+pub fn warn_all(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// A progress bar over `total` items, hidden when quiet or when the work is short.
+pub fn progress_bar(total: usize, work: f64, quiet: bool, what: &str) -> ProgressBar {
+    const VISIBLE_WORK: f64 = 3e8;
+    if quiet || work < VISIBLE_WORK {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} poses, {eta} left")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// Writes the cloud with its normals as PLY when asked.
+pub fn write_normals(path: Option<&PathBuf>, cloud: &graspmap::Cloud) -> anyhow::Result<()> {
+    if let Some(path) = path {
+        let bytes = graspmap::cloud::encode(&cloud.points, Some(&cloud.normals), graspmap::cloud::CloudFormat::from_path(path)?);
+        graspmap::map::write_atomic(path, &bytes).with_context(|| "writing --normals-out")?;
+    }
+    Ok(())
+}
+
+/// One line about a scored map: counts, time, engine.
+pub fn summary_line(map: &graspmap::GraspMap) -> String {
+    let mut counts = std::collections::BTreeMap::new();
+    for r in &map.results {
+        *counts.entry(r.status).or_insert(0usize) += 1;
+    }
+    let counts: Vec<String> = counts.iter().map(|(s, n)| format!("{} {n}", s.name())).collect();
+    format!(
+        "scored {} poses × {} points in {:.2} s on {} ({}): {}",
+        map.results.len(),
+        map.info.points + map.info.obstacle_points,
+        map.info.timings_s.score,
+        map.info.backend,
+        map.info.adapter,
+        counts.join(", ")
+    )
+}

@@ -1,0 +1,53 @@
+//! `graspmap score`: the poses of a CSV file.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use graspmap::map::SamplingInfo;
+
+use super::{CloudArgs, ScoreArgs as Scoring};
+
+/// Arguments of `graspmap score`.
+#[derive(Debug, Args)]
+pub struct ScoreArgs {
+    /// The object and how to read it.
+    #[command(flatten)]
+    pub cloud: CloudArgs,
+    /// Scoring options.
+    #[command(flatten)]
+    pub score: Scoring,
+    /// CSV with the header px,py,pz,qx,qy,qz,qw (extra columns are carried through).
+    #[arg(long, value_name = "POSES.csv")]
+    pub poses: PathBuf,
+    /// Output folder for map.csv and map.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// Runs `graspmap score`.
+pub fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
+    let inputs = super::inputs(&args.cloud, &args.score)?;
+    let (poses, warnings) = graspmap::poses::read_poses_csv(&args.poses)?;
+    super::warn_all(&warnings);
+    let prepared = graspmap::prepare(&inputs)?;
+    super::warn_all(&prepared.cloud.warnings);
+    super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
+    let n = poses.poses.len();
+    let bar = super::progress_bar(n, n as f64 * prepared.scene.total_points() as f64, quiet, "scoring");
+    let sampling = SamplingInfo {
+        kind: "file".into(),
+        directions: None,
+        direction_count: None,
+        rolls: None,
+        radii: None,
+        poses_file: Some(args.poses.clone()),
+    };
+    let mut map = prepared.score(poses, sampling, &|done| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    map.write(&args.out)?;
+    if !quiet {
+        println!("{}", super::summary_line(&map));
+        println!("wrote {} and {}", args.out.join("map.csv").display(), args.out.join("map.json").display());
+    }
+    Ok(())
+}

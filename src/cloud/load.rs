@@ -1,0 +1,186 @@
+//! From a file to a [`Cloud`]: read, scale, check, sample, centre of mass, normals.
+
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::centroid::{mesh_centroid, point_centroid, ComSource};
+use super::normals::{estimate_normals, Orientation};
+use super::{read_raw, sample_surface, Cloud, NormalsSource, RawCloud};
+use crate::error::{Error, Result};
+
+/// The length unit of a file's coordinates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Units {
+    /// Metres (no scaling).
+    #[default]
+    M,
+    /// Millimetres (scaled by 0.001).
+    Mm,
+}
+
+/// Where normals come from (`--normals`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum NormalsMode {
+    /// From the file (or the mesh's faces) when it has them, else estimated.
+    #[default]
+    Auto,
+    /// From the file or mesh; an error when it has none.
+    File,
+    /// Always estimated (SPEC §6).
+    Estimate,
+}
+
+/// How to turn a file into a cloud.
+#[derive(Clone, Debug)]
+pub struct LoadOptions {
+    /// The file's length unit.
+    pub units: Units,
+    /// Sample this many surface points of a mesh instead of using its vertices.
+    pub sample: Option<usize>,
+    /// Seed of the surface sampling.
+    pub seed: u64,
+    /// Where normals come from.
+    pub normals: NormalsMode,
+    /// Neighbours used for normal estimation, the point included.
+    pub knn: usize,
+    /// Turn estimated normals towards this sensor position instead of away from `c_m`.
+    pub viewpoint: Option<Vec3>,
+    /// The centre of mass, when the user knows it (metres, after unit scaling).
+    pub com: Option<Vec3>,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions { units: Units::M, sample: None, seed: 0, normals: NormalsMode::Auto, knn: 20, viewpoint: None, com: None }
+    }
+}
+
+fn read_scaled(path: &Path, units: Units) -> Result<(RawCloud, Vec<String>)> {
+    let mut raw = read_raw(path)?;
+    if units == Units::Mm {
+        raw.positions.iter_mut().for_each(|p| *p *= 0.001);
+    }
+    if let Some(i) = raw.positions.iter().position(|p| !p.is_finite()) {
+        return Err(Error::parse(path, format!("point {i}"), format!("coordinate is not finite: {}", raw.positions[i])));
+    }
+    let mut warnings = Vec::new();
+    if !raw.positions.is_empty() {
+        let (lo, hi) = super::bounds(&raw.positions);
+        let extent = (hi - lo).max_element();
+        if units == Units::M && extent > 2.0 {
+            warnings.push(format!(
+                "{}: the cloud is {extent:.1} units across; if it is in millimetres, pass --units mm",
+                path.display()
+            ));
+        }
+    }
+    Ok((raw, warnings))
+}
+
+/// Reads an obstacle cloud (positions only: obstacles collide, never contact).
+pub fn load_obstacles(path: &Path, units: Units) -> Result<Vec<Vec3>> {
+    let (raw, _) = read_scaled(path, units)?;
+    if raw.positions.is_empty() {
+        return Err(Error::BadCloud { path: path.into(), message: "the obstacle cloud has no points".into() });
+    }
+    Ok(raw.positions)
+}
+
+/// Loads the object to be grasped, as SPEC §1 and §6 say.
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Cloud> {
+    let (raw, mut warnings) = read_scaled(path, options.units)?;
+    let bad = |message: &str| Error::BadCloud { path: path.into(), message: message.into() };
+    match raw.positions.len() {
+        0 => return Err(bad("the cloud has no points")),
+        1 => return Err(bad("the cloud has a single point; a grasp needs a surface")),
+        _ => {}
+    }
+    let (lo, hi) = super::bounds(&raw.positions);
+    if (hi - lo).max_element() <= 0.0 {
+        return Err(bad("all points coincide"));
+    }
+    let mesh_com = (!raw.faces.is_empty()).then(|| mesh_centroid(&raw.positions, &raw.faces)).flatten();
+    let (points, file_normals, from_faces) = match options.sample {
+        Some(0) => return Err(Error::invalid("--sample", "needs at least one point")),
+        Some(n) => {
+            if raw.faces.is_empty() {
+                return Err(bad("--sample needs a mesh (faces), and this file has none"));
+            }
+            let (p, n) = sample_surface(&raw.positions, &raw.faces, n, options.seed);
+            (p, Some(n), true)
+        }
+        None if raw.normals.is_none() && !raw.faces.is_empty() => {
+            let normals = vertex_normals_from_faces(&raw);
+            (raw.positions.clone(), Some(normals), true)
+        }
+        None => (raw.positions.clone(), raw.normals.clone(), false),
+    };
+    let (com, com_source) = match (options.com, mesh_com) {
+        (Some(c), _) => (c, ComSource::User),
+        (None, Some(m)) => m,
+        (None, None) => (point_centroid(&points), ComSource::Points),
+    };
+    let orientation = match options.viewpoint {
+        Some(v) => Orientation::Viewpoint(v),
+        None => Orientation::Outward(com),
+    };
+    let all: Vec<usize> = (0..points.len()).collect();
+    let normals_start = std::time::Instant::now();
+    let (normals, normals_source, bad_normals) = match (options.normals, file_normals) {
+        (NormalsMode::Estimate, _) | (NormalsMode::Auto, None) => {
+            (estimate_normals(&points, &all, options.knn, orientation), NormalsSource::Estimated, 0)
+        }
+        (NormalsMode::File, None) => return Err(bad("--normals file, but the file has no normals")),
+        (_, Some(mut normals)) => {
+            let bad_idx: Vec<usize> = normals
+                .iter()
+                .enumerate()
+                .filter(|(_, n)| !n.is_finite() || n.length_squared() < 1e-24)
+                .map(|(i, _)| i)
+                .collect();
+            for n in normals.iter_mut() {
+                *n = n.normalize_or_zero();
+            }
+            if !bad_idx.is_empty() {
+                let fixed = estimate_normals(&points, &bad_idx, options.knn, orientation);
+                for (&i, n) in bad_idx.iter().zip(fixed) {
+                    normals[i] = n;
+                }
+                warnings.push(format!(
+                    "{}: {} normal(s) were zero or not finite and were replaced by estimated ones",
+                    path.display(),
+                    bad_idx.len()
+                ));
+            }
+            let source = if from_faces { NormalsSource::Faces } else { NormalsSource::File };
+            (normals, source, bad_idx.len())
+        }
+    };
+    let r_max = points.iter().map(|p| p.distance(com)).fold(0.0f32, f32::max);
+    Ok(Cloud {
+        points,
+        normals,
+        face_count: raw.faces.len(),
+        com,
+        com_source,
+        r_max,
+        normals_source,
+        bad_normals,
+        normals_seconds: normals_start.elapsed().as_secs_f64(),
+        warnings,
+    })
+}
+
+/// Area-weighted vertex normals from the faces' winding (zero for a vertex no face uses).
+fn vertex_normals_from_faces(raw: &RawCloud) -> Vec<Vec3> {
+    let mut normals = vec![Vec3::ZERO; raw.positions.len()];
+    for f in &raw.faces {
+        let [a, b, c] = f.map(|i| raw.positions[i as usize]);
+        let n = (b - a).cross(c - a);
+        for &i in f {
+            normals[i as usize] += n;
+        }
+    }
+    normals
+}

@@ -1,0 +1,149 @@
+//! Point clouds: the readers and writers, and [`Cloud`], the scored object.
+
+mod centroid;
+pub mod generate;
+mod load;
+mod normals;
+mod obj;
+mod pcd;
+mod ply;
+mod sample;
+mod stl;
+mod xyz;
+
+use std::path::Path;
+
+use glam::Vec3;
+
+pub use centroid::ComSource;
+pub use load::{load, load_obstacles, LoadOptions, NormalsMode, Units};
+pub use normals::estimate_normals;
+pub use sample::sample_surface;
+
+use crate::error::{Error, Result};
+
+/// What a reader returns: positions, the file's normals when it has them, and triangles.
+#[derive(Clone, Debug, Default)]
+pub struct RawCloud {
+    /// Vertex positions, in the file's units.
+    pub positions: Vec<Vec3>,
+    /// Per-vertex normals from the file, unnormalised.
+    pub normals: Option<Vec<Vec3>>,
+    /// Triangles (polygons are fanned); empty for a plain point cloud.
+    pub faces: Vec<[u32; 3]>,
+}
+
+/// The byte encoding of a PLY body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Encoding {
+    /// `format ascii 1.0`.
+    Ascii,
+    /// `format binary_little_endian 1.0`.
+    BinaryLe,
+    /// `format binary_big_endian 1.0`.
+    BinaryBe,
+}
+
+/// A file format graspmap writes clouds in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CloudFormat {
+    /// PLY in the given encoding.
+    Ply(Encoding),
+    /// `x y z nx ny nz` text with a header line.
+    Xyz,
+    /// PCD, `DATA binary` when true, else `DATA ascii`.
+    Pcd {
+        /// Binary body.
+        binary: bool,
+    },
+}
+
+const READABLE: &str = ".ply, .xyz, .txt, .csv, .pts, .pcd, .obj, .stl";
+
+/// Reads any supported file, chosen by extension and checked by content.
+pub fn read_raw(path: &Path) -> Result<RawCloud> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let reader: fn(&Path, &[u8]) -> Result<RawCloud> = match ext.as_str() {
+        "ply" => ply::read,
+        "xyz" | "txt" | "csv" | "pts" => xyz::read,
+        "pcd" => pcd::read,
+        "obj" => obj::read,
+        "stl" => stl::read,
+        _ => return Err(Error::UnknownFormat { path: path.into(), ext, expected: READABLE }),
+    };
+    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    reader(path, &data)
+}
+
+/// Encodes points (and normals) in `format`.
+pub fn encode(points: &[Vec3], normals: Option<&[Vec3]>, format: CloudFormat) -> Vec<u8> {
+    let mut out = Vec::new();
+    match format {
+        CloudFormat::Ply(encoding) => ply::write(&mut out, points, normals, encoding),
+        CloudFormat::Xyz => xyz::write(&mut out, points, normals),
+        CloudFormat::Pcd { binary } => pcd::write(&mut out, points, normals, binary),
+    }
+    out
+}
+
+impl CloudFormat {
+    /// The format a path's extension asks for: `.ply` (binary little-endian), `.xyz`/`.txt`/`.csv`, `.pcd` (binary).
+    pub fn from_path(path: &Path) -> Result<Self> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        Ok(match ext.as_str() {
+            "ply" => CloudFormat::Ply(Encoding::BinaryLe),
+            "xyz" | "txt" | "csv" => CloudFormat::Xyz,
+            "pcd" => CloudFormat::Pcd { binary: true },
+            _ => return Err(Error::UnknownFormat { path: path.into(), ext, expected: ".ply, .xyz, .txt, .csv, .pcd" }),
+        })
+    }
+}
+
+/// Where a cloud's normals came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NormalsSource {
+    /// The file's per-vertex normals.
+    File,
+    /// The mesh's faces, by their winding (sampled points, STL vertices).
+    Faces,
+    /// k-NN PCA estimation (SPEC §6).
+    Estimated,
+}
+
+/// The object to be grasped: points with unit outward normals, its centre of mass and radius.
+#[derive(Clone, Debug)]
+pub struct Cloud {
+    /// Positions in metres.
+    pub points: Vec<Vec3>,
+    /// Unit normals, one per point.
+    pub normals: Vec<Vec3>,
+    /// How many triangles the input mesh had (0 for a plain point cloud).
+    pub face_count: usize,
+    /// Centre of mass `c_m`.
+    pub com: Vec3,
+    /// How `com` was found.
+    pub com_source: ComSource,
+    /// `R_max = max |p − c_m|`.
+    pub r_max: f32,
+    /// Where the normals came from.
+    pub normals_source: NormalsSource,
+    /// File normals that were zero or not finite and were replaced by estimated ones.
+    pub bad_normals: usize,
+    /// Seconds spent on normals (estimation or checking the file's).
+    pub normals_seconds: f64,
+    /// Notices for the user (millimetre-sized extents, replaced normals, …).
+    pub warnings: Vec<String>,
+}
+
+impl Cloud {
+    /// The axis-aligned extents `(min, max)` of the points.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        bounds(&self.points)
+    }
+}
+
+/// The axis-aligned bounds `(min, max)` of a set of points.
+pub fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
+    points.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+}

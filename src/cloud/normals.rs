@@ -1,0 +1,106 @@
+//! Normal estimation (SPEC §6): k nearest neighbours, covariance, smallest eigenvector.
+
+use std::num::NonZero;
+
+use glam::{DMat3, DVec3, Vec3};
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
+
+/// How estimated normals are turned: away from the centre of mass or towards a sensor.
+#[derive(Clone, Copy, Debug)]
+pub enum Orientation {
+    /// `dot(n, p − c_m) > 0` (star-shaped objects such as fruit).
+    Outward(Vec3),
+    /// `dot(n, v − p) > 0` for a sensor at `v`.
+    Viewpoint(Vec3),
+}
+
+/// Estimated unit normals at the points `targets` of `points`, from their `k` nearest
+/// neighbours (the point included).
+pub fn estimate_normals(points: &[Vec3], targets: &[usize], k: usize, orientation: Orientation) -> Vec<Vec3> {
+    let coords: Vec<[f64; 3]> = points.iter().map(|p| p.as_dvec3().to_array()).collect();
+    let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
+    let k = NonZero::new(k.clamp(3, points.len().max(3))).expect("k ≥ 3");
+    targets
+        .par_iter()
+        .map(|&i| {
+            let neighbours = tree.query(&coords[i]).nearest_n::<SquaredEuclidean<f64>>(k).execute();
+            let mean = neighbours.iter().map(|nb| DVec3::from(coords[nb.item as usize])).sum::<DVec3>() / neighbours.len() as f64;
+            let mut cov = DMat3::ZERO;
+            for nb in &neighbours {
+                let d = DVec3::from(coords[nb.item as usize]) - mean;
+                cov += DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+            }
+            let mut n = smallest_eigenvector(cov);
+            let p = points[i].as_dvec3();
+            let facing = match orientation {
+                Orientation::Outward(c) => n.dot(p - c.as_dvec3()),
+                Orientation::Viewpoint(v) => n.dot(v.as_dvec3() - p),
+            };
+            if facing < 0.0 {
+                n = -n;
+            }
+            n.as_vec3()
+        })
+        .collect()
+}
+
+/// The unit eigenvector of the smallest eigenvalue of a symmetric 3×3 matrix (cyclic Jacobi).
+pub fn smallest_eigenvector(m: DMat3) -> DVec3 {
+    let mut a = m.to_cols_array_2d();
+    let mut v = DMat3::IDENTITY.to_cols_array_2d();
+    for _ in 0..32 {
+        let off = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
+        if off < 1e-30 * (a[0][0].powi(2) + a[1][1].powi(2) + a[2][2].powi(2)).max(1e-300) {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q].abs() < 1e-300 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            for r in 0..3 {
+                let (arp, arq) = (a[r][p], a[r][q]);
+                a[r][p] = c * arp - s * arq;
+                a[r][q] = s * arp + c * arq;
+            }
+            for r in 0..3 {
+                let (apr, aqr) = (a[p][r], a[q][r]);
+                a[p][r] = c * apr - s * aqr;
+                a[q][r] = s * apr + c * aqr;
+            }
+            for r in 0..3 {
+                let (vrp, vrq) = (v[r][p], v[r][q]);
+                v[r][p] = c * vrp - s * vrq;
+                v[r][q] = s * vrp + c * vrq;
+            }
+        }
+    }
+    let j = (0..3).min_by(|&x, &y| a[x][x].total_cmp(&a[y][y])).expect("three eigenvalues");
+    DVec3::new(v[0][j], v[1][j], v[2][j]).normalize_or(DVec3::Z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eigenvector_of_a_rotated_diagonal_matrix() {
+        let r = DMat3::from_euler(glam::EulerRot::XYZ, 0.3, -0.7, 1.1);
+        let m = r * DMat3::from_diagonal(DVec3::new(3.0, 0.01, 1.5)) * r.transpose();
+        let n = smallest_eigenvector(m);
+        assert!(n.dot(r.col(1)).abs() > 1.0 - 1e-9, "{n:?} vs {:?}", r.col(1));
+    }
+
+    #[test]
+    fn plane_normals_point_to_the_viewpoint() {
+        let points: Vec<Vec3> = (0..100).map(|i| Vec3::new((i % 10) as f32 * 0.01, (i / 10) as f32 * 0.01, 0.0)).collect();
+        let targets: Vec<usize> = (0..points.len()).collect();
+        let normals = estimate_normals(&points, &targets, 8, Orientation::Viewpoint(Vec3::new(0.0, 0.0, -1.0)));
+        assert!(normals.iter().all(|n| (n.z + 1.0).abs() < 1e-5), "{:?}", &normals[..3]);
+    }
+}

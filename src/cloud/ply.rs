@@ -1,0 +1,339 @@
+//! PLY: ascii, binary little- and big-endian, any property order and scalar type.
+
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::{Encoding, RawCloud};
+use crate::error::{Error, Result};
+
+/// A PLY scalar type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(name: &str) -> Option<Self> {
+        Some(match name {
+            "char" | "int8" => Scalar::I8,
+            "uchar" | "uint8" => Scalar::U8,
+            "short" | "int16" => Scalar::I16,
+            "ushort" | "uint16" => Scalar::U16,
+            "int" | "int32" => Scalar::I32,
+            "uint" | "uint32" => Scalar::U32,
+            "float" | "float32" => Scalar::F32,
+            "double" | "float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+
+    fn decode(self, b: &[u8], big: bool) -> f64 {
+        macro_rules! get {
+            ($t:ty, $n:expr) => {{
+                let a: [u8; $n] = b[..$n].try_into().expect("sized slice");
+                (if big { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) }) as f64
+            }};
+        }
+        match self {
+            Scalar::I8 => b[0] as i8 as f64,
+            Scalar::U8 => b[0] as f64,
+            Scalar::I16 => get!(i16, 2),
+            Scalar::U16 => get!(u16, 2),
+            Scalar::I32 => get!(i32, 4),
+            Scalar::U32 => get!(u32, 4),
+            Scalar::F32 => get!(f32, 4),
+            Scalar::F64 => get!(f64, 8),
+        }
+    }
+}
+
+/// One property of an element: a scalar, or a list with a count type.
+#[derive(Debug)]
+struct Property {
+    name: String,
+    list_count: Option<Scalar>,
+    value: Scalar,
+}
+
+#[derive(Debug)]
+struct Element {
+    name: String,
+    count: usize,
+    properties: Vec<Property>,
+}
+
+impl Element {
+    fn index(&self, names: &[&str]) -> Option<usize> {
+        self.properties.iter().position(|p| p.list_count.is_none() && names.contains(&p.name.as_str()))
+    }
+}
+
+struct Header {
+    encoding: Encoding,
+    elements: Vec<Element>,
+    /// Byte offset of the body.
+    body: usize,
+    /// Number of header lines, so that ascii body lines can be numbered.
+    lines: usize,
+}
+
+fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
+    let err = |line: usize, msg: String| Error::parse(path, format!("header line {line}"), msg);
+    let mut pos = 0;
+    let mut line_no = 0;
+    let mut encoding = None;
+    let mut elements: Vec<Element> = Vec::new();
+    loop {
+        let Some(end) = data[pos..].iter().position(|&b| b == b'\n') else {
+            return Err(err(line_no + 1, "header has no end_header line".into()));
+        };
+        let raw = &data[pos..pos + end];
+        pos += end + 1;
+        line_no += 1;
+        let line = std::str::from_utf8(raw)
+            .map_err(|_| err(line_no, "header is not text".into()))?
+            .trim_end_matches('\r')
+            .trim();
+        let words: Vec<&str> = line.split_whitespace().collect();
+        if line_no == 1 {
+            if line != "ply" {
+                return Err(err(1, "not a PLY file (first line is not 'ply')".into()));
+            }
+            continue;
+        }
+        match words.first().copied() {
+            None | Some("comment") | Some("obj_info") => {}
+            Some("format") => {
+                encoding = Some(match words.get(1).copied() {
+                    Some("ascii") => Encoding::Ascii,
+                    Some("binary_little_endian") => Encoding::BinaryLe,
+                    Some("binary_big_endian") => Encoding::BinaryBe,
+                    other => return Err(err(line_no, format!("unknown format {:?}", other.unwrap_or("")))),
+                })
+            }
+            Some("element") => {
+                let (Some(name), Some(count), None) = (words.get(1), words.get(2), words.get(3)) else {
+                    return Err(err(line_no, format!("expected 'element NAME COUNT', found '{line}'")));
+                };
+                let count = count
+                    .parse()
+                    .map_err(|_| err(line_no, format!("element count '{count}' is not a whole number")))?;
+                elements.push(Element { name: name.to_string(), count, properties: Vec::new() });
+            }
+            Some("property") => {
+                let Some(element) = elements.last_mut() else {
+                    return Err(err(line_no, "property before any element".into()));
+                };
+                let scalar = |w: Option<&&str>| {
+                    let w = w.copied().unwrap_or("");
+                    Scalar::parse(w).ok_or_else(|| err(line_no, format!("unknown property type '{w}'")))
+                };
+                let property = if words.get(1) == Some(&"list") {
+                    let (Some(name), None) = (words.get(4), words.get(5)) else {
+                        return Err(err(line_no, format!("expected 'property list COUNT TYPE NAME', found '{line}'")));
+                    };
+                    Property { name: name.to_string(), list_count: Some(scalar(words.get(2))?), value: scalar(words.get(3))? }
+                } else {
+                    let (Some(name), None) = (words.get(2), words.get(3)) else {
+                        return Err(err(line_no, format!("expected 'property TYPE NAME', found '{line}'")));
+                    };
+                    Property { name: name.to_string(), list_count: None, value: scalar(words.get(1))? }
+                };
+                element.properties.push(property);
+            }
+            Some("end_header") => break,
+            Some(other) => return Err(err(line_no, format!("unknown header keyword '{other}'"))),
+        }
+    }
+    let encoding = encoding.ok_or_else(|| err(line_no, "header has no format line".into()))?;
+    Ok(Header { encoding, elements, body: pos, lines: line_no })
+}
+
+/// Reads a PLY file's `vertex` element (x, y, z, optional nx, ny, nz) and its `face` element.
+pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
+    let header = parse_header(path, data)?;
+    let vertex = header
+        .elements
+        .iter()
+        .find(|e| e.name == "vertex")
+        .ok_or_else(|| Error::parse(path, "header", "no 'element vertex'"))?;
+    let xyz = ["x", "y", "z"].map(|n| vertex.index(&[n]));
+    let [Some(ix), Some(iy), Some(iz)] = xyz else {
+        return Err(Error::parse(path, "header", "element vertex lacks a property x, y or z"));
+    };
+    let normal_idx = [["nx", "normal_x"], ["ny", "normal_y"], ["nz", "normal_z"]].map(|n| vertex.index(&n));
+    let has_normals = normal_idx.iter().all(Option::is_some);
+    let mut cloud = RawCloud::default();
+    let mut sink = |element: &Element, row: usize, values: &[f64], lists: &[Vec<f64>]| -> Result<()> {
+        if element.name == "vertex" {
+            cloud.positions.push(Vec3::new(values[ix] as f32, values[iy] as f32, values[iz] as f32));
+            if has_normals {
+                let n = normal_idx.map(|i| values[i.expect("checked")] as f32);
+                cloud.normals.get_or_insert_with(Vec::new).push(Vec3::from(n));
+            }
+        } else if element.name == "face" {
+            let Some(list) = lists.first() else {
+                return Err(Error::parse(path, format!("face {row}"), "element face has no list property"));
+            };
+            let mut idx = Vec::with_capacity(list.len());
+            for &v in list {
+                if v < 0.0 || v.fract() != 0.0 || v >= vertex.count as f64 {
+                    return Err(Error::parse(
+                        path,
+                        format!("face {row}"),
+                        format!("vertex index {v} out of range (the file has {} vertices)", vertex.count),
+                    ));
+                }
+                idx.push(v as u32);
+            }
+            for k in 1..idx.len().saturating_sub(1) {
+                cloud.faces.push([idx[0], idx[k], idx[k + 1]]);
+            }
+        }
+        Ok(())
+    };
+    match header.encoding {
+        Encoding::Ascii => read_ascii(path, data, &header, &mut sink)?,
+        Encoding::BinaryLe | Encoding::BinaryBe => read_binary(path, data, &header, &mut sink)?,
+    }
+    Ok(cloud)
+}
+
+type Sink<'a> = dyn FnMut(&Element, usize, &[f64], &[Vec<f64>]) -> Result<()> + 'a;
+
+fn read_ascii(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Result<()> {
+    let text = std::str::from_utf8(&data[header.body..])
+        .map_err(|_| Error::parse(path, "body", "ascii PLY body is not text"))?;
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + header.lines + 1, l.trim()));
+    let mut values = Vec::new();
+    let mut lists: Vec<Vec<f64>> = Vec::new();
+    for element in &header.elements {
+        for row in 0..element.count {
+            let (line_no, line) = loop {
+                match lines.next() {
+                    Some((_, "")) => continue,
+                    Some(l) => break l,
+                    None => {
+                        return Err(Error::parse(
+                            path,
+                            format!("{} {row}", element.name),
+                            format!("the header declares {} {} rows but the data ends after {row}", element.count, element.name),
+                        ))
+                    }
+                }
+            };
+            let at = || format!("line {line_no}");
+            let mut tokens = line.split_whitespace();
+            let mut next = |s: Scalar| -> Result<f64> {
+                let token = tokens.next().ok_or_else(|| Error::parse(path, at(), format!("too few values for element {}", element.name)))?;
+                let bad = || Error::parse(path, at(), format!("non-numeric token '{token}'"));
+                // f32 properties parse as f32 so that a written f32 reads back bit for bit.
+                match s {
+                    Scalar::F32 => token.parse::<f32>().map(f64::from).map_err(|_| bad()),
+                    _ => token.parse::<f64>().map_err(|_| bad()),
+                }
+            };
+            values.clear();
+            lists.clear();
+            for p in &element.properties {
+                match p.list_count {
+                    None => values.push(next(p.value)?),
+                    Some(count) => {
+                        let n = next(count)?;
+                        let list = (0..n as usize).map(|_| next(p.value)).collect::<Result<Vec<_>>>()?;
+                        values.push(n);
+                        lists.push(list);
+                    }
+                }
+            }
+            sink(element, row, &values, &lists)?;
+        }
+    }
+    Ok(())
+}
+
+fn read_binary(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Result<()> {
+    let big = header.encoding == Encoding::BinaryBe;
+    let mut pos = header.body;
+    let mut values = Vec::new();
+    let mut lists: Vec<Vec<f64>> = Vec::new();
+    for element in &header.elements {
+        for row in 0..element.count {
+            let truncated = || {
+                Error::parse(
+                    path,
+                    format!("{} {row}", element.name),
+                    format!("truncated binary data: the header declares {} {} rows", element.count, element.name),
+                )
+            };
+            let mut take = |s: Scalar| -> Result<f64> {
+                let bytes = data.get(pos..pos + s.size()).ok_or_else(truncated)?;
+                pos += s.size();
+                Ok(s.decode(bytes, big))
+            };
+            values.clear();
+            lists.clear();
+            for p in &element.properties {
+                match p.list_count {
+                    None => values.push(take(p.value)?),
+                    Some(count) => {
+                        let n = take(count)?;
+                        let list = (0..n as usize).map(|_| take(p.value)).collect::<Result<Vec<_>>>()?;
+                        values.push(n);
+                        lists.push(list);
+                    }
+                }
+            }
+            sink(element, row, &values, &lists)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes points with normals (and optional per-vertex colours) as PLY in the given encoding.
+pub fn write(out: &mut Vec<u8>, points: &[Vec3], normals: Option<&[Vec3]>, encoding: Encoding) {
+    let format = match encoding {
+        Encoding::Ascii => "ascii",
+        Encoding::BinaryLe => "binary_little_endian",
+        Encoding::BinaryBe => "binary_big_endian",
+    };
+    let mut head = format!("ply\nformat {format} 1.0\ncomment written by graspmap\nelement vertex {}\n", points.len());
+    head += "property float x\nproperty float y\nproperty float z\n";
+    if normals.is_some() {
+        head += "property float nx\nproperty float ny\nproperty float nz\n";
+    }
+    head += "end_header\n";
+    out.extend_from_slice(head.as_bytes());
+    for (i, p) in points.iter().enumerate() {
+        let mut row = p.to_array().to_vec();
+        if let Some(n) = normals {
+            row.extend_from_slice(&n[i].to_array());
+        }
+        match encoding {
+            Encoding::Ascii => {
+                let line: Vec<String> = row.iter().map(f32::to_string).collect();
+                out.extend_from_slice(line.join(" ").as_bytes());
+                out.push(b'\n');
+            }
+            Encoding::BinaryLe => row.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+            Encoding::BinaryBe => row.iter().for_each(|v| out.extend_from_slice(&v.to_be_bytes())),
+        }
+    }
+}

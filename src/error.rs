@@ -1,0 +1,75 @@
+//! The library's one error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong inside the library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be opened, read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// A file's extension names no format graspmap reads.
+    #[error("{}: unknown format '{ext}' (expected {expected})", path.display())]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+        /// Its extension.
+        ext: String,
+        /// The extensions that are understood.
+        expected: &'static str,
+    },
+    /// A file's content does not parse; `at` names the line, element, row or key.
+    #[error("{}: {at}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// Where in the file: "line 12", "vertex 40", "header line 3", "key opening".
+        at: String,
+        /// What is wrong there.
+        message: String,
+    },
+    /// A cloud parses but cannot be scored (empty, one point, all points coincident).
+    #[error("{}: {message}", path.display())]
+    BadCloud {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A parameter is out of range (`--mu 0`, `--directions 0`, a negative finger length).
+    #[error("invalid {name}: {message}")]
+    Invalid {
+        /// The parameter's name as the user spells it.
+        name: String,
+        /// Why the value is refused.
+        message: String,
+    },
+    /// The GPU could not be used: no adapter, a validation error, a lost device.
+    #[error("GPU: {0}")]
+    Gpu(String),
+}
+
+/// The library's result type.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+
+    /// A parse error in `path` at `at`.
+    pub fn parse(path: impl Into<PathBuf>, at: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Parse { path: path.into(), at: at.into(), message: message.into() }
+    }
+
+    /// An out-of-range parameter.
+    pub fn invalid(name: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Invalid { name: name.into(), message: message.into() }
+    }
+}

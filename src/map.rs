@@ -1,0 +1,219 @@
+//! A scored map: poses, results and the run's metadata; `map.csv` and `map.json` (SPEC §9).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::gripper::Gripper;
+use crate::poses::PoseSet;
+use crate::score::{PoseResult, Status};
+
+/// The columns of `map.csv`, in order (SPEC §9); extra input columns follow them.
+pub const COLUMNS: [&str; 42] = [
+    "pose", "shell", "dir", "roll", "px", "py", "pz", "qx", "qy", "qz", "qw", "ax", "ay", "az", "cx", "cy", "cz", "status", "width",
+    "p1x", "p1y", "p1z", "n1x", "n1y", "n1z", "p2x", "p2y", "p2z", "n2x", "n2y", "n2z", "theta1", "theta2", "fca", "sd", "sdw", "sdl",
+    "pao", "q_fs", "q_fsp", "fc", "mu_min",
+];
+
+/// The measures summarised in `map.json`, with how to read each from a result.
+pub const MEASURES: [(&str, fn(&PoseResult) -> f32); 11] = [
+    ("fca", |r| r.fca),
+    ("sd", |r| r.sd),
+    ("sdw", |r| r.sdw),
+    ("sdl", |r| r.sdl),
+    ("pao", |r| r.pao),
+    ("q_fs", |r| r.q_fs),
+    ("q_fsp", |r| r.q_fsp),
+    ("fc", |r| r.fc),
+    ("mu_min", |r| r.mu_min),
+    ("width", |r| r.width),
+    ("theta_max", |r| r.theta1.max(r.theta2)),
+];
+
+/// How the poses were made: a grid (`map`) or a file (`score`).
+#[derive(Clone, Debug, Serialize)]
+pub struct SamplingInfo {
+    /// `"grid"` or `"file"`.
+    pub kind: String,
+    /// `fibonacci:K` or `latlong:NLAT,NLON`, for grids.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub directions: Option<String>,
+    /// Directions per shell, for grids.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub direction_count: Option<usize>,
+    /// Rolls per direction, for grids.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rolls: Option<usize>,
+    /// Shell radii (metres), for grids.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radii: Option<Vec<f32>>,
+    /// The poses file, for `score`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poses_file: Option<PathBuf>,
+}
+
+/// Seconds spent in each phase.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Timings {
+    /// Reading the file(s), sampling, centre of mass.
+    pub load: f64,
+    /// Normal estimation (0 when the file's normals were used).
+    pub normals: f64,
+    /// Scoring the poses.
+    pub score: f64,
+    /// Writing `map.csv` and `map.json`.
+    pub write: f64,
+}
+
+/// The inputs and run facts recorded in `map.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct MapInfo {
+    /// The cloud file.
+    pub cloud: PathBuf,
+    /// Object points scored against.
+    pub points: usize,
+    /// Obstacle cloud file, when given.
+    pub obstacles: Option<PathBuf>,
+    /// Obstacle points.
+    pub obstacle_points: usize,
+    /// Centre of mass `c_m`.
+    pub com: [f32; 3],
+    /// How `c_m` was found.
+    pub com_source: crate::cloud::ComSource,
+    /// `R_max`.
+    pub r_max: f32,
+    /// Largest object feature `L`.
+    pub largest_feature: f32,
+    /// Peduncle axis `u_p`.
+    pub peduncle: [f32; 3],
+    /// The gripper.
+    pub gripper: Gripper,
+    /// μ.
+    pub mu: f32,
+    /// δ.
+    pub contact_depth: f32,
+    /// Where the normals came from.
+    pub normals: crate::cloud::NormalsSource,
+    /// File normals replaced by estimated ones.
+    pub bad_normals: usize,
+    /// The pose sampling.
+    pub sampling: SamplingInfo,
+    /// `"cpu"` or `"gpu"`.
+    pub backend: String,
+    /// Adapter name or CPU thread count.
+    pub adapter: String,
+    /// Phase timings.
+    pub timings_s: Timings,
+}
+
+/// A scored map.
+#[derive(Clone, Debug)]
+pub struct GraspMap {
+    /// The poses, in pose order.
+    pub poses: PoseSet,
+    /// One result per pose.
+    pub results: Vec<PoseResult>,
+    /// Inputs and run facts.
+    pub info: MapInfo,
+}
+
+fn push_floats(line: &mut String, values: &[f32]) {
+    for v in values {
+        // Display of f32 is the shortest text that reads back as the same f32.
+        let _ = write!(line, ",{v}");
+    }
+}
+
+impl GraspMap {
+    /// `map.csv` as text.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::with_capacity(self.results.len() * 300);
+        out.push_str(&COLUMNS.join(","));
+        for h in &self.poses.extra_header {
+            out.push(',');
+            out.push_str(&csv_field(h));
+        }
+        out.push('\n');
+        for (i, (pose, r)) in self.poses.poses.iter().zip(&self.results).enumerate() {
+            let g = self.poses.index[i];
+            let f = pose.frame();
+            let q = pose.rotation;
+            let _ = write!(out, "{i},{},{},{}", g.shell, g.dir, g.roll);
+            push_floats(&mut out, &[pose.origin.x, pose.origin.y, pose.origin.z, q.x, q.y, q.z, q.w]);
+            push_floats(&mut out, &[f.a.x, f.a.y, f.a.z, f.c.x, f.c.y, f.c.z]);
+            out.push(',');
+            out.push_str(r.status.name());
+            let values = [
+                r.width, r.p1.x, r.p1.y, r.p1.z, r.n1.x, r.n1.y, r.n1.z, r.p2.x, r.p2.y, r.p2.z, r.n2.x, r.n2.y, r.n2.z, r.theta1,
+                r.theta2, r.fca, r.sd, r.sdw, r.sdl, r.pao, r.q_fs, r.q_fsp, r.fc, r.mu_min,
+            ];
+            push_floats(&mut out, &values);
+            if let Some(extra) = self.poses.extra.get(i) {
+                for v in extra {
+                    out.push(',');
+                    out.push_str(&csv_field(v));
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// `map.json` as a JSON value: the inputs, and the keys SPEC §9 names.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut counts: BTreeMap<&str, usize> = Status::ALL.iter().map(|s| (s.name(), 0)).collect();
+        for r in &self.results {
+            *counts.entry(r.status.name()).or_default() += 1;
+        }
+        let ok: Vec<&PoseResult> = self.results.iter().filter(|r| r.status == Status::Ok).collect();
+        let (mut mean, mut max) = (BTreeMap::new(), BTreeMap::new());
+        for (name, get) in MEASURES {
+            let sum: f64 = ok.iter().map(|r| get(r) as f64).sum();
+            mean.insert(name, if ok.is_empty() { 0.0 } else { sum / ok.len() as f64 });
+            max.insert(name, ok.iter().map(|r| get(r) as f64).fold(0.0, f64::max));
+        }
+        let score_s = self.info.timings_s.score.max(1e-9);
+        let poses = self.results.len();
+        let mut json = serde_json::to_value(&self.info).expect("map info serialises");
+        let extra = serde_json::json!({
+            "poses": poses,
+            "throughput": {
+                "poses_per_s": poses as f64 / score_s,
+                "pairs_per_s": poses as f64 * (self.info.points + self.info.obstacle_points) as f64 / score_s,
+            },
+            "summary": {"counts": counts, "mean": mean, "max": max},
+        });
+        json.as_object_mut().expect("object").extend(extra.as_object().expect("object").clone());
+        json
+    }
+
+    /// Writes `dir/map.csv` and `dir/map.json`, each through a temporary file renamed into
+    /// place, so that a failed run leaves no partial file; records the write time.
+    pub fn write(&mut self, dir: &Path) -> Result<()> {
+        let start = std::time::Instant::now();
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        write_atomic(&dir.join("map.csv"), self.to_csv().as_bytes())?;
+        self.info.timings_s.write = start.elapsed().as_secs_f64();
+        let json = serde_json::to_string_pretty(&self.to_json()).expect("json serialises");
+        write_atomic(&dir.join("map.json"), json.as_bytes())
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, renamed into place.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}

@@ -1,0 +1,181 @@
+//! Scoring poses (SPEC §4–5): the shared types, and the choice of backend.
+
+pub mod cpu;
+pub mod measures;
+pub mod scene;
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+pub use scene::Scene;
+
+use crate::error::{Error, Result};
+use crate::gripper::Gripper;
+use crate::poses::Pose;
+
+/// The outcome class of a pose.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Status {
+    /// Two contact patches: the measures are computed.
+    Ok,
+    /// An object or obstacle point lies in a finger or the palm.
+    Collision,
+    /// No object point lies in the closing region.
+    #[default]
+    Empty,
+    /// The contacts coincide or a patch's normals cancel.
+    Degenerate,
+}
+
+impl Status {
+    /// Every status, in the order summaries list them.
+    pub const ALL: [Status; 4] = [Status::Ok, Status::Collision, Status::Empty, Status::Degenerate];
+
+    /// The name written in `map.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Collision => "collision",
+            Status::Empty => "empty",
+            Status::Degenerate => "degenerate",
+        }
+    }
+
+    /// The status a `map.csv` name stands for.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Status::ALL.into_iter().find(|st| st.name() == s)
+    }
+}
+
+/// Everything SPEC §4–5 says about one pose; every figure is 0 unless `status` is `Ok`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PoseResult {
+    /// The outcome class.
+    pub status: Status,
+    /// `x_max − x_min` (metres).
+    pub width: f32,
+    /// The "+" contact `p_i`.
+    pub p1: Vec3,
+    /// Its normal `n_i`.
+    pub n1: Vec3,
+    /// The "−" contact `p_j`.
+    pub p2: Vec3,
+    /// Its normal `n_j`.
+    pub n2: Vec3,
+    /// `θ_i` (radians).
+    pub theta1: f32,
+    /// `θ_j` (radians).
+    pub theta2: f32,
+    /// Force closure angle.
+    pub fca: f32,
+    /// Stability distance (metres).
+    pub sd: f32,
+    /// SD normalised by the finger width.
+    pub sdw: f32,
+    /// SD normalised by the largest object feature.
+    pub sdl: f32,
+    /// Parallel approach orientation.
+    pub pao: f32,
+    /// `0.5 FCA + 0.5 SDL`, cropped.
+    pub q_fs: f32,
+    /// `(SDW + FCA + PAO) / 3`, cropped.
+    pub q_fsp: f32,
+    /// Dex-Net's two-contact force closure (0 or 1).
+    pub fc: f32,
+    /// The smallest friction coefficient for force closure.
+    pub mu_min: f32,
+}
+
+/// The scoring parameters that are not the points or the poses.
+#[derive(Clone, Copy, Debug)]
+pub struct ScoreParams {
+    /// The jaw.
+    pub gripper: Gripper,
+    /// Friction coefficient μ.
+    pub mu: f32,
+    /// Contact patch depth δ (metres).
+    pub contact_depth: f32,
+    /// Centre of mass `c_m`.
+    pub com: Vec3,
+    /// Largest object feature `L`.
+    pub largest_feature: f32,
+    /// Peduncle axis `u_p` (unit).
+    pub peduncle: Vec3,
+}
+
+impl ScoreParams {
+    /// Checks μ, δ, L and the peduncle axis; the gripper is checked where it is read.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.mu.is_finite() && self.mu > 0.0) {
+            return Err(Error::invalid("--mu", format!("must be a finite number > 0, got {}", self.mu)));
+        }
+        if !(self.contact_depth.is_finite() && self.contact_depth >= 0.0) {
+            return Err(Error::invalid("--contact-depth", format!("must be a finite length ≥ 0, got {}", self.contact_depth)));
+        }
+        if !(self.largest_feature.is_finite() && self.largest_feature > 0.0) {
+            return Err(Error::invalid("--largest-feature", format!("must be a finite length > 0, got {}", self.largest_feature)));
+        }
+        if !self.com.is_finite() {
+            return Err(Error::invalid("--com", "must be finite"));
+        }
+        if !((self.peduncle.length() - 1.0).abs() < 1e-4) {
+            return Err(Error::invalid("--peduncle", "must be a unit vector"));
+        }
+        self.gripper.validate().map_err(|(key, m)| Error::invalid(format!("gripper {key}"), m))
+    }
+}
+
+/// Which engine scores the poses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// A real GPU when one exists, else the CPU.
+    #[default]
+    Auto,
+    /// The CPU reference scorer (rayon).
+    Cpu,
+    /// The WGSL scorer on a wgpu adapter.
+    Gpu,
+}
+
+/// What scored a map, for `map.json`.
+#[derive(Clone, Debug)]
+pub struct Engine {
+    /// `"cpu"` or `"gpu"`.
+    pub backend: &'static str,
+    /// The adapter's name, or the CPU thread count.
+    pub adapter: String,
+}
+
+/// Scores `poses` on the CPU, in parallel; `progress` is called with the number of poses done.
+/// The results do not depend on the thread count.
+pub fn score_cpu(scene: &Scene, params: &ScoreParams, poses: &[Pose], progress: &(dyn Fn(usize) + Sync)) -> Vec<PoseResult> {
+    let done = AtomicUsize::new(0);
+    let mut results = vec![PoseResult::default(); poses.len()];
+    results.par_chunks_mut(256).zip(poses.par_chunks(256)).for_each(|(out, chunk)| {
+        for (r, pose) in out.iter_mut().zip(chunk) {
+            *r = cpu::score_pose(scene, params, &pose.frame());
+        }
+        progress(done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len());
+    });
+    results
+}
+
+/// Scores `poses` with the chosen backend.
+pub fn score(
+    scene: &Scene,
+    params: &ScoreParams,
+    poses: &[Pose],
+    backend: Backend,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<(Vec<PoseResult>, Engine)> {
+    params.validate()?;
+    match backend {
+        Backend::Auto | Backend::Cpu => Ok((
+            score_cpu(scene, params, poses, progress),
+            Engine { backend: "cpu", adapter: format!("{} threads", rayon::current_num_threads()) },
+        )),
+        Backend::Gpu => Err(Error::Gpu("the GPU scorer is not part of this build yet; use --backend cpu".into())),
+    }
+}
