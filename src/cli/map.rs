@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use graspmap::{Directions, Sampling};
 
-use super::{CloudArgs, ScoreArgs};
+use super::{CloudArgs, ScoringArgs};
 
 /// Arguments of `graspmap map`.
 #[derive(Debug, Args)]
@@ -15,7 +15,7 @@ pub struct MapArgs {
     pub cloud: CloudArgs,
     /// Scoring options.
     #[command(flatten)]
-    pub score: ScoreArgs,
+    pub score: ScoringArgs,
     /// Directions on the Fibonacci sphere.
     #[arg(long, default_value_t = 4096, value_name = "K")]
     pub directions: usize,
@@ -26,7 +26,7 @@ pub struct MapArgs {
     #[arg(long, default_value_t = 16, value_name = "M")]
     pub rolls: usize,
     /// Shell radii about the centre of mass in metres, comma-separated [default: R_max + 0.005].
-    #[arg(long, value_delimiter = ',', value_name = "R[,R…]")]
+    #[arg(long, value_delimiter = ',', value_name = "R[,R…]", allow_negative_numbers = true)]
     pub radius: Vec<f32>,
     /// Output folder for map.csv and map.json.
     #[arg(long, value_name = "DIR")]

@@ -88,10 +88,10 @@ pub struct CloudArgs {
     #[arg(long, default_value_t = 20, value_name = "K")]
     pub knn: usize,
     /// Turn estimated normals towards a sensor at X,Y,Z instead of away from the centre of mass.
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z")]
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_negative_numbers = true)]
     pub viewpoint: Option<Vec3>,
     /// Centre of mass X,Y,Z in metres [default: mesh volume centroid, else point centroid].
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z")]
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_negative_numbers = true)]
     pub com: Option<Vec3>,
 }
 
@@ -113,21 +113,21 @@ impl CloudArgs {
 
 /// The scoring options `map` and `score` share (SPEC §9).
 #[derive(Debug, Clone, Args)]
-pub struct ScoreArgs {
+pub struct ScoringArgs {
     /// The gripper: a preset name (jaw-100) or a TOML file with SPEC §2's keys.
     #[arg(long, default_value = "jaw-100", value_name = "FILE.toml|PRESET")]
     pub gripper: String,
     /// Friction coefficient μ (> 0).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub mu: f32,
     /// Contact patch depth δ in metres (0: the extreme points only).
-    #[arg(long, default_value_t = 0.001)]
+    #[arg(long, default_value_t = 0.001, allow_negative_numbers = true)]
     pub contact_depth: f32,
     /// Peduncle axis u_p X,Y,Z (PAO and the roll reference).
-    #[arg(long, value_parser = parse_vec3, default_value = "0,0,1", value_name = "X,Y,Z")]
+    #[arg(long, value_parser = parse_vec3, default_value = "0,0,1", value_name = "X,Y,Z", allow_negative_numbers = true)]
     pub peduncle: Vec3,
     /// Largest object feature L in metres [default: 2 R_max].
-    #[arg(long, value_name = "L")]
+    #[arg(long, value_name = "L", allow_negative_numbers = true)]
     pub largest_feature: Option<f32>,
     /// Scoring engine: auto (a real GPU when present, else the CPU), cpu or gpu.
     #[arg(long, value_enum, default_value = "auto")]
@@ -141,7 +141,7 @@ pub struct ScoreArgs {
 }
 
 /// The library inputs of a cloud and scoring options.
-pub fn inputs(cloud: &CloudArgs, s: &ScoreArgs) -> anyhow::Result<Inputs> {
+pub fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
     let mut inputs = Inputs::new(&cloud.cloud);
     inputs.load = cloud.load_options()?;
     inputs.gripper = Gripper::resolve(&s.gripper)?;

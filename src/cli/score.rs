@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use graspmap::map::SamplingInfo;
 
-use super::{CloudArgs, ScoreArgs as Scoring};
+use super::{CloudArgs, ScoringArgs};
 
 /// Arguments of `graspmap score`.
 #[derive(Debug, Args)]
@@ -15,7 +15,7 @@ pub struct ScoreArgs {
     pub cloud: CloudArgs,
     /// Scoring options.
     #[command(flatten)]
-    pub score: Scoring,
+    pub score: ScoringArgs,
     /// CSV with the header px,py,pz,qx,qy,qz,qw (extra columns are carried through).
     #[arg(long, value_name = "POSES.csv")]
     pub poses: PathBuf,

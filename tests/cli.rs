@@ -1,0 +1,154 @@
+//! The `graspmap` binary: the file contract, `score` against `map`, and bad input.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn graspmap(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_graspmap")).args(args).output().expect("graspmap runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = graspmap(args);
+    assert!(out.status.success(), "graspmap {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Runs a command that must fail: non-zero exit, no panic, a message containing every
+/// `needle`, and no `map.csv` in `out`.
+fn fails(args: &[&str], out: &Path, needles: &[&str]) {
+    let o = graspmap(args);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "graspmap {args:?} should fail");
+    assert!(!stderr.contains("panicked"), "graspmap {args:?} panicked: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "graspmap {args:?}: '{n}' not in: {stderr}");
+    }
+    assert!(!out.join("map.csv").exists(), "graspmap {args:?} left a map.csv");
+}
+
+fn rows(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path).unwrap().lines().map(|l| l.split(',').map(str::to_string).collect()).collect()
+}
+
+#[test]
+fn score_on_the_poses_of_a_map_reproduces_its_rows() {
+    let dir = common::tempdir();
+    let cloud = dir.path().join("apple.ply");
+    ok(&["gen", "apple", "--points", "3000", "--out", cloud.to_str().unwrap()]);
+    let map_dir = dir.path().join("map");
+    ok(&["map", cloud.to_str().unwrap(), "--directions", "128", "--rolls", "4", "--backend", "cpu", "--quiet", "--out", map_dir.to_str().unwrap()]);
+    let score_dir = dir.path().join("score");
+    let poses = map_dir.join("map.csv");
+    ok(&["score", cloud.to_str().unwrap(), "--poses", poses.to_str().unwrap(), "--backend", "cpu", "--out", score_dir.to_str().unwrap()]);
+    let (a, b) = (rows(&map_dir.join("map.csv")), rows(&score_dir.join("map.csv")));
+    assert_eq!(a.len(), 128 * 4 + 1);
+    assert_eq!(a[0], b[0], "same columns");
+    assert_eq!(a.len(), b.len());
+    let oks = a.iter().filter(|r| r[17] == "ok").count();
+    assert!(oks > 100, "{oks} ok poses");
+    for (ra, rb) in a.iter().zip(&b).skip(1) {
+        assert_eq!(ra[0], rb[0]);
+        assert_eq!(&rb[1..4], &["-1", "-1", "-1"]);
+        assert_eq!(ra[4..], rb[4..], "pose {}", ra[0]);
+    }
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(map_dir.join("map.json")).unwrap()).unwrap();
+    for key in ["backend", "adapter", "poses", "points", "timings_s", "throughput", "summary"] {
+        assert!(json.get(key).is_some(), "map.json lacks {key}");
+    }
+    assert_eq!(json["poses"], 512);
+    assert_eq!(json["summary"]["counts"]["ok"], oks);
+    assert_eq!(json["backend"], "cpu");
+    for key in ["load", "normals", "score", "write"] {
+        assert!(json["timings_s"][key].is_number(), "timings_s.{key}");
+    }
+}
+
+#[test]
+fn extra_pose_columns_are_carried_through() {
+    let dir = common::tempdir();
+    let cloud = dir.path().join("sphere.xyz");
+    ok(&["gen", "sphere", "--points", "2000", "--radius", "0.03", "--out", cloud.to_str().unwrap()]);
+    let poses = dir.path().join("poses.csv");
+    std::fs::write(&poses, "label,px,py,pz,qx,qy,qz,qw\n\"top, slanted\",0,0,0.07,1,0,0,0\nside,0.07,0,0,0,0.70710677,0,0.70710677\nfar,0,0,5,0,0,0,1.05\n").unwrap();
+    let out = dir.path().join("out");
+    let o = graspmap(&["score", cloud.to_str().unwrap(), "--poses", poses.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("normalised"), "a warning for the 1.05 quaternion");
+    let text = std::fs::read_to_string(out.join("map.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].ends_with(",mu_min,label"), "{}", lines[0]);
+    assert!(lines[1].ends_with(",\"top, slanted\""), "{}", lines[1]);
+    assert!(lines[3].contains(",empty,") && lines[3].ends_with(",far"));
+}
+
+#[test]
+fn gripper_show_prints_toml_that_reads_back() {
+    let text = ok(&["gripper", "--show", "jaw-100"]);
+    let dir = common::tempdir();
+    let path = dir.path().join("g.toml");
+    std::fs::write(&path, &text).unwrap();
+    assert_eq!(graspmap::Gripper::from_toml_file(&path).unwrap(), graspmap::Gripper::default());
+    assert!(text.contains("opening = 0.1"), "{text}");
+}
+
+#[test]
+fn info_and_demo_run() {
+    let dir = common::tempdir();
+    let cloud = dir.path().join("cube.pcd");
+    ok(&["gen", "cube", "--points", "6000", "--out", cloud.to_str().unwrap()]);
+    let info = ok(&["info", cloud.to_str().unwrap()]);
+    assert!(info.contains("57.5 × 57.5 × 57.5 mm"), "{info}");
+    let demo = dir.path().join("demo");
+    ok(&["demo", "--points", "2000", "--directions", "64", "--rolls", "2", "--out", demo.to_str().unwrap()]);
+    for f in ["apple.ply", "cube.ply", "apple/map.csv", "apple/map.json", "cube/map.csv", "cube/map.json"] {
+        assert!(demo.join(f).exists(), "demo wrote no {f}");
+    }
+}
+
+#[test]
+fn bad_input_fails_cleanly_without_a_map() {
+    let dir = common::tempdir();
+    let d = dir.path();
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let cloud = d.join("apple.ply");
+    let c = cloud.to_str().unwrap();
+    ok(&["gen", "apple", "--points", "1000", "--out", c]);
+    let write = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    fails(&["map", "/nonexistent/cloud.ply", "--out", o], &out, &["/nonexistent/cloud.ply"]);
+    let las = write("cloud.las", "x");
+    fails(&["map", &las, "--out", o], &out, &["cloud.las", "unknown format"]);
+    let bad_hdr = write("bad.ply", "ply\nformat ascii 1.0\nelement vertex\nend_header\n");
+    fails(&["map", &bad_hdr, "--out", o], &out, &["bad.ply", "header line 3"]);
+    let token = write("token.xyz", "0 0 0\n0.1 0 0\n0 zz 0\n");
+    fails(&["map", &token, "--out", o], &out, &["token.xyz", "line 3", "zz"]);
+    let nan = write("nan.xyz", "0 0 0\n0.1 0 0\n0 NaN 0\n");
+    fails(&["map", &nan, "--out", o], &out, &["nan.xyz", "point 2"]);
+    for (name, body, needle) in [
+        ("missing.toml", "opening = 0.1\nfinger_width = 0.02\nfinger_thickness = 0.01\nfinger_length = 0.06\npalm_depth = 0.03\n", "palm_width"),
+        ("negative.toml", "opening = 0.1\nfinger_width = 0.02\nfinger_thickness = 0.01\nfinger_length = -0.06\npalm_depth = 0.03\npalm_width = 0.04\n", "finger_length"),
+        ("zero.toml", "opening = 0\nfinger_width = 0.02\nfinger_thickness = 0.01\nfinger_length = 0.06\npalm_depth = 0.03\npalm_width = 0.04\n", "opening"),
+        ("unknown.toml", "opening = 0.1\nfinger_width = 0.02\nfinger_thickness = 0.01\nfinger_length = 0.06\npalm_depth = 0.03\npalm_width = 0.04\nthumb = 1\n", "thumb"),
+    ] {
+        let g = write(name, body);
+        fails(&["map", c, "--gripper", &g, "--out", o], &out, &[name, needle]);
+    }
+    fails(&["map", c, "--gripper", "jaw-999", "--out", o], &out, &["jaw-999", "preset"]);
+    fails(&["map", c, "--directions", "0", "--out", o], &out, &["--directions"]);
+    fails(&["map", c, "--rolls", "0", "--out", o], &out, &["--rolls"]);
+    fails(&["map", c, "--mu", "0", "--out", o], &out, &["--mu"]);
+    fails(&["map", c, "--mu", "NaN", "--out", o], &out, &["--mu"]);
+    fails(&["map", c, "--mu", "-1", "--out", o], &out, &["--mu"]);
+    let no_cols = write("nocols.csv", "px,py,pz,qx,qy,qz\n0,0,0,0,0,0\n");
+    fails(&["score", c, "--poses", &no_cols, "--out", o], &out, &["nocols.csv", "qw"]);
+    let zero_q = write("zeroq.csv", "px,py,pz,qx,qy,qz,qw\n0,0,0.1,0,0,0,1\n0,0,0.1,0,0,0,0\n");
+    fails(&["score", c, "--poses", &zero_q, "--out", o], &out, &["zeroq.csv", "line 3", "zero quaternion"]);
+    let far_q = write("farq.csv", "px,py,pz,qx,qy,qz,qw\n0,0,0.1,0,0,0,2\n");
+    fails(&["score", c, "--poses", &far_q, "--out", o], &out, &["farq.csv", "line 2"]);
+}

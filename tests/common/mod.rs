@@ -1,0 +1,49 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use glam::Vec3;
+use graspmap::score::Scene;
+use graspmap::{Gripper, ScoreParams};
+
+/// A real YCB scan from `../shared/data/ycb`, or `None` (with a loud message) when it is
+/// absent; under CI (`CI=true`) absence is a failure.
+pub fn ycb(name: &str) -> Option<PathBuf> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ycb").join(name);
+    if path.exists() {
+        return Some(path);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("{} is missing, and CI=true requires the real data", path.display());
+    }
+    eprintln!("SKIP: {} not found; the real-data test is skipped", path.display());
+    None
+}
+
+/// A Fibonacci sphere of `n` points with exact normals.
+pub fn sphere(n: usize, radius: f32) -> (Vec<Vec3>, Vec<Vec3>) {
+    graspmap::cloud::generate::generate(graspmap::cloud::generate::Shape::Sphere(radius), n, 0.0, 0)
+}
+
+/// Scoring parameters for an object centred at the origin.
+pub fn params(largest_feature: f32, contact_depth: f32) -> ScoreParams {
+    ScoreParams {
+        gripper: Gripper::default(),
+        mu: 0.5,
+        contact_depth,
+        com: Vec3::ZERO,
+        largest_feature,
+        peduncle: Vec3::Z,
+    }
+}
+
+/// A scene of object points only.
+pub fn scene(points: &[Vec3], normals: &[Vec3]) -> Scene {
+    Scene::new(points, normals, &[])
+}
+
+/// A fresh temporary folder.
+pub fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().expect("temporary folder")
+}
