@@ -1,1 +1,29 @@
-fn main() {}
+//! The speed target: the default map (4096 directions × 16 rolls) of the YCB apple
+//! sampled to 20 000 points, scored on the CPU backend.
+
+use std::path::PathBuf;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use graspmap::{Directions, Inputs, Sampling};
+
+fn apple_map(c: &mut Criterion) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ycb/013_apple.ply");
+    if !path.exists() {
+        eprintln!("SKIP: {} not found; the benchmark needs the YCB apple", path.display());
+        return;
+    }
+    let mut inputs = Inputs::new(&path);
+    inputs.load.sample = Some(20_000);
+    inputs.backend = graspmap::Backend::Cpu;
+    let prepared = graspmap::prepare(&inputs).expect("the apple loads");
+    let sampling = Sampling { directions: Directions::Fibonacci(4096), radii: vec![prepared.default_radius()], rolls: 16 };
+    let mut group = c.benchmark_group("score");
+    group.sample_size(10);
+    group.bench_function("ycb_apple_20k_points_65536_poses_cpu", |b| {
+        b.iter(|| prepared.map(&sampling, &|_| {}).expect("scores"));
+    });
+    group.finish();
+}
+
+criterion_group!(benches, apple_map);
+criterion_main!(benches);

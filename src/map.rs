@@ -18,8 +18,11 @@ pub const COLUMNS: [&str; 42] = [
     "pao", "q_fs", "q_fsp", "fc", "mu_min",
 ];
 
+/// Reads one figure of a result.
+pub type Measure = fn(&PoseResult) -> f32;
+
 /// The measures summarised in `map.json`, with how to read each from a result.
-pub const MEASURES: [(&str, fn(&PoseResult) -> f32); 11] = [
+pub const MEASURES: [(&str, Measure); 11] = [
     ("fca", |r| r.fca),
     ("sd", |r| r.sd),
     ("sdw", |r| r.sdw),

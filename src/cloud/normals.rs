@@ -63,20 +63,20 @@ pub fn smallest_eigenvector(m: DMat3) -> DVec3 {
             let t = if theta == 0.0 { 1.0 } else { t };
             let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
-            for r in 0..3 {
-                let (arp, arq) = (a[r][p], a[r][q]);
-                a[r][p] = c * arp - s * arq;
-                a[r][q] = s * arp + c * arq;
+            for row in a.iter_mut() {
+                let (arp, arq) = (row[p], row[q]);
+                row[p] = c * arp - s * arq;
+                row[q] = s * arp + c * arq;
             }
+            let (ap, aq) = (a[p], a[q]);
             for r in 0..3 {
-                let (apr, aqr) = (a[p][r], a[q][r]);
-                a[p][r] = c * apr - s * aqr;
-                a[q][r] = s * apr + c * aqr;
+                a[p][r] = c * ap[r] - s * aq[r];
+                a[q][r] = s * ap[r] + c * aq[r];
             }
-            for r in 0..3 {
-                let (vrp, vrq) = (v[r][p], v[r][q]);
-                v[r][p] = c * vrp - s * vrq;
-                v[r][q] = s * vrp + c * vrq;
+            for row in v.iter_mut() {
+                let (vrp, vrq) = (row[p], row[q]);
+                row[p] = c * vrp - s * vrq;
+                row[q] = s * vrp + c * vrq;
             }
         }
     }

@@ -7,13 +7,16 @@ use glam::Vec3;
 use super::RawCloud;
 use crate::error::{Error, Result};
 
+/// A face corner: vertex index and optional normal index, as written (1-based or negative).
+type Corner = (i64, Option<i64>);
+
 /// Reads an OBJ mesh. A vertex's normal is the `vn` its faces name, when they name one.
 pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let text = std::str::from_utf8(data).map_err(|_| Error::parse(path, "file", "not a text file"))?;
     let mut cloud = RawCloud::default();
     let mut file_normals: Vec<Vec3> = Vec::new();
     let mut vertex_normal: Vec<Option<Vec3>> = Vec::new();
-    let mut faces: Vec<(usize, Vec<(i64, Option<i64>)>)> = Vec::new();
+    let mut faces: Vec<(usize, Vec<Corner>)> = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
         let at = || format!("line {line_no}");

@@ -120,7 +120,7 @@ impl ScoreParams {
         if !self.com.is_finite() {
             return Err(Error::invalid("--com", "must be finite"));
         }
-        if !((self.peduncle.length() - 1.0).abs() < 1e-4) {
+        if (self.peduncle.length() - 1.0).abs() >= 1e-4 || !self.peduncle.is_finite() {
             return Err(Error::invalid("--peduncle", "must be a unit vector"));
         }
         self.gripper.validate().map_err(|(key, m)| Error::invalid(format!("gripper {key}"), m))
