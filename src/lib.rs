@@ -5,8 +5,10 @@
 //! [`cloud`] (points in) → [`poses`] (poses made) → [`score`] (each pose scored) →
 //! [`map`] (the map written); [`pipeline`] ties them together for the CLI and for users.
 
+pub mod bench;
 pub mod cloud;
 pub mod error;
+pub mod gpu;
 pub mod gripper;
 pub mod map;
 pub mod pipeline;

@@ -121,6 +121,8 @@ pub struct GraspMap {
     pub results: Vec<PoseResult>,
     /// Inputs and run facts.
     pub info: MapInfo,
+    /// Which engine scored the map, and why (for the user, not the files).
+    pub notice: String,
 }
 
 fn push_floats(line: &mut String, values: &[f32]) {

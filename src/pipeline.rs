@@ -36,6 +36,8 @@ pub struct Inputs {
     pub peduncle: Vec3,
     /// The scoring engine.
     pub backend: Backend,
+    /// A GPU adapter chosen by a part of its name.
+    pub adapter: Option<String>,
 }
 
 impl Inputs {
@@ -51,6 +53,7 @@ impl Inputs {
             largest_feature: None,
             peduncle: Vec3::Z,
             backend: Backend::Auto,
+            adapter: None,
         }
     }
 }
@@ -122,7 +125,7 @@ impl Prepared {
     /// Scores the poses of a file (or any pose set) with `info` describing where they came from.
     pub fn score(&self, poses: PoseSet, sampling: SamplingInfo, progress: &(dyn Fn(usize) + Sync)) -> Result<GraspMap> {
         let start = Instant::now();
-        let (results, engine) = score::score(&self.scene, &self.params, &poses.poses, self.inputs.backend, progress)?;
+        let (results, engine) = score::score(&self.scene, &self.params, &poses.poses, self.inputs.backend, self.inputs.adapter.as_deref(), progress)?;
         let score_seconds = start.elapsed().as_secs_f64();
         let c = &self.cloud;
         let info = MapInfo {
@@ -142,9 +145,9 @@ impl Prepared {
             bad_normals: c.bad_normals,
             sampling,
             backend: engine.backend.into(),
-            adapter: engine.adapter,
+            adapter: engine.adapter.clone(),
             timings_s: Timings { load: self.load_seconds, normals: c.normals_seconds, score: score_seconds, write: 0.0 },
         };
-        Ok(GraspMap { poses, results, info })
+        Ok(GraspMap { poses, results, info, notice: engine.notice })
     }
 }

@@ -1,6 +1,8 @@
 //! Command-line arguments and the dispatch to one file per subcommand.
 
+mod bench;
 mod demo;
+mod devices;
 mod gen;
 mod gripper;
 mod info;
@@ -43,6 +45,10 @@ pub enum Command {
     Demo(demo::DemoArgs),
     /// Print a gripper preset or TOML file as TOML.
     Gripper(gripper::GripperArgs),
+    /// List the wgpu adapters (GPUs and software adapters) with backend and type.
+    Devices,
+    /// Score one map on every available backend and print a timing table.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs the chosen subcommand.
@@ -55,6 +61,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Gen(a) => gen::run(a, quiet),
         Command::Demo(a) => demo::run(a, quiet),
         Command::Gripper(a) => gripper::run(a),
+        Command::Devices => devices::run(),
+        Command::Bench(a) => bench::run(a),
     }
 }
 
@@ -132,6 +140,9 @@ pub struct ScoringArgs {
     /// Scoring engine: auto (a real GPU when present, else the CPU), cpu or gpu.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
+    /// Use the GPU adapter whose name contains NAME (see `graspmap devices`).
+    #[arg(long, value_name = "NAME")]
+    pub adapter: Option<String>,
     /// An obstacle cloud (branches, a table): its points collide, never contact.
     #[arg(long, value_name = "CLOUD")]
     pub obstacles: Option<PathBuf>,
@@ -150,6 +161,7 @@ pub fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
     inputs.peduncle = s.peduncle;
     inputs.largest_feature = s.largest_feature;
     inputs.backend = s.backend;
+    inputs.adapter = s.adapter.clone();
     inputs.obstacles = s.obstacles.clone();
     Ok(inputs)
 }
@@ -194,7 +206,8 @@ pub fn summary_line(map: &graspmap::GraspMap) -> String {
     }
     let counts: Vec<String> = counts.iter().map(|(s, n)| format!("{} {n}", s.name())).collect();
     format!(
-        "scored {} poses × {} points in {:.2} s on {} ({}): {}",
+        "{}\nscored {} poses × {} points in {:.2} s on {} ({}): {}",
+        map.notice,
         map.results.len(),
         map.info.points + map.info.obstacle_points,
         map.info.timings_s.score,

@@ -1,6 +1,7 @@
 //! Scoring poses (SPEC §4–5): the shared types, and the choice of backend.
 
 pub mod cpu;
+pub mod gpu;
 pub mod measures;
 pub mod scene;
 
@@ -139,13 +140,15 @@ pub enum Backend {
     Gpu,
 }
 
-/// What scored a map, for `map.json`.
+/// What scored a map, for `map.json`, and a one-line notice for the user.
 #[derive(Clone, Debug)]
 pub struct Engine {
     /// `"cpu"` or `"gpu"`.
     pub backend: &'static str,
     /// The adapter's name, or the CPU thread count.
     pub adapter: String,
+    /// Which engine was chosen, and why.
+    pub notice: String,
 }
 
 /// Scores `poses` on the CPU, in parallel; `progress` is called with the number of poses done.
@@ -162,20 +165,38 @@ pub fn score_cpu(scene: &Scene, params: &ScoreParams, poses: &[Pose], progress: 
     results
 }
 
-/// Scores `poses` with the chosen backend.
+fn cpu_engine(notice: String) -> Engine {
+    Engine { backend: "cpu", adapter: format!("{} threads", rayon::current_num_threads()), notice }
+}
+
+/// Scores `poses` with the chosen backend. `adapter` picks a GPU adapter by a part of its
+/// name. `Auto` uses a hardware GPU when there is one and the CPU otherwise (a software
+/// adapter such as lavapipe is slower than the CPU scorer); `Gpu` takes any adapter.
 pub fn score(
     scene: &Scene,
     params: &ScoreParams,
     poses: &[Pose],
     backend: Backend,
+    adapter: Option<&str>,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<(Vec<PoseResult>, Engine)> {
     params.validate()?;
-    match backend {
-        Backend::Auto | Backend::Cpu => Ok((
-            score_cpu(scene, params, poses, progress),
-            Engine { backend: "cpu", adapter: format!("{} threads", rayon::current_num_threads()) },
-        )),
-        Backend::Gpu => Err(Error::Gpu("the GPU scorer is not part of this build yet; use --backend cpu".into())),
-    }
+    let filter = match backend {
+        Backend::Cpu => return Ok((score_cpu(scene, params, poses, progress), cpu_engine("scoring on the CPU".into()))),
+        Backend::Auto => crate::gpu::AdapterFilter::Hardware,
+        Backend::Gpu => crate::gpu::AdapterFilter::Any,
+    };
+    let mut scorer = match gpu::GpuScorer::new(filter, adapter) {
+        Ok(s) => s,
+        Err(e) if backend == Backend::Auto => {
+            let notice = format!("auto: {e}; scoring on the CPU");
+            return Ok((score_cpu(scene, params, poses, progress), cpu_engine(notice)));
+        }
+        Err(e) => return Err(e),
+    };
+    scorer.set_scene(scene, params)?;
+    let results = scorer.score(poses, progress)?;
+    let a = scorer.adapter();
+    let engine = Engine { backend: "gpu", adapter: a.name.clone(), notice: format!("scoring on the GPU: {} ({}, {})", a.name, a.backend, a.device_type) };
+    Ok((results, engine))
 }

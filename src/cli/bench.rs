@@ -1,0 +1,81 @@
+//! `graspmap bench`: one map scored on every available backend, as a table or JSON.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use graspmap::cloud::generate::{generate, Shape};
+use graspmap::score::Scene;
+use graspmap::{Directions, Gripper, Inputs, Sampling, ScoreParams};
+
+/// Arguments of `graspmap bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// The object [default: the YCB apple at ../shared/data/ycb/013_apple.ply when present, else the generated apple].
+    pub cloud: Option<PathBuf>,
+    /// Surface points sampled from a mesh input.
+    #[arg(long, default_value_t = 20000, value_name = "N")]
+    pub sample: usize,
+    /// Directions on the Fibonacci sphere.
+    #[arg(long, default_value_t = 4096, value_name = "K")]
+    pub directions: usize,
+    /// Rolls per direction.
+    #[arg(long, default_value_t = 16, value_name = "M")]
+    pub rolls: usize,
+    /// Timed runs per backend, after one warm-up (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub runs: usize,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `graspmap bench`.
+pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    let default_apple = PathBuf::from("../shared/data/ycb/013_apple.ply");
+    let path = args.cloud.clone().or_else(|| default_apple.exists().then_some(default_apple));
+    let (name, scene, params, radius) = match &path {
+        Some(p) => {
+            let mut inputs = Inputs::new(p);
+            let raw = graspmap::cloud::read_raw(p)?;
+            if !raw.faces.is_empty() {
+                inputs.load.sample = Some(args.sample);
+            }
+            let prepared = graspmap::prepare(&inputs)?;
+            let radius = prepared.default_radius();
+            (p.display().to_string(), prepared.scene, prepared.params, radius)
+        }
+        None => {
+            let (points, normals) = generate(Shape::Apple, args.sample, 0.0, 0);
+            let r_max = points.iter().map(|p| p.length()).fold(0.0, f32::max);
+            let params = ScoreParams {
+                gripper: Gripper::default(),
+                mu: 0.5,
+                contact_depth: 0.001,
+                com: glam::Vec3::ZERO,
+                largest_feature: 2.0 * r_max,
+                peduncle: glam::Vec3::Z,
+            };
+            ("generated apple".to_string(), Scene::new(&points, &normals, &[]), params, r_max + graspmap::pipeline::DEFAULT_CLEARANCE)
+        }
+    };
+    let sampling = Sampling { directions: Directions::Fibonacci(args.directions), radii: vec![radius], rolls: args.rolls };
+    sampling.validate()?;
+    let poses = sampling.poses(params.com, params.peduncle).poses;
+    let (rows, failures) = graspmap::bench::bench(&scene, &params, &poses, args.runs)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({"cloud": name, "runs": args.runs, "rows": rows, "failed_adapters": failures}))?);
+        return Ok(());
+    }
+    println!("{name}: {} poses × {} points, median of {} runs after a warm-up", poses.len(), scene.total_points(), args.runs);
+    println!("{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10}", "backend", "adapter", "poses", "points", "seconds", "poses/s", "pairs/s", "vs cpu", "mismatch");
+    for r in &rows {
+        println!(
+            "{:<7} {:<48} {:>7} {:>7} {:>9.3} {:>11.0} {:>10.3e} {:>7.2}× {:>10}",
+            r.backend, r.adapter, r.poses, r.points, r.seconds, r.poses_per_s, r.pairs_per_s, r.time_vs_cpu, r.status_mismatches
+        );
+    }
+    for f in failures {
+        eprintln!("warning: adapter not benchmarked: {f}");
+    }
+    Ok(())
+}

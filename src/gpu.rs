@@ -1,0 +1,189 @@
+//! The device layer shared by the GPU scorer: adapter choice, limits, error scopes and
+//! device loss, turned into library errors.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use crate::error::{Error, Result};
+
+/// How long a submission may run before the device is reported as hung.
+const SUBMISSION_TIMEOUT: Duration = Duration::from_secs(600);
+
+/// What `graspmap devices` lists about an adapter.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AdapterSummary {
+    /// The adapter's name, e.g. "NVIDIA H100" or "llvmpipe (LLVM 15.0.6, 256 bits)".
+    pub name: String,
+    /// Vulkan, Metal, Dx12 or Gl.
+    pub backend: String,
+    /// DiscreteGpu, IntegratedGpu, VirtualGpu, Cpu or Other.
+    pub device_type: String,
+    /// The driver and its version.
+    pub driver: String,
+}
+
+/// Which adapters an adapter search accepts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdapterFilter {
+    /// Only hardware GPUs (discrete, integrated, virtual): what `--backend auto` wants.
+    Hardware,
+    /// Any adapter, software ones included: what `--backend gpu` accepts.
+    Any,
+}
+
+fn summary(info: &wgpu::AdapterInfo) -> AdapterSummary {
+    AdapterSummary {
+        name: info.name.clone(),
+        backend: format!("{:?}", info.backend),
+        device_type: format!("{:?}", info.device_type),
+        driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
+    }
+}
+
+fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
+    let device = match info.device_type {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    };
+    let backend = match info.backend {
+        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 0,
+        _ => 1,
+    };
+    (device, backend)
+}
+
+fn is_hardware(info: &wgpu::AdapterInfo) -> bool {
+    matches!(info.device_type, wgpu::DeviceType::DiscreteGpu | wgpu::DeviceType::IntegratedGpu | wgpu::DeviceType::VirtualGpu)
+}
+
+/// The adapters of the primary backends (Vulkan, Metal, DX12), or of GL when those have none.
+fn adapters() -> Vec<wgpu::Adapter> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let primary = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
+    if !primary.is_empty() {
+        return primary;
+    }
+    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::GL))
+}
+
+/// Every adapter wgpu finds on this machine, best first.
+pub fn list_adapters() -> Vec<AdapterSummary> {
+    let mut infos: Vec<wgpu::AdapterInfo> = adapters().iter().map(|a| a.get_info()).collect();
+    infos.sort_by_key(rank);
+    infos.iter().map(summary).collect()
+}
+
+/// An open device with its queue, the adapter it came from, and a record of errors the
+/// device reported outside an error scope (and of its loss).
+pub struct Gpu {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// What the adapter is.
+    pub adapter: AdapterSummary,
+    /// The limits the device was created with (the adapter's own).
+    pub limits: wgpu::Limits,
+    failure: Arc<Mutex<Option<String>>>,
+}
+
+impl Gpu {
+    /// Opens the best adapter that `filter` accepts and whose name contains `name`
+    /// (case-insensitive), with the adapter's own limits.
+    pub fn open(filter: AdapterFilter, name: Option<&str>) -> Result<Self> {
+        let mut candidates: Vec<wgpu::Adapter> = adapters()
+            .into_iter()
+            .filter(|a| filter == AdapterFilter::Any || is_hardware(&a.get_info()))
+            .filter(|a| name.is_none_or(|n| a.get_info().name.to_lowercase().contains(&n.to_lowercase())))
+            .collect();
+        candidates.sort_by_key(|a| rank(&a.get_info()));
+        let Some(adapter) = candidates.into_iter().next() else {
+            let what = match (filter, name) {
+                (_, Some(n)) => format!("no adapter whose name contains '{n}' (see `graspmap devices`)"),
+                (AdapterFilter::Hardware, None) => "no hardware GPU adapter".to_string(),
+                (AdapterFilter::Any, None) => "no wgpu adapter on this machine (install a Vulkan driver, e.g. mesa-vulkan-drivers)".to_string(),
+            };
+            return Err(Error::Gpu(what));
+        };
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let descriptor = wgpu::DeviceDescriptor {
+            label: Some("graspmap"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits.clone(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&descriptor))
+            .map_err(|e| Error::Gpu(format!("{}: cannot open the device: {e}", info.name)))?;
+        let failure = Arc::new(Mutex::new(None));
+        let lost = failure.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            *lost.lock().expect("failure lock") = Some(format!("device lost ({reason:?}): {message}"));
+        });
+        let uncaptured = failure.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            uncaptured.lock().expect("failure lock").get_or_insert_with(|| e.to_string());
+        }));
+        Ok(Gpu { device, queue, adapter: summary(&info), limits, failure })
+    }
+
+    /// Runs `f` inside validation and out-of-memory error scopes; an error in either, or a
+    /// lost device, becomes [`Error::Gpu`].
+    pub fn checked<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T> {
+        let memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = f();
+        let errors = [pollster::block_on(validation.pop()), pollster::block_on(memory.pop())];
+        if let Some(e) = errors.into_iter().flatten().next() {
+            return Err(Error::Gpu(format!("{what}: {e}")));
+        }
+        self.healthy()?;
+        Ok(value)
+    }
+
+    /// An error if the device was lost or reported an error outside a scope.
+    pub fn healthy(&self) -> Result<()> {
+        match self.failure.lock().expect("failure lock").as_ref() {
+            Some(message) => Err(Error::Gpu(message.clone())),
+            None => Ok(()),
+        }
+    }
+
+    /// Waits for all submitted work, with a time-out, and reports a lost device.
+    pub fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(SUBMISSION_TIMEOUT) })
+            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+        self.healthy()
+    }
+
+    /// Copies `size` bytes of `buffer` (which must have `COPY_SRC`) back to the CPU.
+    pub fn read_back(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("graspmap read-back"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read-back") });
+        encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+        self.queue.submit([encoder.finish()]);
+        let mapped = Arc::new(Mutex::new(None));
+        let done = mapped.clone();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| *done.lock().expect("map lock") = Some(r));
+        self.wait()?;
+        match mapped.lock().expect("map lock").take() {
+            Some(Ok(())) => {}
+            Some(Err(e)) => return Err(Error::Gpu(format!("mapping the results: {e}"))),
+            None => return Err(Error::Gpu("the results were never mapped".into())),
+        }
+        let bytes = staging.get_mapped_range(..).map_err(|e| Error::Gpu(format!("reading the results: {e}")))?.to_vec();
+        staging.unmap();
+        Ok(bytes)
+    }
+}

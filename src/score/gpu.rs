@@ -1,0 +1,433 @@
+//! The GPU scorer: pipelines and dispatch of `shaders/score.wgsl`, whose CPU twin is
+//! `cpu.rs`. A [`GpuScorer`] keeps its device, pipelines and buffers, so that a planner can
+//! score new clouds and new pose sets without rebuilding them.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use wgpu::util::DeviceExt;
+
+use super::cpu::Regions;
+use super::scene::{Scene, BLOCK};
+use super::{PoseResult, ScoreParams, Status};
+use crate::error::{Error, Result};
+use crate::gpu::{AdapterFilter, AdapterSummary, Gpu};
+use crate::poses::Pose;
+
+/// The WGSL source of the scorer.
+pub const SHADER: &str = include_str!("../../shaders/score.wgsl");
+
+/// Per-run parameters. WGSL twin: `Params` in `shaders/score.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuParams {
+    /// `h = opening / 2`.
+    pub h: f32,
+    /// `h + T_f`.
+    pub outer: f32,
+    /// `W_f / 2`.
+    pub half_finger_width: f32,
+    /// `W_p / 2`.
+    pub half_palm_width: f32,
+    /// `L_f`.
+    pub length: f32,
+    /// `D_p`.
+    pub palm_depth: f32,
+    /// Friction angle `atan μ`.
+    pub friction: f32,
+    /// Contact depth δ.
+    pub depth: f32,
+    /// Centre of mass.
+    pub com: [f32; 3],
+    /// `L / 2`.
+    pub half_feature: f32,
+    /// Peduncle axis.
+    pub peduncle: [f32; 3],
+    /// Poses in the current batch.
+    pub pose_count: u32,
+}
+
+/// One dispatch's range of blocks. WGSL twin: `Chunk`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuChunk {
+    /// First block.
+    pub block_begin: u32,
+    /// One past the last block.
+    pub block_end: u32,
+    /// 1 for the first chunk, which resets the pose states.
+    pub first: u32,
+    /// Padding to 16 bytes.
+    pub _pad: u32,
+}
+
+/// A block of points. WGSL twin: `Block`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuBlock {
+    /// Bounding sphere centre.
+    pub center: [f32; 3],
+    /// Bounding sphere radius.
+    pub radius: f32,
+    /// Points in the block.
+    pub len: u32,
+    /// 0 for object points, 1 for obstacle points.
+    pub kind: u32,
+    /// Padding to 32 bytes.
+    pub _pad: [u32; 2],
+}
+
+/// A pose frame; each axis carries `axis · origin` in its last component. WGSL twin: `PoseFrame`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuPose {
+    /// Closing axis `c`, `c · o`.
+    pub c: [f32; 4],
+    /// `b = a × c`, `b · o`.
+    pub b: [f32; 4],
+    /// Approach `a`, `a · o`.
+    pub a: [f32; 4],
+}
+
+/// A pose's running sums across chunks. WGSL twin: `State`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuState {
+    /// A collision was seen.
+    pub hit: u32,
+    /// Closing-region points.
+    pub count: u32,
+    /// Largest closing-region `q_x`.
+    pub x_max: f32,
+    /// Smallest closing-region `q_x`.
+    pub x_min: f32,
+    /// Sum of patch+ positions.
+    pub sum_p1: [f32; 3],
+    /// Points in patch+.
+    pub count1: u32,
+    /// Sum of flipped patch+ normals.
+    pub sum_n1: [f32; 3],
+    /// Padding.
+    pub _pad0: u32,
+    /// Sum of patch− positions.
+    pub sum_p2: [f32; 3],
+    /// Points in patch−.
+    pub count2: u32,
+    /// Sum of flipped patch− normals.
+    pub sum_n2: [f32; 3],
+    /// Padding.
+    pub _pad1: u32,
+}
+
+/// A pose's result. WGSL twin: `PoseResult`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuResult {
+    /// "+" contact.
+    pub p1: [f32; 3],
+    /// 0 ok, 1 collision, 2 empty, 3 degenerate.
+    pub status: u32,
+    /// "+" normal.
+    pub n1: [f32; 3],
+    /// `x_max − x_min`.
+    pub width: f32,
+    /// "−" contact.
+    pub p2: [f32; 3],
+    /// θ_i.
+    pub theta1: f32,
+    /// "−" normal.
+    pub n2: [f32; 3],
+    /// θ_j.
+    pub theta2: f32,
+    /// FCA.
+    pub fca: f32,
+    /// SD.
+    pub sd: f32,
+    /// SDW.
+    pub sdw: f32,
+    /// SDL.
+    pub sdl: f32,
+    /// PAO.
+    pub pao: f32,
+    /// Q_FS.
+    pub q_fs: f32,
+    /// Q_FSP.
+    pub q_fsp: f32,
+    /// fc.
+    pub fc: f32,
+    /// mu_min.
+    pub mu_min: f32,
+    /// Padding to 112 bytes.
+    pub _pad: [u32; 3],
+}
+
+impl GpuResult {
+    fn to_result(self) -> PoseResult {
+        let status = match self.status {
+            0 => Status::Ok,
+            1 => Status::Collision,
+            3 => Status::Degenerate,
+            _ => Status::Empty,
+        };
+        if status != Status::Ok {
+            return PoseResult { status, ..Default::default() };
+        }
+        PoseResult {
+            status,
+            width: self.width,
+            p1: Vec3::from(self.p1),
+            n1: Vec3::from(self.n1),
+            p2: Vec3::from(self.p2),
+            n2: Vec3::from(self.n2),
+            theta1: self.theta1,
+            theta2: self.theta2,
+            fca: self.fca,
+            sd: self.sd,
+            sdw: self.sdw,
+            sdl: self.sdl,
+            pao: self.pao,
+            q_fs: self.q_fs,
+            q_fsp: self.q_fsp,
+            fc: self.fc,
+            mu_min: self.mu_min,
+        }
+    }
+}
+
+/// Blocks per chunk (one dispatch) by default: an invocation then loops at most
+/// 256 × 65 times per dispatch, far below the 65 535 iterations after which llvmpipe
+/// silently stops an invocation.
+pub const DEFAULT_CHUNK_BLOCKS: u32 = 256;
+/// Poses per batch by default (one invocation each; results read back per batch).
+pub const DEFAULT_BATCH_POSES: u32 = 32768;
+
+struct SceneBuffers {
+    params: GpuParams,
+    params_buffer: wgpu::Buffer,
+    group0: wgpu::BindGroup,
+    chunks: Vec<wgpu::BindGroup>,
+}
+
+/// A GPU scorer that keeps its device, pipelines and pose buffers between calls.
+pub struct GpuScorer {
+    gpu: Gpu,
+    layout1: wgpu::BindGroupLayout,
+    layout0: wgpu::BindGroupLayout,
+    extremes: wgpu::ComputePipeline,
+    patches: wgpu::ComputePipeline,
+    finish: wgpu::ComputePipeline,
+    chunk_blocks: u32,
+    batch: u32,
+    poses: wgpu::Buffer,
+    states: wgpu::Buffer,
+    results: wgpu::Buffer,
+    scene: Option<SceneBuffers>,
+}
+
+fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+fn uniform(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+impl GpuScorer {
+    /// Opens an adapter (see [`Gpu::open`]) and builds the pipelines.
+    pub fn new(filter: AdapterFilter, adapter: Option<&str>) -> Result<Self> {
+        Self::with_sizes(filter, adapter, DEFAULT_CHUNK_BLOCKS, DEFAULT_BATCH_POSES)
+    }
+
+    /// Like [`GpuScorer::new`] with chosen chunk and batch sizes (both clamped to the
+    /// device's limits); small sizes exercise the chunking in tests.
+    pub fn with_sizes(filter: AdapterFilter, adapter: Option<&str>, chunk_blocks: u32, batch: u32) -> Result<Self> {
+        let gpu = Gpu::open(filter, adapter)?;
+        let limits = &gpu.limits;
+        let point_bytes = (BLOCK * 16) as u64;
+        let binding_limit = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let chunk_blocks = chunk_blocks.clamp(1, (binding_limit / point_bytes).max(1) as u32);
+        let result_bytes = std::mem::size_of::<GpuResult>() as u64;
+        let batch = batch.clamp(1, limits.max_compute_workgroups_per_dimension.saturating_mul(64)).min((binding_limit / result_bytes) as u32);
+        let device = &gpu.device;
+        let (layout0, layout1, extremes, patches, finish) = gpu.checked("building the scorer pipelines", || {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("score.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            });
+            let layout0 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("score: run"),
+                entries: &[uniform(0), storage(1, true), storage(2, true), storage(3, false), storage(4, false)],
+            });
+            let layout1 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("score: chunk"),
+                entries: &[uniform(0), storage(1, true), storage(2, true)],
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("score"),
+                bind_group_layouts: &[Some(&layout0), Some(&layout1)],
+                immediate_size: 0,
+            });
+            let pipeline = |entry: &str| {
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+            };
+            (layout0.clone(), layout1.clone(), pipeline("extremes"), pipeline("patches"), pipeline("finish"))
+        })?;
+        let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        let (poses, states, results) = gpu.checked("allocating pose buffers", || {
+            let st = wgpu::BufferUsages::STORAGE;
+            (
+                buffer("poses", batch as u64 * std::mem::size_of::<GpuPose>() as u64, st | wgpu::BufferUsages::COPY_DST),
+                buffer("states", batch as u64 * std::mem::size_of::<GpuState>() as u64, st),
+                buffer("results", batch as u64 * result_bytes, st | wgpu::BufferUsages::COPY_SRC),
+            )
+        })?;
+        Ok(GpuScorer { gpu, layout0, layout1, extremes, patches, finish, chunk_blocks, batch, poses, states, results, scene: None })
+    }
+
+    /// The adapter in use.
+    pub fn adapter(&self) -> &AdapterSummary {
+        &self.gpu.adapter
+    }
+
+    /// Uploads a scene and its parameters; later calls to [`GpuScorer::score`] use them.
+    pub fn set_scene(&mut self, scene: &Scene, params: &ScoreParams) -> Result<()> {
+        params.validate()?;
+        let r = Regions::new(params);
+        let gpu_params = GpuParams {
+            h: r.h,
+            outer: r.outer,
+            half_finger_width: r.half_finger_width,
+            half_palm_width: r.half_palm_width,
+            length: r.length,
+            palm_depth: r.palm_depth,
+            friction: params.mu.atan(),
+            depth: params.contact_depth,
+            com: params.com.to_array(),
+            half_feature: params.largest_feature / 2.0,
+            peduncle: params.peduncle.to_array(),
+            pose_count: 0,
+        };
+        let all: Vec<(&super::scene::Block, u32)> =
+            scene.object.iter().map(|b| (b, 0)).chain(scene.obstacles.iter().map(|b| (b, 1))).collect();
+        let blocks: Vec<GpuBlock> = all
+            .iter()
+            .map(|(b, kind)| GpuBlock { center: b.center.to_array(), radius: b.radius, len: b.len, kind: *kind, _pad: [0; 2] })
+            .collect();
+        let device = &self.gpu.device;
+        let scene_buffers = self.gpu.checked("uploading the cloud", || {
+            let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+            };
+            let params_buffer = init("params", bytemuck::bytes_of(&gpu_params), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+            // A scene without blocks still needs a non-empty binding.
+            let block_bytes: Vec<GpuBlock> = if blocks.is_empty() { vec![GpuBlock::default()] } else { blocks.clone() };
+            let blocks_buffer = init("blocks", bytemuck::cast_slice(&block_bytes), wgpu::BufferUsages::STORAGE);
+            let group0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("score: run"),
+                layout: &self.layout0,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: params_buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: blocks_buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: self.poses.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 3, resource: self.states.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 4, resource: self.results.as_entire_binding() },
+                ],
+            });
+            let mut chunks = Vec::new();
+            let mut begin = 0usize;
+            while begin < all.len() || (all.is_empty() && chunks.is_empty()) {
+                let end = (begin + self.chunk_blocks as usize).min(all.len());
+                let slots = ((end - begin) * BLOCK as usize).max(BLOCK as usize);
+                let mut points = vec![[0f32; 4]; slots];
+                let mut normals = vec![[0f32; 4]; slots];
+                for (k, (b, kind)) in all[begin..end].iter().enumerate() {
+                    for j in 0..b.len as usize {
+                        let i = b.start as usize + j;
+                        points[k * BLOCK as usize + j] = [scene.x[i], scene.y[i], scene.z[i], 0.0];
+                        if *kind == 0 {
+                            normals[k * BLOCK as usize + j] = scene.normals[i].extend(0.0).to_array();
+                        }
+                    }
+                }
+                let chunk = GpuChunk { block_begin: begin as u32, block_end: end as u32, first: (begin == 0) as u32, _pad: 0 };
+                let chunk_buffer = init("chunk", bytemuck::bytes_of(&chunk), wgpu::BufferUsages::UNIFORM);
+                let points_buffer = init("points", bytemuck::cast_slice(&points), wgpu::BufferUsages::STORAGE);
+                let normals_buffer = init("normals", bytemuck::cast_slice(&normals), wgpu::BufferUsages::STORAGE);
+                chunks.push(device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("score: chunk"),
+                    layout: &self.layout1,
+                    entries: &[
+                        wgpu::BindGroupEntry { binding: 0, resource: chunk_buffer.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 1, resource: points_buffer.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 2, resource: normals_buffer.as_entire_binding() },
+                    ],
+                }));
+                begin = end.max(begin + 1);
+            }
+            SceneBuffers { params: gpu_params, params_buffer, group0, chunks }
+        })?;
+        self.scene = Some(scene_buffers);
+        Ok(())
+    }
+
+    /// Scores `poses` against the current scene, batch by batch; `progress` gets the number
+    /// of poses done.
+    pub fn score(&mut self, poses: &[Pose], progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PoseResult>> {
+        let scene = self.scene.as_mut().ok_or_else(|| Error::Gpu("no scene uploaded (call set_scene first)".into()))?;
+        let mut out = Vec::with_capacity(poses.len());
+        for batch in poses.chunks(self.batch as usize) {
+            let n = batch.len() as u32;
+            let frames: Vec<GpuPose> = batch
+                .iter()
+                .map(|p| {
+                    let f = p.frame();
+                    let o = f.origin;
+                    GpuPose { c: f.c.extend(f.c.dot(o)).to_array(), b: f.b.extend(f.b.dot(o)).to_array(), a: f.a.extend(f.a.dot(o)).to_array() }
+                })
+                .collect();
+            scene.params.pose_count = n;
+            let gpu = &self.gpu;
+            gpu.checked("scoring a batch of poses", || {
+                gpu.queue.write_buffer(&scene.params_buffer, 0, bytemuck::bytes_of(&scene.params));
+                gpu.queue.write_buffer(&self.poses, 0, bytemuck::cast_slice(&frames));
+                let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("score") });
+                {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("score"), timestamp_writes: None });
+                    pass.set_bind_group(0, &scene.group0, &[]);
+                    for pipeline in [&self.extremes, &self.patches] {
+                        pass.set_pipeline(pipeline);
+                        for chunk in &scene.chunks {
+                            pass.set_bind_group(1, chunk, &[]);
+                            pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
+                        }
+                    }
+                    pass.set_pipeline(&self.finish);
+                    pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
+                }
+                gpu.queue.submit([encoder.finish()]);
+            })?;
+            let bytes = gpu.read_back(&self.results, n as u64 * std::mem::size_of::<GpuResult>() as u64)?;
+            out.extend(bytemuck::cast_slice::<u8, GpuResult>(&bytes).iter().map(|r| r.to_result()));
+            progress(out.len());
+        }
+        Ok(out)
+    }
+}
