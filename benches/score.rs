@@ -1,9 +1,11 @@
-//! The speed target: the default map (4096 directions × 16 rolls) of the YCB apple
-//! sampled to 20 000 points, scored on the CPU backend.
+//! The speed targets: the default map (4096 directions × 16 rolls) of the YCB apple
+//! sampled to 20 000 points, scored on the CPU backend and on every wgpu adapter.
 
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use graspmap::gpu::AdapterFilter;
+use graspmap::score::gpu::GpuScorer;
 use graspmap::{Directions, Inputs, Sampling};
 
 fn apple_map(c: &mut Criterion) {
@@ -22,6 +24,17 @@ fn apple_map(c: &mut Criterion) {
     group.bench_function("ycb_apple_20k_points_65536_poses_cpu", |b| {
         b.iter(|| prepared.map(&sampling, &|_| {}).expect("scores"));
     });
+    let poses = sampling.poses(prepared.params.com, prepared.params.peduncle).poses;
+    for adapter in graspmap::gpu::list_adapters() {
+        let Ok(mut scorer) = GpuScorer::new(AdapterFilter::Any, Some(&adapter.name)) else { continue };
+        let name = format!("ycb_apple_20k_points_65536_poses_gpu_{}", adapter.name.split_whitespace().next().unwrap_or("adapter"));
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                scorer.set_scene(&prepared.scene, &prepared.params).expect("uploads");
+                scorer.score(&poses, &|_| {}).expect("scores")
+            });
+        });
+    }
     group.finish();
 }
 

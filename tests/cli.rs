@@ -152,3 +152,62 @@ fn bad_input_fails_cleanly_without_a_map() {
     let far_q = write("farq.csv", "px,py,pz,qx,qy,qz,qw\n0,0,0.1,0,0,0,2\n");
     fails(&["score", c, "--poses", &far_q, "--out", o], &out, &["farq.csv", "line 2"]);
 }
+
+fn gpu_required() -> bool {
+    std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+#[test]
+fn gpu_backend_writes_the_cpu_map_and_names_its_adapter() {
+    let dir = common::tempdir();
+    let cloud = dir.path().join("apple.ply");
+    ok(&["gen", "apple", "--points", "4000", "--out", cloud.to_str().unwrap()]);
+    let c = cloud.to_str().unwrap();
+    let cpu_dir = dir.path().join("cpu");
+    ok(&["map", c, "--directions", "256", "--rolls", "4", "--backend", "cpu", "--out", cpu_dir.to_str().unwrap()]);
+    let gpu_dir = dir.path().join("gpu");
+    let out = graspmap(&["map", c, "--directions", "256", "--rolls", "4", "--backend", "gpu", "--out", gpu_dir.to_str().unwrap()]);
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!gpu_required(), "GRASPMAP_REQUIRE_GPU=1 but --backend gpu failed: {err}");
+        eprintln!("\n***** SKIP: --backend gpu failed ({err}); the CLI GPU test did not run *****\n");
+        return;
+    }
+    assert!(String::from_utf8_lossy(&out.stdout).contains("scoring on the GPU"));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(gpu_dir.join("map.json")).unwrap()).unwrap();
+    assert_eq!(json["backend"], "gpu");
+    assert!(!json["adapter"].as_str().unwrap().is_empty());
+    let (a, b) = (rows(&cpu_dir.join("map.csv")), rows(&gpu_dir.join("map.csv")));
+    assert_eq!(a.len(), b.len());
+    for (ra, rb) in a.iter().zip(&b).skip(1) {
+        assert_eq!(ra[..18], rb[..18], "pose and status columns of pose {}", ra[0]);
+        for (x, y) in ra[18..].iter().zip(&rb[18..]) {
+            let (x, y): (f32, f32) = (x.parse().unwrap(), y.parse().unwrap());
+            assert!((x - y).abs() <= 1e-4 * x.abs().max(1.0), "pose {}: {x} vs {y}", ra[0]);
+        }
+    }
+    let missing = dir.path().join("missing");
+    fails(&["map", c, "--backend", "gpu", "--adapter", "no-such-gpu-anywhere", "--out", missing.to_str().unwrap()], &missing, &["no-such-gpu-anywhere"]);
+}
+
+#[test]
+fn bench_and_devices_report_every_backend() {
+    let devices = ok(&["devices"]);
+    let dir = common::tempdir();
+    let cloud = dir.path().join("apple.ply");
+    ok(&["gen", "apple", "--points", "2000", "--out", cloud.to_str().unwrap()]);
+    let text = ok(&["bench", cloud.to_str().unwrap(), "--directions", "64", "--rolls", "2", "--runs", "1", "--json"]);
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows[0]["backend"], "cpu");
+    assert_eq!(rows[0]["poses"], 128);
+    assert_eq!(rows[0]["points"], 2000);
+    for r in &rows[1..] {
+        assert_eq!(r["backend"], "gpu");
+        assert_eq!(r["status_mismatches"], 0);
+        assert!(r["seconds"].as_f64().unwrap() > 0.0);
+    }
+    if gpu_required() {
+        assert!(rows.len() >= 2, "GRASPMAP_REQUIRE_GPU=1 but bench found no adapter; devices said: {devices}");
+    }
+}

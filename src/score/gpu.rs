@@ -253,7 +253,7 @@ impl GpuScorer {
         let gpu = Gpu::open(filter, adapter)?;
         let limits = &gpu.limits;
         let point_bytes = (BLOCK * 16) as u64;
-        let binding_limit = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let binding_limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         let chunk_blocks = chunk_blocks.clamp(1, (binding_limit / point_bytes).max(1) as u32);
         let result_bytes = std::mem::size_of::<GpuResult>() as u64;
         let batch = batch.clamp(1, limits.max_compute_workgroups_per_dimension.saturating_mul(64)).min((binding_limit / result_bytes) as u32);
@@ -355,15 +355,15 @@ impl GpuScorer {
             let mut begin = 0usize;
             while begin < all.len() || (all.is_empty() && chunks.is_empty()) {
                 let end = (begin + self.chunk_blocks as usize).min(all.len());
-                let slots = ((end - begin) * BLOCK as usize).max(BLOCK as usize);
+                let slots = ((end - begin) * BLOCK).max(BLOCK);
                 let mut points = vec![[0f32; 4]; slots];
                 let mut normals = vec![[0f32; 4]; slots];
                 for (k, (b, kind)) in all[begin..end].iter().enumerate() {
                     for j in 0..b.len as usize {
                         let i = b.start as usize + j;
-                        points[k * BLOCK as usize + j] = [scene.x[i], scene.y[i], scene.z[i], 0.0];
+                        points[k * BLOCK + j] = [scene.x[i], scene.y[i], scene.z[i], 0.0];
                         if *kind == 0 {
-                            normals[k * BLOCK as usize + j] = scene.normals[i].extend(0.0).to_array();
+                            normals[k * BLOCK + j] = scene.normals[i].extend(0.0).to_array();
                         }
                     }
                 }

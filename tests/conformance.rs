@@ -1,0 +1,269 @@
+//! One conformance suite, written once and stamped out per backend: the CPU scorer, the
+//! WGSL scorer with default sizes, and the WGSL scorer with tiny chunks and batches (so
+//! that every case also runs through the multi-chunk, multi-batch path).
+//!
+//! GPU tests print a loud SKIP when no adapter exists, and fail when
+//! `GRASPMAP_REQUIRE_GPU=1`.
+
+mod common;
+
+use glam::{Quat, Vec3};
+use graspmap::cloud::generate::{generate, Shape};
+use graspmap::gpu::AdapterFilter;
+use graspmap::score::cpu::{self, Regions, Transform};
+use graspmap::score::gpu::GpuScorer;
+use graspmap::score::{score_cpu, Scene};
+use graspmap::{Directions, Inputs, Pose, PoseResult, Sampling, ScoreParams, Status};
+
+/// A way to score poses; `None` from `open` means the backend is absent here.
+trait Backend {
+    fn open() -> Option<Self>
+    where
+        Self: Sized;
+    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult>;
+}
+
+struct Cpu;
+
+impl Backend for Cpu {
+    fn open() -> Option<Self> {
+        Some(Cpu)
+    }
+    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
+        score_cpu(scene, params, poses, &|_| {})
+    }
+}
+
+fn open_gpu(chunk_blocks: u32, batch: u32) -> Option<GpuScorer> {
+    match GpuScorer::with_sizes(AdapterFilter::Any, None, chunk_blocks, batch) {
+        Ok(s) => Some(s),
+        Err(e) if std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
+            panic!("GRASPMAP_REQUIRE_GPU=1 but the GPU scorer cannot start: {e}")
+        }
+        Err(e) => {
+            eprintln!("\n***** SKIP: no wgpu adapter ({e}); the GPU conformance test did not run *****\n");
+            None
+        }
+    }
+}
+
+struct Gpu(GpuScorer);
+
+impl Backend for Gpu {
+    fn open() -> Option<Self> {
+        open_gpu(graspmap::score::gpu::DEFAULT_CHUNK_BLOCKS, graspmap::score::gpu::DEFAULT_BATCH_POSES).map(Gpu)
+    }
+    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
+        self.0.set_scene(scene, params).expect("scene uploads");
+        self.0.score(poses, &|_| {}).expect("GPU scores")
+    }
+}
+
+struct GpuTinyChunks(GpuScorer);
+
+impl Backend for GpuTinyChunks {
+    fn open() -> Option<Self> {
+        open_gpu(3, 97).map(GpuTinyChunks)
+    }
+    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
+        self.0.set_scene(scene, params).expect("scene uploads");
+        self.0.score(poses, &|_| {}).expect("GPU scores")
+    }
+}
+
+/// Whether some point of the pose lies within `eps` of a region or patch boundary, where
+/// f32 rounding may legitimately decide a status or a patch either way.
+fn near_boundary(scene: &Scene, params: &ScoreParams, pose: &Pose, eps: f32) -> bool {
+    let r = Regions::new(params);
+    let t = Transform::new(&pose.frame());
+    let ex = cpu::extremes(scene, &r, &t);
+    (0..scene.total_points()).any(|i| {
+        let q = t.apply(scene.x[i], scene.y[i], scene.z[i]);
+        let (ax, ay) = (q.x.abs(), q.y.abs());
+        let planes = [
+            q.z,
+            q.z - r.length,
+            q.z + r.palm_depth,
+            ay - r.half_finger_width,
+            ay - r.half_palm_width,
+            ax - r.h,
+            ax - r.outer,
+            q.x - (ex.x_max - params.contact_depth),
+            q.x - (ex.x_min + params.contact_depth),
+        ];
+        planes.iter().any(|d| d.abs() < eps)
+    })
+}
+
+/// The backend's results against the CPU twin: identical statuses but for rare boundary
+/// poses, every measure within 1e-4 (SD and the contacts within 1e-4 m); and every value
+/// in range, never NaN.
+fn check(name: &str, scene: &Scene, params: &ScoreParams, poses: &[Pose], got: &[PoseResult]) -> [usize; 4] {
+    let reference = score_cpu(scene, params, poses, &|_| {});
+    assert_eq!(got.len(), reference.len(), "{name}: result count");
+    let mut boundary = 0;
+    let mut counts = [0usize; 4];
+    for (i, (g, c)) in got.iter().zip(&reference).enumerate() {
+        counts[Status::ALL.iter().position(|s| *s == g.status).unwrap()] += 1;
+        for v in [g.width, g.theta1, g.theta2, g.fca, g.sd, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc, g.mu_min] {
+            assert!(v.is_finite() && v >= 0.0, "{name}: pose {i}: {g:?}");
+        }
+        for v in [g.fca, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc] {
+            assert!(v <= 1.0, "{name}: pose {i}: {g:?}");
+        }
+        let close = |a: f32, b: f32| (a - b).abs() <= 1e-4;
+        let same = g.status == c.status
+            && [
+                (g.width, c.width), (g.theta1, c.theta1), (g.theta2, c.theta2), (g.fca, c.fca), (g.sd, c.sd), (g.sdw, c.sdw),
+                (g.sdl, c.sdl), (g.pao, c.pao), (g.q_fs, c.q_fs), (g.q_fsp, c.q_fsp), (g.fc, c.fc),
+            ]
+            .iter()
+            .all(|(a, b)| close(*a, *b))
+            && (g.mu_min - c.mu_min).abs() <= 1e-4 * c.mu_min.max(1.0)
+            && [(g.p1, c.p1), (g.p2, c.p2), (g.n1, c.n1), (g.n2, c.n2)].iter().all(|(a, b)| (*a - *b).abs().max_element() <= 1e-4);
+        if !same {
+            assert!(near_boundary(scene, params, &poses[i], 1e-6), "{name}: pose {i} differs away from any boundary:\n got {g:?}\n cpu {c:?}");
+            boundary += 1;
+        }
+    }
+    assert!(boundary * 1000 <= poses.len().max(1000), "{name}: {boundary} boundary poses of {} is not rare", poses.len());
+    if boundary > 0 {
+        eprintln!("{name}: {boundary} of {} poses differ at a region or patch boundary", poses.len());
+    }
+    counts
+}
+
+fn grid(scene_com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose> {
+    Sampling { directions: Directions::Fibonacci(directions), radii: vec![radius], rolls }.poses(scene_com, Vec3::Z).poses
+}
+
+fn random_unit_quat(rng: &mut u64) -> Quat {
+    let mut next = || {
+        *rng ^= *rng << 13;
+        *rng ^= *rng >> 7;
+        *rng ^= *rng << 17;
+        (*rng >> 11) as f32 / (1u64 << 53) as f32 * 2.0 - 1.0
+    };
+    let q = Quat::from_xyzw(next(), next(), next(), next()).normalize();
+    if q.w < 0.0 { -q } else { q }
+}
+
+fn seeded_random<B: Backend>(b: &mut B) {
+    for seed in 1..=3u64 {
+        let mut rng = seed * 0x9E37_79B9;
+        let (mut points, mut normals) = generate(Shape::Apple, 3000, 0.001, seed);
+        let (box_points, box_normals) = generate(Shape::Box(Vec3::new(0.03, 0.05, 0.02)), 1500, 0.0, 0);
+        points.extend(box_points.iter().map(|p| *p + Vec3::new(0.03, 0.0, 0.0)));
+        normals.extend(box_normals);
+        // Random normals on a tenth of the points: the patch flip must cope.
+        for n in normals.iter_mut().step_by(10) {
+            *n = random_unit_quat(&mut rng) * Vec3::X;
+        }
+        let scene = Scene::new(&points, &normals, &[]);
+        let params = common::params(0.09, 0.001 * seed as f32);
+        let poses: Vec<Pose> = (0..2000)
+            .map(|_| {
+                let q = random_unit_quat(&mut rng);
+                let a = q * Vec3::Z;
+                let offset = (random_unit_quat(&mut rng) * Vec3::X) * 0.01;
+                Pose { origin: -a * (0.02 + 0.04 * (q.x.abs())) + offset, rotation: q }
+            })
+            .collect();
+        let counts = check("seeded random", &scene, &params, &poses, &b.score(&scene, &params, &poses));
+        assert!(counts[0] > 100 && counts[1] > 100, "seed {seed}: ok and collision both common: {counts:?}");
+    }
+}
+
+fn ycb<B: Backend>(b: &mut B) {
+    for name in ["013_apple.ply", "077_rubiks_cube.ply"] {
+        let Some(path) = common::ycb(name) else { return };
+        let mut inputs = Inputs::new(&path);
+        inputs.load.sample = Some(20_000);
+        let prepared = graspmap::prepare(&inputs).unwrap();
+        let poses = grid(prepared.params.com, prepared.default_radius(), 1024, 4);
+        let counts = check(name, &prepared.scene, &prepared.params, &poses, &b.score(&prepared.scene, &prepared.params, &poses));
+        assert!(counts[0] > poses.len() / 2, "{name}: {counts:?}");
+    }
+}
+
+fn over_100k_points<B: Backend>(b: &mut B) {
+    let (points, normals) = common::sphere(120_000, 0.035);
+    let scene = Scene::new(&points, &normals, &[]);
+    let params = common::params(0.07, 0.0005);
+    let poses = grid(Vec3::ZERO, 0.04, 128, 2);
+    let got = b.score(&scene, &params, &poses);
+    let counts = check("120 000 points", &scene, &params, &poses, &got);
+    assert_eq!(counts[0], poses.len(), "every pose about a sphere is ok");
+    // On a sphere every ok pose's contact line passes near the centre: a truncated point
+    // loop would miss the far side and put it elsewhere.
+    assert!(got.iter().all(|r| r.sd < 0.002 && (r.width - 0.07).abs() < 0.001), "{:?}", got.iter().map(|r| r.width).fold(0.0, f32::max));
+}
+
+fn all_collision_and_all_empty<B: Backend>(b: &mut B) {
+    let (points, normals) = generate(Shape::Box(Vec3::splat(0.2)), 20_000, 0.0, 0);
+    let scene = Scene::new(&points, &normals, &[]);
+    let params = common::params(0.35, 0.001);
+    let inside = grid(Vec3::ZERO, 0.11, 256, 4);
+    let counts = check("all collision", &scene, &params, &inside, &b.score(&scene, &params, &inside));
+    assert_eq!(counts[1], inside.len(), "{counts:?}");
+    let far = grid(Vec3::ZERO, 1.0, 256, 4);
+    let counts = check("all empty", &scene, &params, &far, &b.score(&scene, &params, &far));
+    assert_eq!(counts[2], far.len(), "{counts:?}");
+}
+
+fn obstacles<B: Backend>(b: &mut B) {
+    let (points, normals) = generate(Shape::Apple, 5000, 0.0, 0);
+    // A table 4 mm under the apple's lowest point.
+    let floor = points.iter().map(|p| p.z).fold(f32::INFINITY, f32::min) - 0.004;
+    let table: Vec<Vec3> = (0..60 * 60).map(|i| Vec3::new((i % 60) as f32 * 0.005 - 0.15, (i / 60) as f32 * 0.005 - 0.15, floor)).collect();
+    let scene = Scene::new(&points, &normals, &table);
+    let params = common::params(0.08, 0.001);
+    let poses = grid(Vec3::ZERO, 0.043, 512, 4);
+    let got = b.score(&scene, &params, &poses);
+    check("obstacles", &scene, &params, &poses, &got);
+    for (pose, r) in poses.iter().zip(&got) {
+        // From below, the palm (30 mm behind the wrist at 43 mm) reaches through the table.
+        if pose.frame().a.z > 0.7 {
+            assert_eq!(r.status, Status::Collision, "a pose approaching from below hits the table");
+        }
+    }
+    // Obstacles only ever add collisions: every other pose scores as without the table.
+    let bare = Scene::new(&points, &normals, &[]);
+    let without = score_cpu(&bare, &params, &poses, &|_| {});
+    let mut unchanged = 0;
+    for (with, without) in got.iter().zip(&without) {
+        if with.status != Status::Collision {
+            assert!((with.fca - without.fca).abs() < 1e-4 && with.status == without.status);
+            unchanged += 1;
+        }
+    }
+    // The upper hemisphere, minus the rolls whose lower finger reaches the table.
+    assert!(unchanged > poses.len() / 8, "{unchanged} poses clear of the table");
+}
+
+macro_rules! conformance {
+    ($($module:ident: $backend:ident),*) => {$(
+        mod $module {
+            use super::*;
+
+            fn run(case: fn(&mut super::$backend)) {
+                if let Some(mut b) = <super::$backend as Backend>::open() {
+                    case(&mut b);
+                }
+            }
+
+            #[test]
+            fn seeded_random_clouds_and_poses() { run(seeded_random) }
+            #[test]
+            fn ycb_apple_and_cube() { run(ycb) }
+            #[test]
+            fn more_than_100k_points() { run(over_100k_points) }
+            #[test]
+            fn all_collision_and_all_empty_maps() { run(all_collision_and_all_empty) }
+            #[test]
+            fn obstacles_collide_from_below() { run(obstacles) }
+        }
+    )*};
+}
+
+conformance!(cpu_backend: Cpu, gpu_backend: Gpu, gpu_tiny_chunks: GpuTinyChunks);

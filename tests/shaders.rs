@@ -1,0 +1,66 @@
+//! Every `shaders/*.wgsl` parses and validates with naga, and every GPU-shared struct has
+//! the size and field offsets of its WGSL twin (WGSL's vec3 aligns to 16).
+
+use std::mem::{offset_of, size_of};
+
+use graspmap::score::gpu::{GpuBlock, GpuChunk, GpuParams, GpuPose, GpuResult, GpuState, SHADER};
+use wgpu::naga;
+
+fn parse(source: &str, name: &str) -> naga::Module {
+    naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)))
+}
+
+#[test]
+fn every_shader_parses_and_validates() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "wgsl") {
+            continue;
+        }
+        let source = std::fs::read_to_string(&path).unwrap();
+        let module = parse(&source, &path.display().to_string());
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+        seen += 1;
+    }
+    assert!(seen >= 1, "no shader found in {}", dir.display());
+    assert_eq!(std::fs::read_to_string(dir.join("score.wgsl")).unwrap(), SHADER, "the embedded shader is shaders/score.wgsl");
+}
+
+/// The WGSL struct `name`'s size and its members' (name, offset).
+fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    for (_, ty) in module.types.iter() {
+        if ty.name.as_deref() == Some(name) {
+            if let naga::TypeInner::Struct { members, span } = &ty.inner {
+                return (*span, members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect());
+            }
+        }
+    }
+    panic!("no struct {name} in score.wgsl");
+}
+
+macro_rules! check_layout {
+    ($module:expr, $rust:ty, $wgsl:literal, [$($field:ident),*]) => {{
+        let (span, members) = wgsl_layout(&$module, $wgsl);
+        assert_eq!(size_of::<$rust>() as u32, span, "size of {} vs WGSL {}", stringify!($rust), $wgsl);
+        $(
+            let offset = members.iter().find(|(n, _)| n == stringify!($field)).map(|(_, o)| *o)
+                .unwrap_or_else(|| panic!("WGSL {} has no member {}", $wgsl, stringify!($field)));
+            assert_eq!(offset_of!($rust, $field) as u32, offset, "{}.{}", $wgsl, stringify!($field));
+        )*
+    }};
+}
+
+#[test]
+fn gpu_structs_match_their_wgsl_twins() {
+    let module = parse(SHADER, "score.wgsl");
+    check_layout!(module, GpuParams, "Params", [h, outer, half_finger_width, half_palm_width, length, palm_depth, friction, depth, com, half_feature, peduncle, pose_count]);
+    check_layout!(module, GpuChunk, "Chunk", [block_begin, block_end, first]);
+    check_layout!(module, GpuBlock, "Block", [center, radius, len, kind]);
+    check_layout!(module, GpuPose, "PoseFrame", [c, b, a]);
+    check_layout!(module, GpuState, "State", [hit, count, x_max, x_min, sum_p1, count1, sum_n1, sum_p2, count2, sum_n2]);
+    check_layout!(module, GpuResult, "PoseResult", [p1, status, n1, width, p2, theta1, n2, theta2, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, mu_min]);
+}
