@@ -193,6 +193,21 @@ impl GpuResult {
     }
 }
 
+/// A locality key for a pose: the approach and closing axes, 5 bits per component,
+/// interleaved (a 30-bit Morton code), so that sorted poses have similar frames.
+fn frame_key(pose: &Pose) -> u32 {
+    let f = pose.frame();
+    let q = |v: f32| (((v + 1.0) * 15.99) as u32).min(31);
+    let parts = [q(f.a.x), q(f.a.y), q(f.a.z), q(f.c.x), q(f.c.y), q(f.c.z)];
+    let mut key = 0u32;
+    for bit in (0..5).rev() {
+        for p in parts {
+            key = (key << 1) | ((p >> bit) & 1);
+        }
+    }
+    key
+}
+
 /// Blocks per chunk (one dispatch) by default: an invocation then loops at most
 /// 256 × 65 times per dispatch, far below the 65 535 iterations after which llvmpipe
 /// silently stops an invocation.
@@ -389,8 +404,22 @@ impl GpuScorer {
     }
 
     /// Scores `poses` against the current scene, batch by batch; `progress` gets the number
-    /// of poses done.
+    /// of poses done. Poses are dispatched in an order where neighbouring invocations have
+    /// similar frames (so they skip the same blocks and stay coherent), and the results are
+    /// returned in the input order.
     pub fn score(&mut self, poses: &[Pose], progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PoseResult>> {
+        let mut order: Vec<u32> = (0..poses.len() as u32).collect();
+        order.sort_by_cached_key(|&i| frame_key(&poses[i as usize]));
+        let sorted: Vec<Pose> = order.iter().map(|&i| poses[i as usize]).collect();
+        let results = self.score_in_order(&sorted, progress)?;
+        let mut out = vec![PoseResult::default(); poses.len()];
+        for (&i, r) in order.iter().zip(results) {
+            out[i as usize] = r;
+        }
+        Ok(out)
+    }
+
+    fn score_in_order(&mut self, poses: &[Pose], progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PoseResult>> {
         let scene = self.scene.as_mut().ok_or_else(|| Error::Gpu("no scene uploaded (call set_scene first)".into()))?;
         let mut out = Vec::with_capacity(poses.len());
         for batch in poses.chunks(self.batch as usize) {
