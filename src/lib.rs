@@ -4,6 +4,31 @@
 //! point-cloud input", as `shared/SPEC.md` defines them. Data flows one way:
 //! [`cloud`] (points in) → [`poses`] (poses made) → [`score`] (each pose scored) →
 //! [`map`] (the map written); [`pipeline`] ties them together for the CLI and for users.
+//!
+//! Scoring a grasp straight across a sphere, through its centre:
+//!
+//! ```
+//! use glam::Vec3;
+//! use graspmap::cloud::generate::{generate, Shape};
+//! use graspmap::score::{cpu, Scene};
+//! use graspmap::{Gripper, Pose, ScoreParams, Status};
+//!
+//! let (points, normals) = generate(Shape::Sphere(0.03), 20_000, 0.0, 0);
+//! let scene = Scene::new(&points, &normals, &[]);
+//! let params = ScoreParams {
+//!     gripper: Gripper::default(),
+//!     mu: 0.5,
+//!     contact_depth: 0.001,
+//!     com: Vec3::ZERO,
+//!     largest_feature: 0.06,
+//!     peduncle: Vec3::Z,
+//! };
+//! // From above, fingertips 30 mm past the centre, closing along x.
+//! let pose = Pose::from_axes(Vec3::new(0.0, 0.0, 0.03), Vec3::X, -Vec3::Z);
+//! let result = cpu::score_pose(&scene, &params, &pose.frame());
+//! assert_eq!(result.status, Status::Ok);
+//! assert!(result.fca > 0.9 && result.sd < 0.001);
+//! ```
 
 pub mod bench;
 pub mod cloud;
