@@ -96,9 +96,9 @@ struct PoseResult {
     q_fsp: f32,
     fc: f32,
     mu_min: f32,
+    q_fw: f32,
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -261,8 +261,12 @@ fn measures(b: vec3<f32>, width: f32, p_i: vec3<f32>, n_i: vec3<f32>, p_j: vec3<
     if (sdw > 0.0 && fca > 0.0 && pao > 0.0) {
         q_fsp = (sdw + fca + pao) / 3.0;
     }
+    var q_fw = 0.0;
+    if (fca > 0.0 && sdw > 0.0) {
+        q_fw = 0.5 * fca + 0.5 * sdw;
+    }
     let fc = select(0.0, 1.0, theta <= friction);
-    return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, max(a1.y, a2.y), 0u, 0u, 0u);
+    return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, max(a1.y, a2.y), q_fw, 0u, 0u);
 }
 
 // Pass 3: status and measures, one invocation per pose.
@@ -273,7 +277,7 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let st = states[pose];
-    var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u);
+    var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u);
     if (st.hit != 0u) {
         r.status = STATUS_COLLISION;
     } else if (st.count > 0u && st.count1 > 0u && st.count2 > 0u) {

@@ -11,18 +11,18 @@ use crate::gripper::Gripper;
 use crate::poses::PoseSet;
 use crate::score::{PoseResult, Status};
 
-/// The columns of `map.csv`, in order (SPEC §9); extra input columns follow them.
-pub const COLUMNS: [&str; 42] = [
+/// The columns of `map.csv`, in order: SPEC §9's, then `q_fw`; extra input columns follow.
+pub const COLUMNS: [&str; 43] = [
     "pose", "shell", "dir", "roll", "px", "py", "pz", "qx", "qy", "qz", "qw", "ax", "ay", "az", "cx", "cy", "cz", "status", "width",
     "p1x", "p1y", "p1z", "n1x", "n1y", "n1z", "p2x", "p2y", "p2z", "n2x", "n2y", "n2z", "theta1", "theta2", "fca", "sd", "sdw", "sdl",
-    "pao", "q_fs", "q_fsp", "fc", "mu_min",
+    "pao", "q_fs", "q_fsp", "fc", "mu_min", "q_fw",
 ];
 
 /// Reads one figure of a result.
 pub type Measure = fn(&PoseResult) -> f32;
 
 /// The measures summarised in `map.json`, with how to read each from a result.
-pub const MEASURES: [(&str, Measure); 11] = [
+pub const MEASURES: [(&str, Measure); 12] = [
     ("fca", |r| r.fca),
     ("sd", |r| r.sd),
     ("sdw", |r| r.sdw),
@@ -32,6 +32,7 @@ pub const MEASURES: [(&str, Measure); 11] = [
     ("q_fsp", |r| r.q_fsp),
     ("fc", |r| r.fc),
     ("mu_min", |r| r.mu_min),
+    ("q_fw", |r| r.q_fw),
     ("width", |r| r.width),
     ("theta_max", |r| r.theta1.max(r.theta2)),
 ];
@@ -153,7 +154,7 @@ impl GraspMap {
             out.push_str(r.status.name());
             let values = [
                 r.width, r.p1.x, r.p1.y, r.p1.z, r.n1.x, r.n1.y, r.n1.z, r.p2.x, r.p2.y, r.p2.z, r.n2.x, r.n2.y, r.n2.z, r.theta1,
-                r.theta2, r.fca, r.sd, r.sdw, r.sdl, r.pao, r.q_fs, r.q_fsp, r.fc, r.mu_min,
+                r.theta2, r.fca, r.sd, r.sdw, r.sdl, r.pao, r.q_fs, r.q_fsp, r.fc, r.mu_min, r.q_fw,
             ];
             push_floats(&mut out, &values);
             if let Some(extra) = self.poses.extra.get(i) {

@@ -78,7 +78,7 @@ fn extra_pose_columns_are_carried_through() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("normalised"), "a warning for the 1.05 quaternion");
     let text = std::fs::read_to_string(out.join("map.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert!(lines[0].ends_with(",mu_min,label"), "{}", lines[0]);
+    assert!(lines[0].ends_with(",mu_min,q_fw,label"), "{}", lines[0]);
     assert!(lines[1].ends_with(",\"top, slanted\""), "{}", lines[1]);
     assert!(lines[3].contains(",empty,") && lines[3].ends_with(",far"));
 }
@@ -167,12 +167,12 @@ fn gpu_backend_writes_the_cpu_map_and_names_its_adapter() {
     ok(&["map", c, "--directions", "256", "--rolls", "4", "--backend", "cpu", "--out", cpu_dir.to_str().unwrap()]);
     let gpu_dir = dir.path().join("gpu");
     let out = graspmap(&["map", c, "--directions", "256", "--rolls", "4", "--backend", "gpu", "--out", gpu_dir.to_str().unwrap()]);
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!gpu_required(), "GRASPMAP_REQUIRE_GPU=1 but --backend gpu failed: {err}");
-        eprintln!("\n***** SKIP: --backend gpu failed ({err}); the CLI GPU test did not run *****\n");
+    if graspmap::gpu::list_adapters().is_empty() {
+        assert!(!gpu_required(), "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter");
+        eprintln!("\n***** SKIP: no wgpu adapter; the CLI GPU test did not run *****\n");
         return;
     }
+    assert!(out.status.success(), "--backend gpu failed with an adapter present: {}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("scoring on the GPU"));
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(gpu_dir.join("map.json")).unwrap()).unwrap();
     assert_eq!(json["backend"], "gpu");

@@ -50,6 +50,8 @@ fn box_across_two_faces_is_force_closure_with_the_offset_as_sd() {
         assert!((res.width - size.x).abs() < 1e-5);
         let expected_sdw = (0.01 - res.sd).max(0.0) / 0.01;
         assert!((res.sdw - expected_sdw).abs() < 1e-5);
+        let q_fw = if expected_sdw > 0.0 { 0.5 + 0.5 * expected_sdw } else { 0.0 };
+        assert!((res.q_fw - q_fw).abs() < 1e-5, "dy {dy}: Q_FW {} vs {q_fw}", res.q_fw);
         // A vertical approach has b = a × c = −y ⟂ u_p = z: PAO = 0, so Q_FSP is cropped to 0.
         assert!(res.pao < 1e-6 && res.q_fsp == 0.0, "PAO {} Q_FSP {}", res.pao, res.q_fsp);
         let q_fs = 0.5 * res.fca + 0.5 * (1.0 - res.sd / (size.length() / 2.0));

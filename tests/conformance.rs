@@ -35,16 +35,16 @@ impl Backend for Cpu {
 }
 
 fn open_gpu(chunk_blocks: u32, batch: u32) -> Option<GpuScorer> {
-    match GpuScorer::with_sizes(AdapterFilter::Any, None, chunk_blocks, batch) {
-        Ok(s) => Some(s),
-        Err(e) if std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
-            panic!("GRASPMAP_REQUIRE_GPU=1 but the GPU scorer cannot start: {e}")
-        }
-        Err(e) => {
-            eprintln!("\n***** SKIP: no wgpu adapter ({e}); the GPU conformance test did not run *****\n");
-            None
-        }
+    if graspmap::gpu::list_adapters().is_empty() {
+        assert!(
+            !std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1"),
+            "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter"
+        );
+        eprintln!("\n***** SKIP: no wgpu adapter; the GPU conformance test did not run *****\n");
+        return None;
     }
+    // An adapter exists: a scorer that cannot start (a shader error, say) is a failure.
+    Some(GpuScorer::with_sizes(AdapterFilter::Any, None, chunk_blocks, batch).expect("the GPU scorer starts"))
 }
 
 struct Gpu(GpuScorer);
@@ -108,14 +108,14 @@ fn check(name: &str, scene: &Scene, params: &ScoreParams, poses: &[Pose], got: &
         for v in [g.width, g.theta1, g.theta2, g.fca, g.sd, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc, g.mu_min] {
             assert!(v.is_finite() && v >= 0.0, "{name}: pose {i}: {g:?}");
         }
-        for v in [g.fca, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc] {
+        for v in [g.fca, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc, g.q_fw] {
             assert!(v <= 1.0, "{name}: pose {i}: {g:?}");
         }
         let close = |a: f32, b: f32| (a - b).abs() <= 1e-4;
         let same = g.status == c.status
             && [
                 (g.width, c.width), (g.theta1, c.theta1), (g.theta2, c.theta2), (g.fca, c.fca), (g.sd, c.sd), (g.sdw, c.sdw),
-                (g.sdl, c.sdl), (g.pao, c.pao), (g.q_fs, c.q_fs), (g.q_fsp, c.q_fsp), (g.fc, c.fc),
+                (g.sdl, c.sdl), (g.pao, c.pao), (g.q_fs, c.q_fs), (g.q_fsp, c.q_fsp), (g.fc, c.fc), (g.q_fw, c.q_fw),
             ]
             .iter()
             .all(|(a, b)| close(*a, *b))

@@ -62,5 +62,5 @@ fn gpu_structs_match_their_wgsl_twins() {
     check_layout!(module, GpuBlock, "Block", [center, radius, len, kind]);
     check_layout!(module, GpuPose, "PoseFrame", [c, b, a]);
     check_layout!(module, GpuState, "State", [hit, count, x_max, x_min, sum_p1, count1, sum_n1, sum_p2, count2, sum_n2]);
-    check_layout!(module, GpuResult, "PoseResult", [p1, status, n1, width, p2, theta1, n2, theta2, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, mu_min]);
+    check_layout!(module, GpuResult, "PoseResult", [p1, status, n1, width, p2, theta1, n2, theta2, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, mu_min, q_fw]);
 }

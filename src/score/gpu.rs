@@ -156,8 +156,10 @@ pub struct GpuResult {
     pub fc: f32,
     /// mu_min.
     pub mu_min: f32,
+    /// q_fw.
+    pub q_fw: f32,
     /// Padding to 112 bytes.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 impl GpuResult {
@@ -189,6 +191,7 @@ impl GpuResult {
             q_fsp: self.q_fsp,
             fc: self.fc,
             mu_min: self.mu_min,
+            q_fw: self.q_fw,
         }
     }
 }

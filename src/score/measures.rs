@@ -36,6 +36,7 @@ pub fn measures(params: &ScoreParams, b: Vec3, width: f32, p_i: Vec3, n_i: Vec3,
     let pao = b.dot(params.peduncle).abs().min(1.0);
     let q_fs = if fca > 0.0 && sdl > 0.0 { 0.5 * fca + 0.5 * sdl } else { 0.0 };
     let q_fsp = if sdw > 0.0 && fca > 0.0 && pao > 0.0 { (sdw + fca + pao) / 3.0 } else { 0.0 };
+    let q_fw = if fca > 0.0 && sdw > 0.0 { 0.5 * fca + 0.5 * sdw } else { 0.0 };
     PoseResult {
         status: Status::Ok,
         width,
@@ -54,5 +55,6 @@ pub fn measures(params: &ScoreParams, b: Vec3, width: f32, p_i: Vec3, n_i: Vec3,
         q_fsp,
         fc: if theta <= friction { 1.0 } else { 0.0 },
         mu_min: tan1.max(tan2),
+        q_fw,
     }
 }

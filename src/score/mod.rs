@@ -87,6 +87,8 @@ pub struct PoseResult {
     pub fc: f32,
     /// The smallest friction coefficient for force closure.
     pub mu_min: f32,
+    /// `(FCA + SDW) / 2`, cropped: the paper's Fig. 4c map ("FCA and SDW_f").
+    pub q_fw: f32,
 }
 
 /// The scoring parameters that are not the points or the poses.
