@@ -38,6 +38,7 @@ pub mod gripper;
 pub mod map;
 pub mod pipeline;
 pub mod poses;
+pub mod render;
 mod rng;
 pub mod score;
 

@@ -77,6 +77,8 @@ pub struct Timings {
 pub struct MapInfo {
     /// The cloud file.
     pub cloud: PathBuf,
+    /// The cloud file's length unit.
+    pub units: crate::cloud::Units,
     /// Object points scored against.
     pub points: usize,
     /// Obstacle cloud file, when given.

@@ -130,6 +130,7 @@ impl Prepared {
         let c = &self.cloud;
         let info = MapInfo {
             cloud: self.inputs.cloud.clone(),
+            units: self.inputs.load.units,
             points: c.points.len(),
             obstacles: self.inputs.obstacles.clone(),
             obstacle_points: self.obstacle_points,

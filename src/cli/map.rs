@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use graspmap::{Directions, Sampling};
 
+use super::picture::{self, PictureArgs};
 use super::{CloudArgs, ScoringArgs};
 
 /// Arguments of `graspmap map`.
@@ -28,9 +29,15 @@ pub struct MapArgs {
     /// Shell radii about the centre of mass in metres, comma-separated [default: R_max + 0.005].
     #[arg(long, value_delimiter = ',', value_name = "R[,R…]", allow_negative_numbers = true)]
     pub radius: Vec<f32>,
-    /// Output folder for map.csv and map.json.
+    /// Output folder for map.csv, map.json and map.png.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Write no map.png.
+    #[arg(long)]
+    pub no_render: bool,
+    /// How map.png is drawn.
+    #[command(flatten)]
+    pub picture: PictureArgs,
 }
 
 /// Runs `graspmap map`.
@@ -54,6 +61,16 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     if !quiet {
         println!("{}", super::summary_line(&map));
         println!("wrote {} and {}", args.out.join("map.csv").display(), args.out.join("map.json").display());
+    }
+    if !args.no_render {
+        let p = &args.picture;
+        let c = &prepared.cloud;
+        let scene = graspmap::render::MapScene::from_map(&map, &c.points, &c.normals, &p.measure, p.aggregate, p.shell)?;
+        let png = args.out.join("map.png");
+        let engine = picture::draw(&scene, p, &picture::object_name(&args.cloud.cloud), args.score.backend, args.score.adapter.as_deref(), &png)?;
+        if !quiet {
+            println!("drew {} ({engine})", png.display());
+        }
     }
     Ok(())
 }

@@ -7,6 +7,8 @@ mod gen;
 mod gripper;
 mod info;
 mod map;
+mod picture;
+mod render;
 mod score;
 
 use std::path::PathBuf;
@@ -45,6 +47,8 @@ pub enum Command {
     Demo(demo::DemoArgs),
     /// Print a gripper preset or TOML file as TOML.
     Gripper(gripper::GripperArgs),
+    /// Draw a map folder as a sphere heat-map picture (PNG), like the paper's figures.
+    Render(render::RenderArgs),
     /// List the wgpu adapters (GPUs and software adapters) with backend and type.
     Devices,
     /// Score one map on every available backend and print a timing table.
@@ -62,6 +66,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Demo(a) => demo::run(a, quiet),
         Command::Gripper(a) => gripper::run(a),
         Command::Devices => devices::run(),
+        Command::Render(a) => render::run(a, quiet),
         Command::Bench(a) => bench::run(a),
     }
 }

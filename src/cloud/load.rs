@@ -10,7 +10,8 @@ use super::{read_raw, sample_surface, Cloud, NormalsSource, RawCloud};
 use crate::error::{Error, Result};
 
 /// The length unit of a file's coordinates.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Units {
     /// Metres (no scaling).
     #[default]

@@ -31,6 +31,8 @@ pub struct RawCloud {
     pub normals: Option<Vec<Vec3>>,
     /// Triangles (polygons are fanned); empty for a plain point cloud.
     pub faces: Vec<[u32; 3]>,
+    /// Per-vertex colours (`red green blue`) when a PLY file has them.
+    pub colors: Option<Vec<[u8; 3]>>,
 }
 
 /// The byte encoding of a PLY body.

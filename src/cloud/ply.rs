@@ -180,6 +180,8 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     };
     let normal_idx = [["nx", "normal_x"], ["ny", "normal_y"], ["nz", "normal_z"]].map(|n| vertex.index(&n));
     let has_normals = normal_idx.iter().all(Option::is_some);
+    let color_idx = [["red", "diffuse_red"], ["green", "diffuse_green"], ["blue", "diffuse_blue"]].map(|n| vertex.index(&n));
+    let has_colors = color_idx.iter().all(Option::is_some);
     let mut cloud = RawCloud::default();
     let mut sink = |element: &Element, row: usize, values: &[f64], lists: &[Vec<f64>]| -> Result<()> {
         if element.name == "vertex" {
@@ -187,6 +189,10 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
             if has_normals {
                 let n = normal_idx.map(|i| values[i.expect("checked")] as f32);
                 cloud.normals.get_or_insert_with(Vec::new).push(Vec3::from(n));
+            }
+            if has_colors {
+                let c = color_idx.map(|i| values[i.expect("checked")].clamp(0.0, 255.0) as u8);
+                cloud.colors.get_or_insert_with(Vec::new).push(c);
             }
         } else if element.name == "face" {
             let Some(list) = lists.first() else {

@@ -1,0 +1,163 @@
+//! The map as a smooth field on the unit sphere: per-direction values aggregated over rolls
+//! (SPEC §8), interpolated between samples and tabulated on a latitude–longitude grid that
+//! both renderers sample the same way.
+
+use std::f32::consts::PI;
+use std::num::NonZero;
+
+use glam::Vec3;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+
+/// How the rolls of one direction become one value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Aggregate {
+    /// The best roll (the default).
+    Max,
+    /// The mean over all rolls, non-`ok` rolls counting as 0.
+    Mean,
+    /// One roll.
+    Roll(i32),
+}
+
+impl Aggregate {
+    /// Parses `max`, `mean` or `roll:M`.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "max" => Ok(Aggregate::Max),
+            "mean" => Ok(Aggregate::Mean),
+            _ => s
+                .strip_prefix("roll:")
+                .and_then(|m| m.parse().ok())
+                .map(Aggregate::Roll)
+                .ok_or_else(|| format!("'{s}' is not max, mean or roll:M")),
+        }
+    }
+
+    /// Words for captions.
+    pub fn describe(&self, rolls: usize) -> String {
+        match self {
+            Aggregate::Max => format!("max over {rolls} rolls"),
+            Aggregate::Mean => format!("mean over {rolls} rolls"),
+            Aggregate::Roll(m) => format!("roll {m}"),
+        }
+    }
+}
+
+/// One pose's contribution: where it looks from, its grid place, and its value (`None`
+/// when the pose is not `ok`).
+#[derive(Clone, Copy, Debug)]
+pub struct PoseSample {
+    /// Unit direction from the centre of mass to the wrist.
+    pub direction: Vec3,
+    /// Grid shell, −1 for file poses.
+    pub shell: i32,
+    /// Grid direction, −1 for file poses.
+    pub dir: i32,
+    /// Grid roll, −1 for file poses.
+    pub roll: i32,
+    /// The measure, when the pose is `ok`.
+    pub value: Option<f32>,
+}
+
+/// A direction with its aggregated value; `None` where no pose is `ok` (drawn grey).
+#[derive(Clone, Copy, Debug)]
+pub struct DirectionValue {
+    /// Unit direction.
+    pub direction: Vec3,
+    /// The aggregated value.
+    pub value: Option<f32>,
+}
+
+/// Aggregates the poses of shell `shell` per direction; file poses (dir −1) stay one each.
+pub fn aggregate(poses: &[PoseSample], shell: i32, how: Aggregate) -> Vec<DirectionValue> {
+    let mut out: Vec<DirectionValue> = Vec::new();
+    let mut by_dir: std::collections::BTreeMap<i32, (Vec3, Vec<(i32, Option<f32>)>)> = Default::default();
+    for p in poses {
+        if p.dir < 0 {
+            out.push(DirectionValue { direction: p.direction, value: p.value });
+        } else if p.shell == shell {
+            by_dir.entry(p.dir).or_insert((p.direction, Vec::new())).1.push((p.roll, p.value));
+        }
+    }
+    for (_, (direction, rolls)) in by_dir {
+        let any_ok = rolls.iter().any(|(_, v)| v.is_some());
+        let value = match how {
+            Aggregate::Max => any_ok.then(|| rolls.iter().filter_map(|(_, v)| *v).fold(0.0, f32::max)),
+            Aggregate::Mean => any_ok.then(|| rolls.iter().map(|(_, v)| v.unwrap_or(0.0)).sum::<f32>() / rolls.len() as f32),
+            Aggregate::Roll(m) => rolls.iter().find(|(r, _)| *r == m).and_then(|(_, v)| *v),
+        };
+        out.push(DirectionValue { direction, value });
+    }
+    out
+}
+
+/// Width of the tabulated field (longitudes).
+pub const FIELD_WIDTH: usize = 720;
+/// Height of the tabulated field (latitudes).
+pub const FIELD_HEIGHT: usize = 360;
+/// Neighbours blended per field cell.
+const NEIGHBOURS: usize = 6;
+
+/// The field on a latitude–longitude grid: per cell `(value × valid, valid)`, where `valid`
+/// is the share of the blend that came from directions with an `ok` pose.
+#[derive(Clone, Debug)]
+pub struct Field {
+    /// `FIELD_WIDTH × FIELD_HEIGHT` cells, row 0 at the north pole, column 0 at longitude −π.
+    pub cells: Vec<[f32; 2]>,
+}
+
+/// The direction of longitude `lon` and latitude `lat`.
+pub fn direction(lon: f32, lat: f32) -> Vec3 {
+    Vec3::new(lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin())
+}
+
+impl Field {
+    /// Inverse-distance blend of the nearest directions at every grid cell.
+    pub fn new(values: &[DirectionValue]) -> Self {
+        let coords: Vec<[f32; 3]> = values.iter().map(|v| v.direction.to_array()).collect();
+        let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&coords).expect("finite directions");
+        let k = NonZero::new(NEIGHBOURS.min(values.len()).max(1)).expect("k ≥ 1");
+        let mut cells = Vec::with_capacity(FIELD_WIDTH * FIELD_HEIGHT);
+        for j in 0..FIELD_HEIGHT {
+            let lat = PI / 2.0 - (j as f32 + 0.5) * PI / FIELD_HEIGHT as f32;
+            for i in 0..FIELD_WIDTH {
+                let lon = -PI + (i as f32 + 0.5) * 2.0 * PI / FIELD_WIDTH as f32;
+                let d = direction(lon, lat);
+                let near = tree.query(&d.to_array()).nearest_n::<SquaredEuclidean<f32>>(k).execute();
+                let (mut sum_w, mut sum_valid, mut sum_v) = (0.0f32, 0.0f32, 0.0f32);
+                for n in &near {
+                    let w = 1.0 / (n.distance + 1e-8);
+                    sum_w += w;
+                    if let Some(v) = values[n.item as usize].value {
+                        sum_valid += w;
+                        sum_v += w * v;
+                    }
+                }
+                let valid = sum_valid / sum_w;
+                let value = if sum_valid > 0.0 { sum_v / sum_valid } else { 0.0 };
+                cells.push([value * valid, valid]);
+            }
+        }
+        Field { cells }
+    }
+
+    /// The field at a unit direction, bilinear between cells (longitude wraps): `Some(value)`,
+    /// or `None` where it is grey. WGSL twin: `field_at` in `shaders/render.wgsl`.
+    pub fn at(&self, u: Vec3) -> Option<f32> {
+        let lon = u.y.atan2(u.x);
+        let lat = u.z.clamp(-1.0, 1.0).asin();
+        let fx = (lon + PI) / (2.0 * PI) * FIELD_WIDTH as f32 - 0.5;
+        let fy = (PI / 2.0 - lat) / PI * FIELD_HEIGHT as f32 - 0.5;
+        let (x0, y0) = (fx.floor(), fy.floor());
+        let (tx, ty) = (fx - x0, fy - y0);
+        let w = FIELD_WIDTH as i32;
+        let h = FIELD_HEIGHT as i32;
+        let cell = |x: i32, y: i32| self.cells[(y.clamp(0, h - 1) * w + x.rem_euclid(w)) as usize];
+        let (xi, yi) = (x0 as i32, y0 as i32);
+        let mix = |a: [f32; 2], b: [f32; 2], t: f32| [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+        let top = mix(cell(xi, yi), cell(xi + 1, yi), tx);
+        let bottom = mix(cell(xi, yi + 1), cell(xi + 1, yi + 1), tx);
+        let [premultiplied, valid] = mix(top, bottom, ty);
+        (valid >= 0.5).then(|| (premultiplied / valid).clamp(0.0, 1.0))
+    }
+}

@@ -1,0 +1,133 @@
+//! What a picture needs of a map: per-direction values, the sphere, the object's points.
+
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::field::{aggregate, Aggregate, DirectionValue, PoseSample};
+use crate::cloud::{self, LoadOptions, Units};
+use crate::error::{Error, Result};
+use crate::map::{GraspMap, MEASURES};
+use crate::score::{PoseResult, Status};
+
+/// A map ready to draw.
+#[derive(Clone, Debug)]
+pub struct MapScene {
+    /// Aggregated values per direction.
+    pub values: Vec<DirectionValue>,
+    /// The centre of mass (the sphere's centre).
+    pub com: Vec3,
+    /// The shell radius.
+    pub radius: f32,
+    /// The object's points.
+    pub points: Vec<Vec3>,
+    /// Their normals.
+    pub normals: Vec<Vec3>,
+    /// Rolls per direction (for captions).
+    pub rolls: usize,
+}
+
+/// The reader of a measure by its `map.csv` name.
+pub fn measure_reader(name: &str) -> Result<fn(&PoseResult) -> f32> {
+    MEASURES.iter().find(|(n, _)| *n == name).map(|(_, f)| *f).ok_or_else(|| {
+        let names: Vec<&str> = MEASURES.iter().map(|(n, _)| *n).collect();
+        Error::invalid("--measure", format!("unknown measure '{name}' (one of {})", names.join(", ")))
+    })
+}
+
+impl MapScene {
+    /// The scene of a map in memory, for `measure` on shell `shell`.
+    pub fn from_map(map: &GraspMap, points: &[Vec3], normals: &[Vec3], measure: &str, how: Aggregate, shell: i32) -> Result<Self> {
+        let get = measure_reader(measure)?;
+        let com = Vec3::from(map.info.com);
+        let samples: Vec<PoseSample> = map
+            .poses
+            .poses
+            .iter()
+            .zip(&map.poses.index)
+            .zip(&map.results)
+            .map(|((pose, g), r)| PoseSample {
+                direction: (pose.origin - com).normalize_or(Vec3::Z),
+                shell: g.shell,
+                dir: g.dir,
+                roll: g.roll,
+                value: (r.status == Status::Ok).then(|| get(r)),
+            })
+            .collect();
+        let radii: Vec<f32> = map
+            .poses
+            .poses
+            .iter()
+            .zip(&map.poses.index)
+            .filter(|(_, g)| g.shell == shell || g.shell < 0)
+            .map(|(p, _)| p.origin.distance(com))
+            .collect();
+        Self::new(&samples, shell, how, com, radii, points, normals, map.info.sampling.rolls.unwrap_or(1))
+    }
+
+    /// The scene of a map folder (`map.csv`, `map.json`); the object is read from the cloud
+    /// file `map.json` names unless `cloud` is given.
+    pub fn from_dir(dir: &Path, cloud: Option<&Path>, measure: &str, how: Aggregate, shell: i32) -> Result<Self> {
+        measure_reader(measure)?;
+        let json_path = dir.join("map.json");
+        let text = std::fs::read_to_string(&json_path).map_err(|e| Error::io(&json_path, e))?;
+        let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::parse(&json_path, format!("line {}", e.line()), e.to_string()))?;
+        let vec3 = |key: &str| -> Result<Vec3> {
+            let a = json[key].as_array().filter(|a| a.len() == 3).ok_or_else(|| Error::parse(&json_path, format!("key {key}"), "expected [x, y, z]"))?;
+            Ok(Vec3::new(a[0].as_f64().unwrap_or(0.0) as f32, a[1].as_f64().unwrap_or(0.0) as f32, a[2].as_f64().unwrap_or(0.0) as f32))
+        };
+        let com = vec3("com")?;
+        let rolls = json["sampling"]["rolls"].as_u64().unwrap_or(1) as usize;
+        let csv_path = dir.join("map.csv");
+        let mut reader = csv::Reader::from_path(&csv_path).map_err(|e| Error::parse(&csv_path, "file", e.to_string()))?;
+        let header = reader.headers().map_err(|e| Error::parse(&csv_path, "header", e.to_string()))?.clone();
+        let col = |name: &str| header.iter().position(|h| h == name).ok_or_else(|| Error::parse(&csv_path, "header", format!("no column {name}")));
+        let [shell_c, dir_c, roll_c, px, py, pz, status_c, value_c] =
+            ["shell", "dir", "roll", "px", "py", "pz", "status", measure].map(col);
+        let (shell_c, dir_c, roll_c, px, py, pz, status_c, value_c) = (shell_c?, dir_c?, roll_c?, px?, py?, pz?, status_c?, value_c?);
+        let mut samples = Vec::new();
+        let mut radii = Vec::new();
+        for (row, record) in reader.records().enumerate() {
+            let record = record.map_err(|e| Error::parse(&csv_path, format!("line {}", row + 2), e.to_string()))?;
+            let num = |c: usize| -> Result<f32> {
+                record.get(c).and_then(|t| t.parse().ok()).ok_or_else(|| Error::parse(&csv_path, format!("line {}", row + 2), format!("column {}: not a number", &header[c])))
+            };
+            let origin = Vec3::new(num(px)?, num(py)?, num(pz)?);
+            let s = num(shell_c)? as i32;
+            let ok = record.get(status_c) == Some(Status::Ok.name());
+            if s == shell || s < 0 {
+                radii.push(origin.distance(com));
+            }
+            samples.push(PoseSample {
+                direction: (origin - com).normalize_or(Vec3::Z),
+                shell: s,
+                dir: num(dir_c)? as i32,
+                roll: num(roll_c)? as i32,
+                value: if ok { Some(num(value_c)?) } else { None },
+            });
+        }
+        let cloud_path = match cloud {
+            Some(p) => p.to_path_buf(),
+            None => json["cloud"].as_str().map(Into::into).ok_or_else(|| Error::parse(&json_path, "key cloud", "missing"))?,
+        };
+        let units = if json["units"] == "mm" { Units::Mm } else { Units::M };
+        let c = cloud::load(&cloud_path, &LoadOptions { units, ..Default::default() })?;
+        Self::new(&samples, shell, how, com, radii, &c.points, &c.normals, rolls)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn new(samples: &[PoseSample], shell: i32, how: Aggregate, com: Vec3, radii: Vec<f32>, points: &[Vec3], normals: &[Vec3], rolls: usize) -> Result<Self> {
+        let values = aggregate(samples, shell, how);
+        if values.is_empty() || radii.is_empty() {
+            return Err(Error::invalid("--shell", format!("the map has no poses on shell {shell}")));
+        }
+        let radius = radii.iter().sum::<f32>() / radii.len() as f32;
+        Ok(MapScene { values, com, radius, points: points.to_vec(), normals: normals.to_vec(), rolls })
+    }
+
+    /// A point splat's radius in metres: about the points' spacing on the object.
+    pub fn splat_radius(&self) -> f32 {
+        let r = self.points.iter().map(|p| p.distance(self.com)).fold(0.0f32, f32::max);
+        0.9 * (4.0 * std::f32::consts::PI * r * r / self.points.len().max(1) as f32).sqrt()
+    }
+}

@@ -1,0 +1,132 @@
+//! The camera and the shading both renderers share; [`GpuView`] carries them to the GPU.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+/// The base colour of the object's points.
+pub const OBJECT_COLOR: [f32; 3] = [0.86, 0.78, 0.66];
+
+/// An orthographic camera looking at the map sphere, with the light and the options of
+/// one view. WGSL twin: `View` in `shaders/render.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuView {
+    /// Sphere centre (the centre of mass).
+    pub center: [f32; 3],
+    /// Sphere radius (the shell radius).
+    pub radius: f32,
+    /// Camera right axis.
+    pub right: [f32; 3],
+    /// Half the view's width in metres.
+    pub half_width: f32,
+    /// Camera up axis.
+    pub up: [f32; 3],
+    /// Half the view's height in metres.
+    pub half_height: f32,
+    /// View direction, from the camera into the scene.
+    pub view: [f32; 3],
+    /// Radius of a point splat in pixels.
+    pub splat_px: f32,
+    /// Unit direction towards the light.
+    pub light: [f32; 3],
+    /// 1 to remove the half of the sphere facing the camera.
+    pub cut: u32,
+    /// Background colour.
+    pub background: [f32; 3],
+    /// View width in pixels.
+    pub width: f32,
+    /// Colour where no pose is ok.
+    pub grey: [f32; 3],
+    /// View height in pixels.
+    pub height: f32,
+}
+
+impl GpuView {
+    /// A camera at azimuth `az` and elevation `el` (degrees; 0, 0 looks along +y with +x
+    /// to the right and +z up; azimuth turns the camera towards +x) framing a sphere of
+    /// `radius` about `center` in a `width × height` view.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(center: Vec3, radius: f32, az: f32, el: f32, width: u32, height: u32, cut: bool, splat_px: f32, background: [f32; 3]) -> Self {
+        let (az, el) = (az.to_radians(), el.clamp(-89.9, 89.9).to_radians());
+        let eye = Vec3::new(az.sin() * el.cos(), -az.cos() * el.cos(), el.sin());
+        let view = -eye;
+        let right = view.cross(Vec3::Z).normalize();
+        let up = right.cross(view);
+        let half_height = radius * 1.12;
+        let half_width = half_height * width as f32 / height as f32;
+        let light = (eye * 0.8 + up * 0.5 - right * 0.35).normalize();
+        GpuView {
+            center: center.to_array(),
+            radius,
+            right: right.to_array(),
+            half_width,
+            up: up.to_array(),
+            half_height,
+            view: view.to_array(),
+            splat_px,
+            light: light.to_array(),
+            cut: cut as u32,
+            background,
+            width: width as f32,
+            grey: super::colormap::NO_DATA,
+            height: height as f32,
+        }
+    }
+
+    /// The sphere point seen at a pixel centre `(px, py)`: its offset from the centre (a unit
+    /// direction times the radius), its normal facing the camera, and its depth in [0, 1].
+    /// WGSL twin: `sphere_hit`.
+    pub fn sphere_hit(&self, px: f32, py: f32) -> Option<(Vec3, Vec3, f32)> {
+        let x = (px / self.width) * 2.0 - 1.0;
+        let y = 1.0 - (py / self.height) * 2.0;
+        let lateral = Vec3::from(self.right) * (x * self.half_width) + Vec3::from(self.up) * (y * self.half_height);
+        let d2 = lateral.length_squared();
+        let r2 = self.radius * self.radius;
+        if d2 > r2 {
+            return None;
+        }
+        let h = (r2 - d2).sqrt();
+        let view = Vec3::from(self.view);
+        // The front hit faces the camera; a cut view sees the inside of the back half.
+        let (offset, normal) = if self.cut == 1 {
+            let p = lateral + view * h;
+            (p, -p / self.radius)
+        } else {
+            let p = lateral - view * h;
+            (p, p / self.radius)
+        };
+        Some((offset, normal, self.depth(offset)))
+    }
+
+    /// Depth in [0, 1] of a point at `offset` from the centre, nearer is smaller.
+    /// WGSL twin: `depth_of`.
+    pub fn depth(&self, offset: Vec3) -> f32 {
+        (offset.dot(Vec3::from(self.view)) / (2.2 * self.radius) + 0.5).clamp(0.0, 1.0)
+    }
+
+    /// Pixel coordinates and depth of a world point. WGSL twin: `project`.
+    pub fn project(&self, p: Vec3) -> (f32, f32, f32) {
+        let offset = p - Vec3::from(self.center);
+        let x = offset.dot(Vec3::from(self.right)) / self.half_width;
+        let y = offset.dot(Vec3::from(self.up)) / self.half_height;
+        ((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height, self.depth(offset))
+    }
+
+    /// Lit colour of the sphere with surface colour `base` and camera-facing normal `n`.
+    /// WGSL twin: `shade_sphere`.
+    pub fn shade_sphere(&self, base: [f32; 3], n: Vec3) -> [f32; 3] {
+        let s = 0.45 + 0.55 * n.dot(Vec3::from(self.light)).max(0.0);
+        base.map(|c| c * s)
+    }
+
+    /// Lit colour of an object point with normal `n` (two-sided). WGSL twin: `shade_point`.
+    pub fn shade_point(&self, n: Vec3) -> [f32; 3] {
+        let s = 0.35 + 0.65 * n.dot(Vec3::from(self.light)).abs();
+        OBJECT_COLOR.map(|c| c * s)
+    }
+}
+
+/// A colour channel in [0, 1] as a byte, rounded as a unorm render target rounds.
+pub fn to_byte(c: f32) -> u8 {
+    (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
