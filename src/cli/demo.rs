@@ -43,9 +43,13 @@ pub fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
         bar.finish_and_clear();
         let dir = args.out.join(name);
         map.write(&dir)?;
+        let c = &prepared.cloud;
+        let scene = graspmap::render::MapScene::from_map(&map, &c.points, &c.normals, "q_fs", graspmap::render::Aggregate::Max, 0)?;
+        let options = graspmap::render::RenderOptions { cut: name == "apple", title: format!("generated {name} - Q_FS"), ..Default::default() };
+        graspmap::render::render(&scene, &options, args.backend, None)?.save_png(&dir.join("map.png"))?;
         if !quiet {
             println!("{name}: {}", super::summary_line(&map));
-            println!("{name}: wrote {}, {} and {}", cloud_path.display(), dir.join("map.csv").display(), dir.join("map.json").display());
+            println!("{name}: wrote {}, {}, {} and {}", cloud_path.display(), dir.join("map.csv").display(), dir.join("map.json").display(), dir.join("map.png").display());
         }
     }
     Ok(())

@@ -3,6 +3,7 @@
 mod bench;
 mod demo;
 mod devices;
+mod figures;
 mod gen;
 mod gripper;
 mod info;
@@ -49,6 +50,8 @@ pub enum Command {
     Gripper(gripper::GripperArgs),
     /// Draw a map folder as a sphere heat-map picture (PNG), like the paper's figures.
     Render(render::RenderArgs),
+    /// Make the paper's figure set (2a, 3a, 3b, 4b, 4c, 4d) with captions.md.
+    Figures(figures::FiguresArgs),
     /// List the wgpu adapters (GPUs and software adapters) with backend and type.
     Devices,
     /// Score one map on every available backend and print a timing table.
@@ -67,6 +70,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Gripper(a) => gripper::run(a),
         Command::Devices => devices::run(),
         Command::Render(a) => render::run(a, quiet),
+        Command::Figures(a) => figures::run(a, quiet),
         Command::Bench(a) => bench::run(a),
     }
 }

@@ -96,7 +96,7 @@ pub const FIELD_WIDTH: usize = 720;
 /// Height of the tabulated field (latitudes).
 pub const FIELD_HEIGHT: usize = 360;
 /// Neighbours blended per field cell.
-const NEIGHBOURS: usize = 6;
+const NEIGHBOURS: usize = 8;
 
 /// The field on a latitude–longitude grid: per cell `(value × valid, valid)`, where `valid`
 /// is the share of the blend that came from directions with an `ok` pose.
@@ -112,8 +112,10 @@ pub fn direction(lon: f32, lat: f32) -> Vec3 {
 }
 
 impl Field {
-    /// Inverse-distance blend of the nearest directions at every grid cell.
+    /// A Gaussian blend of the nearest directions at every grid cell, its width the mean
+    /// spacing of the directions.
     pub fn new(values: &[DirectionValue]) -> Self {
+        let spacing2 = 4.0 * PI / values.len().max(1) as f32;
         let coords: Vec<[f32; 3]> = values.iter().map(|v| v.direction.to_array()).collect();
         let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&coords).expect("finite directions");
         let k = NonZero::new(NEIGHBOURS.min(values.len()).max(1)).expect("k ≥ 1");
@@ -126,7 +128,7 @@ impl Field {
                 let near = tree.query(&d.to_array()).nearest_n::<SquaredEuclidean<f32>>(k).execute();
                 let (mut sum_w, mut sum_valid, mut sum_v) = (0.0f32, 0.0f32, 0.0f32);
                 for n in &near {
-                    let w = 1.0 / (n.distance + 1e-8);
+                    let w = (-n.distance / spacing2).exp() + 1e-12;
                     sum_w += w;
                     if let Some(v) = values[n.item as usize].value {
                         sum_valid += w;
