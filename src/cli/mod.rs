@@ -35,6 +35,7 @@ pub struct Cli {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
+#[allow(clippy::large_enum_variant)]
 pub enum Command {
     /// Score every pose on shells about the object and write DIR/map.csv and DIR/map.json.
     Map(map::MapArgs),

@@ -71,7 +71,9 @@ pub struct DirectionValue {
 /// Aggregates the poses of shell `shell` per direction; file poses (dir −1) stay one each.
 pub fn aggregate(poses: &[PoseSample], shell: i32, how: Aggregate) -> Vec<DirectionValue> {
     let mut out: Vec<DirectionValue> = Vec::new();
-    let mut by_dir: std::collections::BTreeMap<i32, (Vec3, Vec<(i32, Option<f32>)>)> = Default::default();
+    // Per grid direction: its unit vector and each roll's (roll, value).
+    type Rolls = (Vec3, Vec<(i32, Option<f32>)>);
+    let mut by_dir: std::collections::BTreeMap<i32, Rolls> = Default::default();
     for p in poses {
         if p.dir < 0 {
             out.push(DirectionValue { direction: p.direction, value: p.value });

@@ -139,15 +139,15 @@ pub fn layout(w: usize, h: usize, n: usize) -> (Vec<Rect>, Rect) {
 /// Which engine draws the views.
 enum Engine {
     Cpu,
-    Gpu(gpu::GpuRenderer),
+    Gpu(Box<gpu::GpuRenderer>),
 }
 
 fn engine(backend: Backend, adapter: Option<&str>) -> Result<Engine> {
     Ok(match backend {
         Backend::Cpu => Engine::Cpu,
-        Backend::Gpu => Engine::Gpu(gpu::GpuRenderer::new(AdapterFilter::Any, adapter)?),
+        Backend::Gpu => Engine::Gpu(Box::new(gpu::GpuRenderer::new(AdapterFilter::Any, adapter)?)),
         Backend::Auto => match gpu::GpuRenderer::new(AdapterFilter::Hardware, adapter) {
-            Ok(r) => Engine::Gpu(r),
+            Ok(r) => Engine::Gpu(Box::new(r)),
             Err(_) => Engine::Cpu,
         },
     })
