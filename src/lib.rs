@@ -39,6 +39,7 @@ pub mod map;
 pub mod pipeline;
 pub mod poses;
 pub mod render;
+pub mod workflows;
 mod rng;
 pub mod score;
 

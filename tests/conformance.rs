@@ -98,11 +98,11 @@ fn near_boundary(scene: &Scene, params: &ScoreParams, pose: &Pose, eps: f32) -> 
 /// The backend's results against the CPU twin: identical statuses but for rare boundary
 /// poses, every measure within 1e-4 (SD and the contacts within 1e-4 m); and every value
 /// in range, never NaN.
-fn check(name: &str, scene: &Scene, params: &ScoreParams, poses: &[Pose], got: &[PoseResult]) -> [usize; 4] {
+fn check(name: &str, scene: &Scene, params: &ScoreParams, poses: &[Pose], got: &[PoseResult]) -> [usize; 5] {
     let reference = score_cpu(scene, params, poses, &|_| {});
     assert_eq!(got.len(), reference.len(), "{name}: result count");
     let mut boundary = 0;
-    let mut counts = [0usize; 4];
+    let mut counts = [0usize; 5];
     for (i, (g, c)) in got.iter().zip(&reference).enumerate() {
         counts[Status::ALL.iter().position(|s| *s == g.status).unwrap()] += 1;
         for v in [g.width, g.theta1, g.theta2, g.fca, g.sd, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc, g.mu_min] {

@@ -26,9 +26,9 @@ pub struct MapArgs {
     /// Rolls per direction (ψ = mπ/M).
     #[arg(long, default_value_t = 16, value_name = "M")]
     pub rolls: usize,
-    /// Shell radii about the centre of mass in metres, comma-separated [default: R_max + 0.005].
-    #[arg(long, value_delimiter = ',', value_name = "R[,R…]", allow_negative_numbers = true)]
-    pub radius: Vec<f32>,
+    /// Shell radii about the centre of mass in metres, comma-separated, or auto[:STEP] (approach until contact, shells every STEP, default 0.005) [default: R_max + 0.005].
+    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_negative_numbers = true)]
+    pub radius: Option<String>,
     /// Output folder for map.csv, map.json and map.png.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -49,13 +49,29 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     };
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
-    let radii = if args.radius.is_empty() { vec![prepared.default_radius()] } else { args.radius.clone() };
+    let auto_step = match args.radius.as_deref() {
+        Some("auto") => Some(0.005),
+        Some(s) if s.starts_with("auto:") => Some(s[5..].parse::<f32>().map_err(|_| anyhow::anyhow!("invalid --radius: '{s}' (auto:STEP)"))?),
+        _ => None,
+    };
+    let radii = match (&args.radius, auto_step) {
+        (_, Some(step)) => prepared.auto_radii(step)?,
+        (None, None) => vec![prepared.default_radius()],
+        (Some(list), None) => list
+            .split(',')
+            .map(|t| t.trim().parse::<f32>().map_err(|_| anyhow::anyhow!("invalid --radius: '{t}' is not a number")))
+            .collect::<anyhow::Result<_>>()?,
+    };
     let sampling = Sampling { directions, radii, rolls: args.rolls };
     sampling.validate()?;
     super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
     let work = sampling.count() as f64 * prepared.scene.total_points() as f64;
     let bar = super::progress_bar(sampling.count(), work, quiet, "scoring");
-    let mut map = prepared.map(&sampling, &|done| bar.set_position(done as u64))?;
+    let progress = |done: usize| bar.set_position(done as u64);
+    let mut map = match auto_step {
+        Some(step) => prepared.map_auto(directions, args.rolls, step, &progress)?,
+        None => prepared.map(&sampling, &progress)?,
+    };
     bar.finish_and_clear();
     map.write(&args.out)?;
     if !quiet {

@@ -1,6 +1,8 @@
 //! Command-line arguments and the dispatch to one file per subcommand.
 
 mod bench;
+mod best;
+mod compare;
 mod demo;
 mod devices;
 mod figures;
@@ -11,6 +13,8 @@ mod map;
 mod picture;
 mod render;
 mod score;
+mod sweep;
+mod validate;
 
 use std::path::PathBuf;
 
@@ -53,6 +57,14 @@ pub enum Command {
     Render(render::RenderArgs),
     /// Make the paper's figure set (2a, 3a, 3b, 4b, 4c, 4d) with captions.md.
     Figures(figures::FiguresArgs),
+    /// Score physical trials and report Eq. 6's Correlated(%) for the measures.
+    Validate(validate::ValidateArgs),
+    /// Compare two maps on the same grid, or a map and an empirical map.
+    Compare(compare::CompareArgs),
+    /// The ranked best grasps of a map, as CSV, JSON and graspnet-style .npy.
+    Best(best::BestArgs),
+    /// One map per gripper variant and a summary table: compare and design grippers.
+    GripperSweep(sweep::SweepArgs),
     /// List the wgpu adapters (GPUs and software adapters) with backend and type.
     Devices,
     /// Score one map on every available backend and print a timing table.
@@ -72,6 +84,10 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Devices => devices::run(),
         Command::Render(a) => render::run(a, quiet),
         Command::Figures(a) => figures::run(a, quiet),
+        Command::Validate(a) => validate::run(a, quiet),
+        Command::Compare(a) => compare::run(a, quiet),
+        Command::Best(a) => best::run(a, quiet),
+        Command::GripperSweep(a) => sweep::run(a, quiet),
         Command::Bench(a) => bench::run(a),
     }
 }
@@ -153,6 +169,9 @@ pub struct ScoringArgs {
     /// Use the GPU adapter whose name contains NAME (see `graspmap devices`).
     #[arg(long, value_name = "NAME")]
     pub adapter: Option<String>,
+    /// Poses whose wrist lies outside this cone (axis X,Y,Z from the centre of mass, half-angle DEG) are unreachable.
+    #[arg(long, value_name = "X,Y,Z,DEG", value_parser = graspmap::pipeline::ReachCone::parse, allow_negative_numbers = true)]
+    pub reach_cone: Option<graspmap::pipeline::ReachCone>,
     /// An obstacle cloud (branches, a table): its points collide, never contact.
     #[arg(long, value_name = "CLOUD")]
     pub obstacles: Option<PathBuf>,
@@ -172,6 +191,7 @@ pub fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
     inputs.largest_feature = s.largest_feature;
     inputs.backend = s.backend;
     inputs.adapter = s.adapter.clone();
+    inputs.reach_cone = s.reach_cone;
     inputs.obstacles = s.obstacles.clone();
     Ok(inputs)
 }

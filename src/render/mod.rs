@@ -8,7 +8,7 @@ pub mod cpu;
 pub mod field;
 pub mod gpu;
 mod ply;
-mod scene;
+pub mod scene;
 pub mod text;
 pub mod view;
 
@@ -118,7 +118,7 @@ impl Picture {
         let mut bytes = Vec::new();
         image::codecs::png::PngEncoder::new(&mut bytes)
             .write_image(&self.rgba, self.width as u32, self.height as u32, image::ExtendedColorType::Rgba8)
-            .map_err(|e| Error::Io { path: path.into(), source: std::io::Error::other(e.to_string()) })?;
+            .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
         crate::map::write_atomic(path, &bytes)
     }
 }
@@ -258,4 +258,21 @@ fn panel(field: &Field, lut: &[[f32; 3]], w: usize, h: usize, projection: Projec
         }
     }
     out
+}
+
+/// Two maps side by side as equirectangular panels with one colour bar (for `compare`).
+pub fn side_by_side(a: &[field::DirectionValue], b: &[field::DirectionValue], labels: [&str; 2], measure: &str, colormap: Colormap) -> Picture {
+    let (w, h) = (1280usize, 480usize);
+    let lut = colormap.table();
+    let mut rgba: Vec<u8> = std::iter::repeat_n([255u8, 255, 255, 255], w * h).flatten().collect();
+    let (views, bar) = layout(w, h, 2);
+    for ((rect, values), label) in views.iter().zip([a, b]).zip(labels) {
+        let inner = Rect { x: rect.x + 8, y: rect.y + 24, w: rect.w - 16, h: ((rect.w - 16) / 2).min(rect.h - 30) };
+        let pixels = panel(&Field::new(values), &lut, inner.w, inner.h, Projection::Equirect, [1.0; 3]);
+        blit(&mut rgba, w, &inner, &pixels);
+        text::draw_text(&mut rgba, w, inner.x, rect.y + 2, label, 2, [20, 20, 20]);
+    }
+    draw_bar(&mut rgba, w, &bar, &lut, measure);
+    text::draw_text(&mut rgba, w, 10, 8, &format!("{} - equirectangular, longitude across, latitude up", measure.to_uppercase()), 2, [20, 20, 20]);
+    Picture { rgba, width: w, height: h, views, bar, engine: "cpu".into() }
 }

@@ -28,11 +28,13 @@ pub enum Status {
     Empty,
     /// The contacts coincide or a patch's normals cancel.
     Degenerate,
+    /// The wrist lies outside the reach cone (`--reach-cone`); not scored.
+    Unreachable,
 }
 
 impl Status {
     /// Every status, in the order summaries list them.
-    pub const ALL: [Status; 4] = [Status::Ok, Status::Collision, Status::Empty, Status::Degenerate];
+    pub const ALL: [Status; 5] = [Status::Ok, Status::Collision, Status::Empty, Status::Degenerate, Status::Unreachable];
 
     /// The name written in `map.csv`.
     pub fn name(self) -> &'static str {
@@ -41,6 +43,7 @@ impl Status {
             Status::Collision => "collision",
             Status::Empty => "empty",
             Status::Degenerate => "degenerate",
+            Status::Unreachable => "unreachable",
         }
     }
 

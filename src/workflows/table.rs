@@ -1,0 +1,92 @@
+//! A `map.csv` read back: each row's pose, status and figures by column name.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::{Quat, Vec3};
+
+use crate::error::{Error, Result};
+use crate::poses::Pose;
+use crate::score::Status;
+
+/// The rows of a `map.csv`.
+#[derive(Clone, Debug)]
+pub struct MapTable {
+    /// The file.
+    pub path: std::path::PathBuf,
+    /// Column names.
+    pub header: Vec<String>,
+    /// Each row's pose.
+    pub poses: Vec<Pose>,
+    /// Each row's status.
+    pub status: Vec<Status>,
+    /// Each row's `shell, dir, roll`.
+    pub index: Vec<[i32; 3]>,
+    columns: HashMap<String, Vec<f32>>,
+}
+
+impl MapTable {
+    /// Reads `DIR/map.csv` (or a CSV file given directly).
+    pub fn read(path: &Path) -> Result<Self> {
+        let path = if path.is_dir() { path.join("map.csv") } else { path.to_path_buf() };
+        let mut reader = csv::Reader::from_path(&path).map_err(|e| Error::parse(&path, "file", e.to_string()))?;
+        let header: Vec<String> = reader.headers().map_err(|e| Error::parse(&path, "header", e.to_string()))?.iter().map(str::to_string).collect();
+        let mut numeric: Vec<(usize, String)> = Vec::new();
+        for (i, h) in header.iter().enumerate() {
+            if h != "status" {
+                numeric.push((i, h.clone()));
+            }
+        }
+        let status_col = header.iter().position(|h| h == "status");
+        let mut columns: HashMap<String, Vec<f32>> = HashMap::new();
+        let mut status = Vec::new();
+        for (row, record) in reader.records().enumerate() {
+            let line = row + 2;
+            let record = record.map_err(|e| Error::parse(&path, format!("line {line}"), e.to_string()))?;
+            for (i, name) in &numeric {
+                if let Some(v) = record.get(*i).and_then(|t| t.parse::<f32>().ok()) {
+                    columns.entry(name.clone()).or_default().push(v);
+                }
+            }
+            if let Some(c) = status_col {
+                let s = record.get(c).unwrap_or("");
+                status.push(Status::from_name(s).ok_or_else(|| Error::parse(&path, format!("line {line}"), format!("unknown status '{s}'")))?);
+            }
+        }
+        let n = status.len().max(columns.values().map(Vec::len).max().unwrap_or(0));
+        let col = |name: &str| -> Result<Vec<f32>> {
+            let c = columns.get(name).cloned().unwrap_or_default();
+            if c.len() != n {
+                return Err(Error::parse(&path, "header", format!("column {name} is missing or not numeric on every row")));
+            }
+            Ok(c)
+        };
+        let [px, py, pz, qx, qy, qz, qw] = ["px", "py", "pz", "qx", "qy", "qz", "qw"].map(col);
+        let (px, py, pz, qx, qy, qz, qw) = (px?, py?, pz?, qx?, qy?, qz?, qw?);
+        let poses = (0..n).map(|i| Pose { origin: Vec3::new(px[i], py[i], pz[i]), rotation: Quat::from_xyzw(qx[i], qy[i], qz[i], qw[i]) }).collect();
+        let grid = |name: &str| columns.get(name).filter(|c| c.len() == n).cloned().unwrap_or_else(|| vec![-1.0; n]);
+        let (s, d, r) = (grid("shell"), grid("dir"), grid("roll"));
+        let index = (0..n).map(|i| [s[i] as i32, d[i] as i32, r[i] as i32]).collect();
+        if status.len() != n {
+            status = vec![Status::Ok; n];
+        }
+        Ok(MapTable { path, header, poses, status, index, columns })
+    }
+
+    /// The rows.
+    pub fn len(&self) -> usize {
+        self.poses.len()
+    }
+
+    /// Whether the table has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.poses.is_empty()
+    }
+
+    /// A numeric column by name, or an error naming the file.
+    pub fn column(&self, name: &str) -> Result<&[f32]> {
+        self.columns.get(name).map(Vec::as_slice).filter(|c| c.len() == self.len()).ok_or_else(|| {
+            Error::parse(&self.path, "header", format!("no numeric column '{name}'"))
+        })
+    }
+}
