@@ -201,7 +201,7 @@ fn a_table_collides_from_below_and_the_reach_cone_marks_exactly_the_poses_outsid
             from_below += 1;
         }
     }
-    assert!(from_below > 100 && t.status.iter().any(|s| *s == Status::Ok));
+    assert!(from_below > 100 && t.status.contains(&Status::Ok));
     let out = dir.path().join("cone");
     graspmap(&["map", cloud.to_str().unwrap(), "--reach-cone", "0,0,1,100", "--directions", "256", "--rolls", "4", "--no-render", "--out", out.to_str().unwrap()]);
     let t = MapTable::read(&out).unwrap();
@@ -211,7 +211,7 @@ fn a_table_collides_from_below_and_the_reach_cone_marks_exactly_the_poses_outsid
     for (p, s) in t.poses.iter().zip(&t.status) {
         assert_eq!(*s == Status::Unreachable, !cone.contains(com, p.origin), "pose at {} ({s:?})", p.origin);
     }
-    assert!(t.status.iter().any(|s| *s == Status::Ok) && t.status.iter().any(|s| *s == Status::Unreachable));
+    assert!(t.status.contains(&Status::Ok) && t.status.contains(&Status::Unreachable));
     assert_eq!(json["summary"]["counts"]["unreachable"], t.status.iter().filter(|s| **s == Status::Unreachable).count());
 }
 
