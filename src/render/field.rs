@@ -36,6 +36,7 @@ impl Aggregate {
     /// Words for captions.
     pub fn describe(&self, rolls: usize) -> String {
         match self {
+            Aggregate::Max | Aggregate::Mean if rolls <= 1 => "per direction".into(),
             Aggregate::Max => format!("max over {rolls} rolls"),
             Aggregate::Mean => format!("mean over {rolls} rolls"),
             Aggregate::Roll(m) => format!("roll {m}"),
@@ -68,29 +69,37 @@ pub struct DirectionValue {
     pub value: Option<f32>,
 }
 
-/// Aggregates the poses of shell `shell` per direction; file poses (dir −1) stay one each.
+/// Aggregates the poses of shell `shell` per direction. File poses (dir −1) are grouped
+/// by their direction (to 1e-4), so that several rolls at one wrist position aggregate too
+/// (`roll:M` then means the best, as file poses have no roll index).
 pub fn aggregate(poses: &[PoseSample], shell: i32, how: Aggregate) -> Vec<DirectionValue> {
-    let mut out: Vec<DirectionValue> = Vec::new();
-    // Per grid direction: its unit vector and each roll's (roll, value).
+    // Per direction key: its unit vector and each roll's (roll, value).
     type Rolls = (Vec3, Vec<(i32, Option<f32>)>);
-    let mut by_dir: std::collections::BTreeMap<i32, Rolls> = Default::default();
+    let mut groups: std::collections::BTreeMap<(i32, [i32; 3]), Rolls> = Default::default();
     for p in poses {
-        if p.dir < 0 {
-            out.push(DirectionValue { direction: p.direction, value: p.value });
+        let key = if p.dir < 0 {
+            (-1, (p.direction * 1e4).round().as_ivec3().to_array())
         } else if p.shell == shell {
-            by_dir.entry(p.dir).or_insert((p.direction, Vec::new())).1.push((p.roll, p.value));
-        }
-    }
-    for (_, (direction, rolls)) in by_dir {
-        let any_ok = rolls.iter().any(|(_, v)| v.is_some());
-        let value = match how {
-            Aggregate::Max => any_ok.then(|| rolls.iter().filter_map(|(_, v)| *v).fold(0.0, f32::max)),
-            Aggregate::Mean => any_ok.then(|| rolls.iter().map(|(_, v)| v.unwrap_or(0.0)).sum::<f32>() / rolls.len() as f32),
-            Aggregate::Roll(m) => rolls.iter().find(|(r, _)| *r == m).and_then(|(_, v)| *v),
+            (p.dir, [0; 3])
+        } else {
+            continue;
         };
-        out.push(DirectionValue { direction, value });
+        groups.entry(key).or_insert((p.direction, Vec::new())).1.push((p.roll, p.value));
     }
-    out
+    groups
+        .into_iter()
+        .map(|((dir, _), (direction, rolls))| {
+            let any_ok = rolls.iter().any(|(_, v)| v.is_some());
+            let best = || any_ok.then(|| rolls.iter().filter_map(|(_, v)| *v).fold(0.0, f32::max));
+            let value = match how {
+                Aggregate::Max => best(),
+                Aggregate::Mean => any_ok.then(|| rolls.iter().map(|(_, v)| v.unwrap_or(0.0)).sum::<f32>() / rolls.len() as f32),
+                Aggregate::Roll(_) if dir < 0 => best(),
+                Aggregate::Roll(m) => rolls.iter().find(|(r, _)| *r == m).and_then(|(_, v)| *v),
+            };
+            DirectionValue { direction, value }
+        })
+        .collect()
 }
 
 /// Width of the tabulated field (longitudes).
@@ -163,5 +172,27 @@ impl Field {
         let bottom = mix(cell(xi, yi + 1), cell(xi + 1, yi + 1), tx);
         let [premultiplied, valid] = mix(top, bottom, ty);
         (valid >= 0.5).then(|| (premultiplied / valid).clamp(0.0, 1.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(direction: Vec3, dir: i32, roll: i32, value: Option<f32>) -> PoseSample {
+        PoseSample { direction, shell: if dir < 0 { -1 } else { 0 }, dir, roll, value }
+    }
+
+    #[test]
+    fn rolls_aggregate_by_grid_direction_and_file_poses_by_position() {
+        let grid = [sample(Vec3::X, 0, 0, Some(0.2)), sample(Vec3::X, 0, 1, None), sample(Vec3::Y, 1, 0, None), sample(Vec3::Y, 1, 1, None)];
+        let max = aggregate(&grid, 0, Aggregate::Max);
+        assert_eq!((max[0].value, max[1].value), (Some(0.2), None));
+        assert_eq!(aggregate(&grid, 0, Aggregate::Mean)[0].value, Some(0.1));
+        assert_eq!(aggregate(&grid, 0, Aggregate::Roll(1))[0].value, None);
+        let file = [sample(Vec3::Z, -1, -1, Some(0.3)), sample(Vec3::Z, -1, -1, Some(0.7)), sample(-Vec3::Z, -1, -1, Some(0.5))];
+        let v = aggregate(&file, 0, Aggregate::Max);
+        assert_eq!(v.len(), 2);
+        assert!(v.iter().any(|d| d.direction == Vec3::Z && d.value == Some(0.7)));
     }
 }
