@@ -2,14 +2,14 @@
 //
 // CPU twin: src/score/cpu.rs (passes) and src/score/measures.rs (measures), with the same
 // names: apply, sphere_touches, closing, collides, extremes, patches, finish, line_angle,
-// measures. The points arrive in blocks of at most BLOCK points (64 slots each, padded),
+// measures. The points arrive in blocks of at most BLOCK points (BLOCK slots each, padded),
 // with bounding spheres; a pose skips every block whose sphere cannot touch the gripper.
 // The blocks are split into chunks (one dispatch each, at most 256 blocks by default) and
 // partial results are carried across chunks in `states`, so that no invocation loops more
-// than ~16 640 times in a dispatch (Mesa's llvmpipe silently stops an invocation after
+// than 256 × 33 = 8 448 times in a dispatch (Mesa's llvmpipe silently stops an invocation after
 // 65 535 loop iterations) and no binding outgrows its limit.
 
-const BLOCK: u32 = 64u;
+const BLOCK: u32 = 32u;
 const FAR: f32 = 3.0e38;
 const MU_MIN_CAP: f32 = 1.0e6;
 

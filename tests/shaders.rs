@@ -55,6 +55,13 @@ macro_rules! check_layout {
 }
 
 #[test]
+fn the_shader_block_size_is_the_scenes() {
+    let line = SHADER.lines().find(|l| l.starts_with("const BLOCK: u32 = ")).expect("BLOCK in score.wgsl");
+    let value: usize = line.trim_start_matches("const BLOCK: u32 = ").trim_end_matches("u;").parse().unwrap();
+    assert_eq!(value, graspmap::score::scene::BLOCK);
+}
+
+#[test]
 fn gpu_structs_match_their_wgsl_twins() {
     let module = parse(SHADER, "score.wgsl");
     check_layout!(module, GpuParams, "Params", [h, outer, half_finger_width, half_palm_width, length, palm_depth, friction, depth, com, half_feature, peduncle, pose_count]);

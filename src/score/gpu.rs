@@ -212,7 +212,7 @@ fn frame_key(pose: &Pose) -> u32 {
 }
 
 /// Blocks per chunk (one dispatch) by default: an invocation then loops at most
-/// 256 × 65 times per dispatch, far below the 65 535 iterations after which llvmpipe
+/// 256 × (BLOCK + 1) times per dispatch, far below the 65 535 iterations after which llvmpipe
 /// silently stops an invocation.
 pub const DEFAULT_CHUNK_BLOCKS: u32 = 256;
 /// Poses per batch by default (one invocation each; results read back per batch).

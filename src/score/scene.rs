@@ -3,8 +3,9 @@
 
 use glam::Vec3;
 
-/// Points per block at most (also the GPU workgroup size).
-pub const BLOCK: usize = 64;
+/// Points per block at most (`BLOCK` in `shaders/score.wgsl` too). 32 culls more tightly
+/// than 64 on the CPU (1.57 s against 1.74 s for the YCB apple map).
+pub const BLOCK: usize = 32;
 
 /// A contiguous run of points with its bounding sphere.
 #[derive(Clone, Copy, Debug)]
@@ -47,11 +48,6 @@ impl Scene {
         let mut order: Vec<u32> = (0..obstacles.len() as u32).collect();
         scene.obstacles = scene.push_blocks(obstacles, &mut order);
         scene
-    }
-
-    /// Number of object points.
-    pub fn object_points(&self) -> usize {
-        self.normals.len()
     }
 
     /// Number of object and obstacle points.
