@@ -211,3 +211,22 @@ fn bench_and_devices_report_every_backend() {
         assert!(rows.len() >= 2, "GRASPMAP_REQUIRE_GPU=1 but bench found no adapter; devices said: {devices}");
     }
 }
+
+#[test]
+fn normals_out_writes_the_normals_used() {
+    let dir = common::tempdir();
+    let cloud = dir.path().join("sphere.xyz");
+    let (points, _) = common::sphere(3000, 0.03);
+    std::fs::write(&cloud, graspmap::cloud::encode(&points, None, graspmap::cloud::CloudFormat::Xyz)).unwrap();
+    let used = dir.path().join("used.ply");
+    let out = dir.path().join("m");
+    ok(&["map", cloud.to_str().unwrap(), "--directions", "16", "--rolls", "1", "--no-render", "--normals-out", used.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let raw = graspmap::cloud::read_raw(&used).unwrap();
+    assert_eq!(raw.positions, points);
+    let normals = raw.normals.expect("normals written");
+    for (p, n) in points.iter().zip(&normals) {
+        assert!((n.length() - 1.0).abs() < 1e-5 && n.dot(p.normalize()) > 0.98, "{n} at {p}");
+    }
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap()).unwrap();
+    assert_eq!(json["normals"], "estimated");
+}
