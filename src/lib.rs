@@ -36,6 +36,7 @@ pub mod error;
 pub mod gpu;
 pub mod gripper;
 pub mod map;
+pub mod map_table;
 pub mod pipeline;
 pub mod poses;
 pub mod render;

@@ -10,7 +10,8 @@ use glam::Vec3;
 use graspmap::cloud::generate::{generate, Shape};
 use graspmap::cloud::{encode, CloudFormat, Encoding};
 use graspmap::pipeline::ReachCone;
-use graspmap::workflows::{best, compare, pearson, table::MapTable, validate};
+use graspmap::map_table::MapTable;
+use graspmap::workflows::{best, compare, pearson, validate};
 use graspmap::{Directions, GraspMap, Inputs, Pose, Sampling, Status};
 
 fn write_cloud(dir: &Path, name: &str, shape: Shape, n: usize) -> std::path::PathBuf {
@@ -206,13 +207,12 @@ fn a_table_collides_from_below_and_the_reach_cone_marks_exactly_the_poses_outsid
     graspmap(&["map", cloud.to_str().unwrap(), "--reach-cone", "0,0,1,100", "--directions", "256", "--rolls", "4", "--no-render", "--out", out.to_str().unwrap()]);
     let t = MapTable::read(&out).unwrap();
     let cone = ReachCone::parse("0,0,1,100").unwrap();
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap()).unwrap();
-    let com = Vec3::new(json["com"][0].as_f64().unwrap() as f32, json["com"][1].as_f64().unwrap() as f32, json["com"][2].as_f64().unwrap() as f32);
+    let com = t.com().unwrap();
     for (p, s) in t.poses.iter().zip(&t.status) {
         assert_eq!(*s == Status::Unreachable, !cone.contains(com, p.origin), "pose at {} ({s:?})", p.origin);
     }
     assert!(t.status.contains(&Status::Ok) && t.status.contains(&Status::Unreachable));
-    assert_eq!(json["summary"]["counts"]["unreachable"], t.status.iter().filter(|s| **s == Status::Unreachable).count());
+    assert_eq!(t.json["summary"]["counts"]["unreachable"], t.status.iter().filter(|s| **s == Status::Unreachable).count());
 }
 
 fn read_npy(path: &Path) -> (Vec<usize>, Vec<f32>) {

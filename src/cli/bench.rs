@@ -3,9 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use graspmap::cloud::generate::{generate, Shape};
-use graspmap::score::Scene;
-use graspmap::{Directions, Gripper, Inputs, Sampling, ScoreParams};
+use graspmap::cloud::generate::{write_generated, Shape};
+use graspmap::{Directions, Inputs, Sampling};
 
 /// Arguments of `graspmap bench`.
 #[derive(Debug, Args)]
@@ -32,36 +31,27 @@ pub struct BenchArgs {
 /// Runs `graspmap bench`.
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let default_apple = PathBuf::from("../shared/data/ycb/013_apple.ply");
-    let path = args.cloud.clone().or_else(|| default_apple.exists().then_some(default_apple));
-    let (name, scene, params, radius) = match &path {
+    let generated = std::env::temp_dir().join(format!("graspmap-bench-apple-{}.ply", args.sample));
+    let (name, path, is_mesh) = match args.cloud.clone().or_else(|| default_apple.exists().then_some(default_apple)) {
         Some(p) => {
-            let mut inputs = Inputs::new(p);
-            let raw = graspmap::cloud::read_raw(p)?;
-            if !raw.faces.is_empty() {
-                inputs.load.sample = Some(args.sample);
-            }
-            let prepared = graspmap::prepare(&inputs)?;
-            let radius = prepared.default_radius();
-            (p.display().to_string(), prepared.scene, prepared.params, radius)
+            let is_mesh = !graspmap::cloud::read_raw(&p)?.faces.is_empty();
+            (p.display().to_string(), p, is_mesh)
         }
         None => {
-            let (points, normals) = generate(Shape::Apple, args.sample, 0.0, 0);
-            let r_max = points.iter().map(|p| p.length()).fold(0.0, f32::max);
-            let params = ScoreParams {
-                gripper: Gripper::default(),
-                mu: 0.5,
-                contact_depth: 0.001,
-                com: glam::Vec3::ZERO,
-                largest_feature: 2.0 * r_max,
-                peduncle: glam::Vec3::Z,
-            };
-            ("generated apple".to_string(), Scene::new(&points, &normals, &[]), params, r_max + graspmap::pipeline::DEFAULT_CLEARANCE)
+            write_generated(&generated, Shape::Apple, args.sample)?;
+            ("generated apple".to_string(), generated, false)
         }
     };
+    let mut inputs = Inputs::new(&path);
+    if is_mesh {
+        inputs.load.sample = Some(args.sample);
+    }
+    let prepared = graspmap::prepare(&inputs)?;
+    let (scene, params, radius) = (&prepared.scene, &prepared.params, prepared.default_radius());
     let sampling = Sampling { directions: Directions::Fibonacci(args.directions), radii: vec![radius], rolls: args.rolls };
     sampling.validate()?;
     let poses = sampling.poses(params.com, params.peduncle).poses;
-    let (rows, failures) = graspmap::bench::bench(&scene, &params, &poses, args.runs)?;
+    let (rows, failures) = graspmap::bench::bench(scene, params, &poses, args.runs)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&serde_json::json!({"cloud": name, "runs": args.runs, "rows": rows, "failed_adapters": failures}))?);
         return Ok(());

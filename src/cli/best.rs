@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use graspmap::workflows::best::{self, BestOptions};
-use graspmap::workflows::table::MapTable;
+use graspmap::map_table::MapTable;
 
 /// Arguments of `graspmap best`.
 #[derive(Debug, Args)]

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use graspmap::workflows::compare;
-use graspmap::workflows::table::MapTable;
+use graspmap::map_table::MapTable;
 
 /// Arguments of `graspmap compare`.
 #[derive(Debug, Args)]
@@ -28,7 +28,7 @@ pub struct CompareArgs {
 pub fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
     let a = MapTable::read(&args.map_a)?;
     let b_is_map = args.map_b.is_dir() || MapTable::read(&args.map_b).is_ok_and(|t| t.column(&args.measure).is_ok());
-    let com = map_com(&args.map_a);
+    let com = a.com()?;
     let (comparison, b_values) = if b_is_map {
         let b = MapTable::read(&args.map_b)?;
         let c = compare::compare_maps(&a, &b, &args.measure, args.tolerance)?;
@@ -67,14 +67,3 @@ pub fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The centre of mass in a map folder's map.json (the origin when it cannot be read).
-fn map_com(map: &std::path::Path) -> glam::Vec3 {
-    let dir = if map.is_dir() { map.to_path_buf() } else { map.parent().map(|p| p.to_path_buf()).unwrap_or_default() };
-    std::fs::read_to_string(dir.join("map.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|j| j["com"].as_array().map(|a| a.iter().map(|v| v.as_f64().unwrap_or(0.0) as f32).collect::<Vec<_>>()))
-        .filter(|v| v.len() == 3)
-        .map(|v| glam::Vec3::new(v[0], v[1], v[2]))
-        .unwrap_or(glam::Vec3::ZERO)
-}

@@ -3,8 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use graspmap::cloud::generate::{generate, Shape};
-use graspmap::cloud::{encode, CloudFormat, Encoding};
+use graspmap::cloud::generate::{write_generated, Shape};
 use graspmap::{Backend, Directions, Inputs, Sampling};
 
 /// Arguments of `graspmap demo`.
@@ -32,8 +31,7 @@ pub fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)?;
     for (name, shape) in [("apple", Shape::Apple), ("cube", Shape::Cube)] {
         let cloud_path = args.out.join(format!("{name}.ply"));
-        let (points, normals) = generate(shape, args.points, 0.0, 0);
-        graspmap::map::write_atomic(&cloud_path, &encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe)))?;
+        write_generated(&cloud_path, shape, args.points)?;
         let mut inputs = Inputs::new(&cloud_path);
         inputs.backend = args.backend;
         let prepared = graspmap::prepare(&inputs)?;

@@ -5,8 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use graspmap::cloud::generate::{generate, Shape};
-use graspmap::cloud::{encode, CloudFormat, Encoding};
+use graspmap::cloud::generate::{write_generated, Shape};
 use graspmap::render::{self, Aggregate, MapScene, RenderOptions};
 use graspmap::{Backend, Directions, Inputs, Sampling};
 
@@ -55,8 +54,7 @@ pub fn run(args: FiguresArgs, quiet: bool) -> anyhow::Result<()> {
     let mut objects: Vec<(String, &str, PathBuf, bool)> = Vec::new();
     for (kind, shape) in [("apple", Shape::Apple), ("cube", Shape::Cube)] {
         let path = args.out.join(format!("generated_{kind}.ply"));
-        let (points, normals) = generate(shape, args.points, 0.0, 0);
-        graspmap::map::write_atomic(&path, &encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe)))?;
+        write_generated(&path, shape, args.points)?;
         objects.push((format!("generated {kind}"), kind, path, false));
     }
     if let Some(p) = &args.apple {

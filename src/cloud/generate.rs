@@ -38,6 +38,13 @@ pub fn generate(shape: Shape, n: usize, noise: f32, seed: u64) -> (Vec<Vec3>, Ve
     (points, normals)
 }
 
+/// Writes `n` points of `shape` (no noise) with their normals to `path` as binary PLY.
+pub fn write_generated(path: &std::path::Path, shape: Shape, n: usize) -> crate::error::Result<()> {
+    let (points, normals) = generate(shape, n, 0.0, 0);
+    let bytes = super::encode(&points, Some(&normals), super::CloudFormat::Ply(super::Encoding::BinaryLe));
+    crate::map::write_atomic(path, &bytes)
+}
+
 fn spherical(theta: f64, phi: f64) -> DVec3 {
     DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
 }

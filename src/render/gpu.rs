@@ -2,7 +2,6 @@
 //! offscreen texture (no window, no surface) and read back. Its CPU twin is `cpu.rs`.
 
 use glam::Vec3;
-use wgpu::util::DeviceExt;
 
 use super::field::Field;
 use super::view::GpuView;
@@ -99,7 +98,7 @@ impl GpuRenderer {
         let device = &self.gpu.device;
         let padded = (w * 4).div_ceil(256) * 256;
         let output = self.gpu.checked("rendering", || {
-            let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage });
+            let init = |label: &str, contents: &[u8], usage| self.gpu.buffer_init(label, contents, usage);
             let lut4: Vec<[f32; 4]> = lut.iter().map(|c| [c[0], c[1], c[2], 1.0]).collect();
             let mut p4: Vec<[f32; 4]> = points.iter().map(|p| p.extend(1.0).to_array()).collect();
             let mut n4: Vec<[f32; 4]> = normals.iter().map(|n| n.extend(0.0).to_array()).collect();

@@ -8,6 +8,7 @@ use super::field::{aggregate, Aggregate, DirectionValue, PoseSample};
 use crate::cloud::{self, LoadOptions, Units};
 use crate::error::{Error, Result};
 use crate::map::{GraspMap, MEASURES};
+use crate::map_table::MapTable;
 use crate::score::{PoseResult, Status};
 
 /// A map ready to draw.
@@ -69,48 +70,27 @@ impl MapScene {
     /// file `map.json` names unless `cloud` is given.
     pub fn from_dir(dir: &Path, cloud: Option<&Path>, measure: &str, how: Aggregate, shell: i32) -> Result<Self> {
         measure_reader(measure)?;
-        let json_path = dir.join("map.json");
-        let text = std::fs::read_to_string(&json_path).map_err(|e| Error::io(&json_path, e))?;
-        let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::parse(&json_path, format!("line {}", e.line()), e.to_string()))?;
-        let vec3 = |key: &str| -> Result<Vec3> {
-            let a = json[key].as_array().filter(|a| a.len() == 3).ok_or_else(|| Error::parse(&json_path, format!("key {key}"), "expected [x, y, z]"))?;
-            Ok(Vec3::new(a[0].as_f64().unwrap_or(0.0) as f32, a[1].as_f64().unwrap_or(0.0) as f32, a[2].as_f64().unwrap_or(0.0) as f32))
-        };
-        let com = vec3("com")?;
-        let rolls = json["sampling"]["rolls"].as_u64().unwrap_or(1) as usize;
-        let csv_path = dir.join("map.csv");
-        let mut reader = csv::Reader::from_path(&csv_path).map_err(|e| Error::parse(&csv_path, "file", e.to_string()))?;
-        let header = reader.headers().map_err(|e| Error::parse(&csv_path, "header", e.to_string()))?.clone();
-        let col = |name: &str| header.iter().position(|h| h == name).ok_or_else(|| Error::parse(&csv_path, "header", format!("no column {name}")));
-        let [shell_c, dir_c, roll_c, px, py, pz, status_c, value_c] =
-            ["shell", "dir", "roll", "px", "py", "pz", "status", measure].map(col);
-        let (shell_c, dir_c, roll_c, px, py, pz, status_c, value_c) = (shell_c?, dir_c?, roll_c?, px?, py?, pz?, status_c?, value_c?);
-        let mut samples = Vec::new();
+        let table = MapTable::read(dir)?;
+        let com = table.com()?;
+        let values = table.column(measure)?;
         let mut radii = Vec::new();
-        for (row, record) in reader.records().enumerate() {
-            let record = record.map_err(|e| Error::parse(&csv_path, format!("line {}", row + 2), e.to_string()))?;
-            let num = |c: usize| -> Result<f32> {
-                record.get(c).and_then(|t| t.parse().ok()).ok_or_else(|| Error::parse(&csv_path, format!("line {}", row + 2), format!("column {}: not a number", &header[c])))
-            };
-            let origin = Vec3::new(num(px)?, num(py)?, num(pz)?);
-            let s = num(shell_c)? as i32;
-            let ok = record.get(status_c) == Some(Status::Ok.name());
+        let mut samples = Vec::with_capacity(table.len());
+        for (i, &v) in values.iter().enumerate() {
+            let [s, d, r] = table.index[i];
+            let origin = table.poses[i].origin;
             if s == shell || s < 0 {
                 radii.push(origin.distance(com));
             }
-            samples.push(PoseSample {
-                direction: (origin - com).normalize_or(Vec3::Z),
-                shell: s,
-                dir: num(dir_c)? as i32,
-                roll: num(roll_c)? as i32,
-                value: if ok { Some(num(value_c)?) } else { None },
-            });
+            let value = (table.status[i] == Status::Ok).then_some(v);
+            samples.push(PoseSample { direction: (origin - com).normalize_or(Vec3::Z), shell: s, dir: d, roll: r, value });
         }
+        let json_path = table.path.with_file_name("map.json");
         let cloud_path = match cloud {
             Some(p) => p.to_path_buf(),
-            None => json["cloud"].as_str().map(Into::into).ok_or_else(|| Error::parse(&json_path, "key cloud", "missing"))?,
+            None => table.json["cloud"].as_str().map(Into::into).ok_or_else(|| Error::parse(&json_path, "key cloud", "missing"))?,
         };
-        let units = if json["units"] == "mm" { Units::Mm } else { Units::M };
+        let units = if table.json["units"] == "mm" { Units::Mm } else { Units::M };
+        let rolls = table.json["sampling"]["rolls"].as_u64().unwrap_or(1) as usize;
         let c = cloud::load(&cloud_path, &LoadOptions { units, ..Default::default() })?;
         Self::new(&samples, shell, how, com, radii, &c.points, &c.normals, rolls)
     }

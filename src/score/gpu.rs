@@ -4,7 +4,6 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use wgpu::util::DeviceExt;
 
 use super::cpu::Regions;
 use super::scene::{Scene, BLOCK};
@@ -351,9 +350,7 @@ impl GpuScorer {
             .collect();
         let device = &self.gpu.device;
         let scene_buffers = self.gpu.checked("uploading the cloud", || {
-            let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
-                device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
-            };
+            let init = |label: &str, contents: &[u8], usage| self.gpu.buffer_init(label, contents, usage);
             let params_buffer = init("params", bytemuck::bytes_of(&gpu_params), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
             // A scene without blocks still needs a non-empty binding.
             let block_bytes: Vec<GpuBlock> = if blocks.is_empty() { vec![GpuBlock::default()] } else { blocks.clone() };

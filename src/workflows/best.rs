@@ -6,7 +6,7 @@ use std::path::Path;
 
 use glam::{Mat3, Vec3};
 
-use super::table::MapTable;
+use crate::map_table::MapTable;
 use crate::error::{Error, Result};
 use crate::score::Status;
 

@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::Vec3;
 use serde::Serialize;
 
-use super::table::MapTable;
+use crate::map_table::MapTable;
 use crate::error::{Error, Result};
 use crate::render::field::{aggregate, Aggregate, DirectionValue, PoseSample};
 use crate::score::Status;

@@ -6,7 +6,6 @@ pub mod compare;
 pub mod npy;
 pub mod plot;
 pub mod sweep;
-pub mod table;
 pub mod validate;
 
 /// Eq. 6's agreement: the share (in %) of pairs with `|a − b| ≤ tolerance`. A difference

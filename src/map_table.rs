@@ -1,4 +1,5 @@
-//! A `map.csv` read back: each row's pose, status and figures by column name.
+//! A map folder read back: each `map.csv` row's pose, status and figures by column name,
+//! and the `map.json` beside it.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -22,6 +23,8 @@ pub struct MapTable {
     pub status: Vec<Status>,
     /// Each row's `shell, dir, roll`.
     pub index: Vec<[i32; 3]>,
+    /// The `map.json` beside `map.csv` (`Null` when there is none).
+    pub json: serde_json::Value,
     columns: HashMap<String, Vec<f32>>,
 }
 
@@ -70,7 +73,20 @@ impl MapTable {
         if status.len() != n {
             status = vec![Status::Ok; n];
         }
-        Ok(MapTable { path, header, poses, status, index, columns })
+        let json_path = path.with_file_name("map.json");
+        let json = match std::fs::read_to_string(&json_path) {
+            Ok(text) => serde_json::from_str(&text).map_err(|e| Error::parse(&json_path, format!("line {}", e.line()), e.to_string()))?,
+            Err(_) => serde_json::Value::Null,
+        };
+        Ok(MapTable { path, header, poses, status, index, json, columns })
+    }
+
+    /// The centre of mass recorded in `map.json`.
+    pub fn com(&self) -> Result<Vec3> {
+        let a = self.json["com"].as_array().filter(|a| a.len() == 3 && a.iter().all(|v| v.is_number()));
+        let a = a.ok_or_else(|| Error::parse(self.path.with_file_name("map.json"), "key com", "expected [x, y, z]"))?;
+        let c = |i: usize| a[i].as_f64().unwrap_or(0.0) as f32;
+        Ok(Vec3::new(c(0), c(1), c(2)))
     }
 
     /// The rows.
