@@ -11,26 +11,42 @@ use graspmap::{Directions, Inputs, Sampling};
 fn apple_map(c: &mut Criterion) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ycb/013_apple.ply");
     if !path.exists() {
-        eprintln!("SKIP: {} not found; the benchmark needs the YCB apple", path.display());
+        eprintln!(
+            "SKIP: {} not found; the benchmark needs the YCB apple",
+            path.display()
+        );
         return;
     }
     let mut inputs = Inputs::new(&path);
     inputs.load.sample = Some(20_000);
     inputs.backend = graspmap::Backend::Cpu;
     let prepared = graspmap::prepare(&inputs).expect("the apple loads");
-    let sampling = Sampling { directions: Directions::Fibonacci(4096), radii: vec![prepared.default_radius()], rolls: 16 };
+    let sampling = Sampling {
+        directions: Directions::Fibonacci(4096),
+        radii: vec![prepared.default_radius()],
+        rolls: 16,
+    };
     let mut group = c.benchmark_group("score");
     group.sample_size(10);
     group.bench_function("ycb_apple_20k_points_65536_poses_cpu", |b| {
         b.iter(|| prepared.map(&sampling, &|_| {}).expect("scores"));
     });
-    let poses = sampling.poses(prepared.params.com, prepared.params.peduncle).poses;
+    let poses = sampling
+        .poses(prepared.params.com, prepared.params.peduncle)
+        .poses;
     for adapter in graspmap::gpu::list_adapters() {
-        let Ok(mut scorer) = GpuScorer::new(AdapterFilter::Any, Some(&adapter.name)) else { continue };
-        let name = format!("ycb_apple_20k_points_65536_poses_gpu_{}", adapter.name.split_whitespace().next().unwrap_or("adapter"));
+        let Ok(mut scorer) = GpuScorer::new(AdapterFilter::Any, Some(&adapter.name)) else {
+            continue;
+        };
+        let name = format!(
+            "ycb_apple_20k_points_65536_poses_gpu_{}",
+            adapter.name.split_whitespace().next().unwrap_or("adapter")
+        );
         group.bench_function(name, |b| {
             b.iter(|| {
-                scorer.set_scene(&prepared.scene, &prepared.params).expect("uploads");
+                scorer
+                    .set_scene(&prepared.scene, &prepared.params)
+                    .expect("uploads");
                 scorer.score(&poses, &|_| {}).expect("scores")
             });
         });

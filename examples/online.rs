@@ -19,9 +19,18 @@ fn main() -> graspmap::Result<()> {
         }
     };
     if let Some(s) = &scorer {
-        println!("adapter: {} ({}, {})", s.adapter().name, s.adapter().backend, s.adapter().device_type);
+        println!(
+            "adapter: {} ({}, {})",
+            s.adapter().name,
+            s.adapter().backend,
+            s.adapter().device_type
+        );
     }
-    let sampling = Sampling { directions: Directions::Fibonacci(1024), radii: vec![0.045], rolls: 8 };
+    let sampling = Sampling {
+        directions: Directions::Fibonacci(1024),
+        radii: vec![0.045],
+        rolls: 8,
+    };
     for k in 0..10u64 {
         // A new noisy scan of the apple each time, as a sensor would deliver it.
         let (points, normals) = generate(Shape::Apple, 10_000, 0.0005, k);
@@ -43,8 +52,18 @@ fn main() -> graspmap::Result<()> {
             }
             None => score_cpu(&scene, &params, &poses, &|_| {}),
         };
-        let best = results.iter().enumerate().max_by(|a, b| a.1.q_fs.total_cmp(&b.1.q_fs)).expect("poses");
-        println!("cloud {k}: {} poses in {:.1} ms, best Q_FS {:.3} at pose {}", poses.len(), start.elapsed().as_secs_f64() * 1e3, best.1.q_fs, best.0);
+        let best = results
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.q_fs.total_cmp(&b.1.q_fs))
+            .expect("poses");
+        println!(
+            "cloud {k}: {} poses in {:.1} ms, best Q_FS {:.3} at pose {}",
+            poses.len(),
+            start.elapsed().as_secs_f64() * 1e3,
+            best.1.q_fs,
+            best.0
+        );
     }
     Ok(())
 }

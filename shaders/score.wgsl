@@ -1,8 +1,9 @@
 // graspmap's GPU scorer: SPEC §4–5 with one invocation per pose.
 //
 // CPU twin: src/score/cpu.rs (passes) and src/score/measures.rs (measures), with the same
-// names: apply, sphere_touches, closing, collides, extremes, patches, finish, line_angle,
-// measures. The points arrive in blocks of at most BLOCK points (BLOCK slots each, padded),
+// names: apply, rotate, sphere_touches, closing, collides, extremes, ray_box_exit,
+// box_unseen, box_occluded, occlusion, patches, finish, line_angle, measures. The cameras'
+// depth images (SPEC §10) are built on the CPU (src/score/views.rs) and read here as they are. The points arrive in blocks of at most BLOCK points (BLOCK slots each, padded),
 // with bounding spheres; a pose skips every block whose sphere cannot touch the gripper.
 // The blocks are split into chunks (one dispatch each, at most 256 blocks by default) and
 // partial results are carried across chunks in `states`, so that no invocation loops more
@@ -17,6 +18,14 @@ const STATUS_OK: u32 = 0u;
 const STATUS_COLLISION: u32 = 1u;
 const STATUS_EMPTY: u32 = 2u;
 const STATUS_DEGENERATE: u32 = 3u;
+const STATUS_OCCLUDED: u32 = 4u;
+
+const TILE: u32 = 8u;
+const MAX_CAMERAS: u32 = 16u;
+const MIN_AXIS_COSINE: f32 = 0.1;
+const OCCLUSION_BUDGET: u32 = 16384u;
+const OCCLUSION_STACK: u32 = 24u;
+const HALF_DIAGONAL: f32 = 0.7072;
 
 const KIND_OBJECT: u32 = 0u;
 
@@ -34,6 +43,26 @@ struct Params {
     half_feature: f32,
     peduncle: vec3<f32>,
     pose_count: u32,
+    camera_count: u32,
+    margin: f32,
+    strict: u32,
+    _pad: u32,
+}
+
+// Rust twin: score::views::Camera.
+struct Camera {
+    position: vec3<f32>,
+    alpha: f32,
+    w: vec3<f32>,
+    width: u32,
+    e1: vec3<f32>,
+    height: u32,
+    e2: vec3<f32>,
+    depth_offset: u32,
+    i0: i32,
+    j0: i32,
+    tiles_x: u32,
+    tile_offset: u32,
 }
 
 // Rust twin: score::gpu::GpuChunk.
@@ -70,7 +99,7 @@ struct State {
     sum_p1: vec3<f32>,
     count1: u32,
     sum_n1: vec3<f32>,
-    _pad0: u32,
+    occluded: u32,
     sum_p2: vec3<f32>,
     count2: u32,
     sum_n2: vec3<f32>,
@@ -109,9 +138,15 @@ struct PoseResult {
 @group(1) @binding(0) var<uniform> chunk: Chunk;
 @group(1) @binding(1) var<storage, read> points: array<vec4<f32>>;
 @group(1) @binding(2) var<storage, read> normals: array<vec4<f32>>;
+@group(2) @binding(0) var<uniform> cameras: array<Camera, MAX_CAMERAS>;
+@group(2) @binding(1) var<storage, read> images: array<f32>;
 
 fn apply(f: PoseFrame, p: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(f.c.xyz, p) - f.c.w, dot(f.b.xyz, p) - f.b.w, dot(f.a.xyz, p) - f.a.w);
+}
+
+fn rotate(f: PoseFrame, v: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(f.c.xyz, v), dot(f.b.xyz, v), dot(f.a.xyz, v));
 }
 
 fn sphere_touches(q: vec3<f32>, r: f32) -> bool {
@@ -172,7 +207,243 @@ fn extremes(@builtin(global_invocation_id) gid: vec3<u32>) {
     states[pose] = st;
 }
 
-// Pass 2: the contact patches q_x ≥ x_max − δ and q_x ≤ x_min + δ of the closing region.
+fn safe(x: f32) -> f32 {
+    return select(x, 1e-12, abs(x) < 1e-12);
+}
+
+// The distance along d (unnormalised) from o at which the ray leaves the box [lo, hi], or -1.
+fn ray_box_exit(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
+    let inv = vec3<f32>(1.0 / safe(d.x), 1.0 / safe(d.y), 1.0 / safe(d.z));
+    let t1 = (lo - o) * inv;
+    let t2 = (hi - o) * inv;
+    let mn = min(t1, t2);
+    let mx = max(t1, t2);
+    let near = max(max(mn.x, mn.y), mn.z);
+    let far = min(min(mx.x, mx.y), mx.z);
+    if (far < max(near, 0.0)) {
+        return -1.0;
+    }
+    return far;
+}
+
+// The result of box_unseen: whether the box may reach past the surface, and its footprint.
+struct Unseen {
+    unseen: bool,
+    footprint: f32,
+}
+
+// Whether camera k may see the box [lo, hi] (gripper coordinates) reach past its observed
+// surface; the box is inflated by a pixel cone's radius at its far corner.
+fn box_unseen(k: u32, f: PoseFrame, lo: vec3<f32>, hi: vec3<f32>, steps: ptr<function, u32>) -> Unseen {
+    let cam = cameras[k];
+    let o = apply(f, cam.position);
+    let w = rotate(f, cam.w);
+    let e1 = rotate(f, cam.e1);
+    let e2 = rotate(f, cam.e2);
+    let alpha = cam.alpha;
+    var t_far = 0.0;
+    var u_lo = FAR;
+    var u_hi = -FAR;
+    var v_lo = FAR;
+    var v_hi = -FAR;
+    var whole = false;
+    for (var corner = 0u; corner < 8u; corner++) {
+        let x = vec3<f32>(
+            select(hi.x, lo.x, (corner & 1u) == 0u),
+            select(hi.y, lo.y, (corner & 2u) == 0u),
+            select(hi.z, lo.z, (corner & 4u) == 0u),
+        );
+        let d = x - o;
+        let dist = length(d);
+        t_far = max(t_far, dist);
+        let dw = dot(d, w);
+        if (dw <= MIN_AXIS_COSINE * dist) {
+            whole = true;
+        } else {
+            let u = dot(d, e1) / dw / alpha;
+            let v = dot(d, e2) / dw / alpha;
+            u_lo = min(u_lo, u);
+            u_hi = max(u_hi, u);
+            v_lo = min(v_lo, v);
+            v_hi = max(v_hi, v);
+        }
+    }
+    let footprint = alpha * t_far;
+    let width = f32(cam.width);
+    let height = f32(cam.height);
+    var i_lo = 0.0;
+    var i_hi = width - 1.0;
+    var j_lo = 0.0;
+    var j_hi = height - 1.0;
+    if (!whole) {
+        i_lo = max(floor(u_lo) - f32(cam.i0) - 1.0, 0.0);
+        i_hi = min(floor(u_hi) - f32(cam.i0) + 1.0, width - 1.0);
+        j_lo = max(floor(v_lo) - f32(cam.j0) - 1.0, 0.0);
+        j_hi = min(floor(v_hi) - f32(cam.j0) + 1.0, height - 1.0);
+    }
+    if (i_lo > i_hi || j_lo > j_hi) {
+        return Unseen(false, footprint);
+    }
+    let ia = u32(i_lo);
+    let ib = u32(i_hi);
+    let ja = u32(j_lo);
+    let jb = u32(j_hi);
+    let rho_pixel = alpha * HALF_DIAGONAL;
+    let rho_tile = rho_pixel * f32(TILE);
+    let grow_pixel = vec3<f32>(t_far * rho_pixel);
+    let grow_tile = vec3<f32>(t_far * rho_tile);
+    let slack_pixel = 1.0 + rho_pixel * rho_pixel;
+    let slack_tile = 1.0 + rho_tile * rho_tile;
+    let margin = params.margin;
+    for (var ty = ja / TILE; ty <= jb / TILE; ty++) {
+        *steps += 1u;
+        for (var tx = ia / TILE; tx <= ib / TILE; tx++) {
+            *steps += 1u;
+            if (*steps > OCCLUSION_BUDGET) {
+                return Unseen(true, footprint);
+            }
+            let nearest = images[cam.tile_offset + ty * cam.tiles_x + tx];
+            if (nearest >= FAR) {
+                continue;
+            }
+            let u = (f32(cam.i0) + f32(tx * TILE) + 0.5 * f32(TILE)) * alpha;
+            let v = (f32(cam.j0) + f32(ty * TILE) + 0.5 * f32(TILE)) * alpha;
+            let ray = w + u * e1 + v * e2;
+            let exit = ray_box_exit(o, ray, lo - grow_tile, hi + grow_tile);
+            if (exit < 0.0 || exit * length(ray) * slack_tile <= nearest + margin) {
+                continue;
+            }
+            for (var j = max(ty * TILE, ja); j <= min(ty * TILE + TILE - 1u, jb); j++) {
+                *steps += 1u;
+                for (var i = max(tx * TILE, ia); i <= min(tx * TILE + TILE - 1u, ib); i++) {
+                    *steps += 1u;
+                    if (*steps > OCCLUSION_BUDGET) {
+                        return Unseen(true, footprint);
+                    }
+                    let depth = images[cam.depth_offset + j * cam.width + i];
+                    if (depth >= FAR) {
+                        continue;
+                    }
+                    let u = (f32(cam.i0) + f32(i) + 0.5) * alpha;
+                    let v = (f32(cam.j0) + f32(j) + 0.5) * alpha;
+                    let ray = w + u * e1 + v * e2;
+                    let exit = ray_box_exit(o, ray, lo - grow_pixel, hi + grow_pixel);
+                    if (exit >= 0.0 && exit * length(ray) * slack_pixel > depth + margin) {
+                        return Unseen(true, footprint);
+                    }
+                }
+            }
+        }
+    }
+    return Unseen(false, footprint);
+}
+
+// Whether some location of the box [lo, hi] may be unseen by every camera; with several
+// cameras, a box each sees partly hidden is halved along its longest side.
+fn box_occluded(f: PoseFrame, lo0: vec3<f32>, hi0: vec3<f32>, steps: ptr<function, u32>) -> bool {
+    var stack_lo: array<vec3<f32>, OCCLUSION_STACK>;
+    var stack_hi: array<vec3<f32>, OCCLUSION_STACK>;
+    stack_lo[0] = lo0;
+    stack_hi[0] = hi0;
+    var n = 1u;
+    while (n > 0u) {
+        n -= 1u;
+        let lo = stack_lo[n];
+        let hi = stack_hi[n];
+        var hidden = true;
+        var footprint = 0.0;
+        for (var k = 0u; k < params.camera_count; k++) {
+            *steps += 1u;
+            let r = box_unseen(k, f, lo, hi, steps);
+            footprint = max(footprint, r.footprint);
+            if (!r.unseen) {
+                hidden = false;
+                break;
+            }
+        }
+        if (*steps > OCCLUSION_BUDGET) {
+            return true;
+        }
+        if (!hidden) {
+            continue;
+        }
+        let size = hi - lo;
+        if (params.camera_count == 1u || max(max(size.x, size.y), size.z) <= footprint || n + 2u > OCCLUSION_STACK) {
+            return true;
+        }
+        var axis = vec3<f32>(0.0, 0.0, 1.0);
+        if (size.x >= size.y && size.x >= size.z) {
+            axis = vec3<f32>(1.0, 0.0, 0.0);
+        } else if (size.y >= size.z) {
+            axis = vec3<f32>(0.0, 1.0, 0.0);
+        }
+        let mid = (lo + hi) * 0.5;
+        stack_lo[n] = lo;
+        stack_hi[n] = hi - axis * (hi - mid);
+        stack_lo[n + 1u] = lo + axis * (mid - lo);
+        stack_hi[n + 1u] = hi;
+        n += 2u;
+    }
+    return false;
+}
+
+// Pass 2 (with cameras only): whether the pose reaches unseen space, one invocation per pose.
+@compute @workgroup_size(64)
+fn occlusion(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let pose = gid.x;
+    if (pose >= params.pose_count) {
+        return;
+    }
+    var st = states[pose];
+    if (st.hit != 0u) {
+        return;
+    }
+    let f = poses[pose];
+    var steps = 0u;
+    var box_lo: array<vec3<f32>, 5>;
+    var box_hi: array<vec3<f32>, 5>;
+    box_lo[0] = vec3<f32>(params.h, -params.half_finger_width, 0.0);
+    box_hi[0] = vec3<f32>(params.outer, params.half_finger_width, params.length);
+    box_lo[1] = vec3<f32>(-params.outer, -params.half_finger_width, 0.0);
+    box_hi[1] = vec3<f32>(-params.h, params.half_finger_width, params.length);
+    box_lo[2] = vec3<f32>(-params.outer, -params.half_palm_width, -params.palm_depth);
+    box_hi[2] = vec3<f32>(params.outer, params.half_palm_width, 0.0);
+    var count = 3u;
+    if (params.strict != 0u) {
+        if (st.count == 0u) {
+            box_lo[3] = vec3<f32>(-params.h, -params.half_finger_width, 0.0);
+            box_hi[3] = vec3<f32>(params.h, params.half_finger_width, params.length);
+            count = 4u;
+        } else {
+            let centre = vec3<f32>(0.0, 0.0, 0.5 * params.length);
+            var slack = 0.0;
+            for (var k = 0u; k < params.camera_count; k++) {
+                let o = apply(f, cameras[k].position);
+                slack = max(slack, cameras[k].alpha * distance(o, centre));
+            }
+            let beyond = params.margin + slack;
+            if (st.x_max + beyond < params.h) {
+                box_lo[count] = vec3<f32>(st.x_max + beyond, -params.half_finger_width, 0.0);
+                box_hi[count] = vec3<f32>(params.h, params.half_finger_width, params.length);
+                count += 1u;
+            }
+            if (st.x_min - beyond > -params.h) {
+                box_lo[count] = vec3<f32>(-params.h, -params.half_finger_width, 0.0);
+                box_hi[count] = vec3<f32>(st.x_min - beyond, params.half_finger_width, params.length);
+                count += 1u;
+            }
+        }
+    }
+    for (var b = 0u; b < count; b++) {
+        if (box_occluded(f, box_lo[b], box_hi[b], &steps)) {
+            st.occluded = 1u;
+            break;
+        }
+    }
+    states[pose] = st;
+}
+
+// Pass 3: the contact patches q_x ≥ x_max − δ and q_x ≤ x_min + δ of the closing region.
 @compute @workgroup_size(64)
 fn patches(@builtin(global_invocation_id) gid: vec3<u32>) {
     let pose = gid.x;
@@ -180,7 +451,7 @@ fn patches(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     var st = states[pose];
-    if (st.hit != 0u || st.count == 0u) {
+    if (st.hit != 0u || st.occluded != 0u || st.count == 0u) {
         return;
     }
     let f = poses[pose];
@@ -269,7 +540,7 @@ fn measures(b: vec3<f32>, width: f32, p_i: vec3<f32>, n_i: vec3<f32>, p_j: vec3<
     return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, max(a1.y, a2.y), q_fw, 0u, 0u);
 }
 
-// Pass 3: status and measures, one invocation per pose.
+// Pass 4: status and measures, one invocation per pose.
 @compute @workgroup_size(64)
 fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
     let pose = gid.x;
@@ -280,6 +551,8 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
     var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u);
     if (st.hit != 0u) {
         r.status = STATUS_COLLISION;
+    } else if (st.occluded != 0u) {
+        r.status = STATUS_OCCLUDED;
     } else if (st.count > 0u && st.count1 > 0u && st.count2 > 0u) {
         let p_i = st.sum_p1 / f32(st.count1);
         let p_j = st.sum_p2 / f32(st.count2);

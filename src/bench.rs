@@ -38,7 +38,10 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn time_runs(runs: usize, mut f: impl FnMut() -> Result<Vec<PoseResult>>) -> Result<(f64, Vec<PoseResult>)> {
+fn time_runs(
+    runs: usize,
+    mut f: impl FnMut() -> Result<Vec<PoseResult>>,
+) -> Result<(f64, Vec<PoseResult>)> {
     let mut last = f()?;
     let mut times = Vec::with_capacity(runs);
     for _ in 0..runs.max(1) {
@@ -51,22 +54,34 @@ fn time_runs(runs: usize, mut f: impl FnMut() -> Result<Vec<PoseResult>>) -> Res
 
 /// Times the CPU scorer and every wgpu adapter on the same poses: one warm-up, then the
 /// median of `runs` runs each. Adapters that fail to open are reported in the second list.
-pub fn bench(scene: &Scene, params: &ScoreParams, poses: &[Pose], runs: usize) -> Result<(Vec<BenchRow>, Vec<String>)> {
+pub fn bench(
+    scene: &Scene,
+    params: &ScoreParams,
+    poses: &[Pose],
+    runs: usize,
+) -> Result<(Vec<BenchRow>, Vec<String>)> {
     params.validate()?;
     let points = scene.total_points();
-    let row = |backend: &str, adapter: String, seconds: f64, cpu: f64, mismatches: usize| BenchRow {
-        backend: backend.into(),
-        adapter,
-        poses: poses.len(),
-        points,
-        seconds,
-        poses_per_s: poses.len() as f64 / seconds,
-        pairs_per_s: poses.len() as f64 * points as f64 / seconds,
-        time_vs_cpu: seconds / cpu,
-        status_mismatches: mismatches,
-    };
+    let row =
+        |backend: &str, adapter: String, seconds: f64, cpu: f64, mismatches: usize| BenchRow {
+            backend: backend.into(),
+            adapter,
+            poses: poses.len(),
+            points,
+            seconds,
+            poses_per_s: poses.len() as f64 / seconds,
+            pairs_per_s: poses.len() as f64 * points as f64 / seconds,
+            time_vs_cpu: seconds / cpu,
+            status_mismatches: mismatches,
+        };
     let (cpu_s, reference) = time_runs(runs, || Ok(score_cpu(scene, params, poses, &|_| {})))?;
-    let mut rows = vec![row("cpu", format!("{} threads", rayon::current_num_threads()), cpu_s, cpu_s, 0)];
+    let mut rows = vec![row(
+        "cpu",
+        format!("{} threads", rayon::current_num_threads()),
+        cpu_s,
+        cpu_s,
+        0,
+    )];
     let mut failures = Vec::new();
     for adapter in list_adapters() {
         let mut scorer = match GpuScorer::new(AdapterFilter::Any, Some(&adapter.name)) {
@@ -80,8 +95,21 @@ pub fn bench(scene: &Scene, params: &ScoreParams, poses: &[Pose], runs: usize) -
             scorer.set_scene(scene, params)?;
             scorer.score(poses, &|_| {})
         })?;
-        let mismatches = results.iter().zip(&reference).filter(|(a, b)| a.status != b.status).count();
-        rows.push(row("gpu", format!("{} ({}, {})", adapter.name, adapter.backend, adapter.device_type), seconds, cpu_s, mismatches));
+        let mismatches = results
+            .iter()
+            .zip(&reference)
+            .filter(|(a, b)| a.status != b.status)
+            .count();
+        rows.push(row(
+            "gpu",
+            format!(
+                "{} ({}, {})",
+                adapter.name, adapter.backend, adapter.device_type
+            ),
+            seconds,
+            cpu_s,
+            mismatches,
+        ));
     }
     Ok((rows, failures))
 }

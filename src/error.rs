@@ -60,16 +60,30 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, reason: std::io::Error) -> Self {
-        Error::Io { path: path.into(), reason }
+        Error::Io {
+            path: path.into(),
+            reason,
+        }
     }
 
     /// A parse error in `path` at `at`.
-    pub fn parse(path: impl Into<PathBuf>, at: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Parse { path: path.into(), at: at.into(), message: message.into() }
+    pub fn parse(
+        path: impl Into<PathBuf>,
+        at: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Parse {
+            path: path.into(),
+            at: at.into(),
+            message: message.into(),
+        }
     }
 
     /// An out-of-range parameter.
     pub fn invalid(name: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Invalid { name: name.into(), message: message.into() }
+        Error::Invalid {
+            name: name.into(),
+            message: message.into(),
+        }
     }
 }

@@ -36,7 +36,9 @@ fn summary(info: &wgpu::AdapterInfo) -> AdapterSummary {
         name: info.name.clone(),
         backend: format!("{:?}", info.backend),
         device_type: format!("{:?}", info.device_type),
-        driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_string(),
     }
 }
 
@@ -56,12 +58,18 @@ fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
 }
 
 fn is_hardware(info: &wgpu::AdapterInfo) -> bool {
-    matches!(info.device_type, wgpu::DeviceType::DiscreteGpu | wgpu::DeviceType::IntegratedGpu | wgpu::DeviceType::VirtualGpu)
+    matches!(
+        info.device_type,
+        wgpu::DeviceType::DiscreteGpu
+            | wgpu::DeviceType::IntegratedGpu
+            | wgpu::DeviceType::VirtualGpu
+    )
 }
 
 /// The adapters of the primary backends (Vulkan, Metal, DX12), or of GL when those have none.
 fn adapters() -> Vec<wgpu::Adapter> {
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let primary = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
     if !primary.is_empty() {
         return primary;
@@ -97,7 +105,9 @@ impl Gpu {
         let mut candidates: Vec<wgpu::Adapter> = adapters()
             .into_iter()
             .filter(|a| filter == AdapterFilter::Any || is_hardware(&a.get_info()))
-            .filter(|a| name.is_none_or(|n| a.get_info().name.to_lowercase().contains(&n.to_lowercase())))
+            .filter(|a| {
+                name.is_none_or(|n| a.get_info().name.to_lowercase().contains(&n.to_lowercase()))
+            })
             .collect();
         candidates.sort_by_key(|a| rank(&a.get_info()));
         let Some(adapter) = candidates.into_iter().next() else {
@@ -123,13 +133,23 @@ impl Gpu {
         let failure = Arc::new(Mutex::new(None));
         let lost = failure.clone();
         device.set_device_lost_callback(move |reason, message| {
-            *lost.lock().expect("failure lock") = Some(format!("device lost ({reason:?}): {message}"));
+            *lost.lock().expect("failure lock") =
+                Some(format!("device lost ({reason:?}): {message}"));
         });
         let uncaptured = failure.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-            uncaptured.lock().expect("failure lock").get_or_insert_with(|| e.to_string());
+            uncaptured
+                .lock()
+                .expect("failure lock")
+                .get_or_insert_with(|| e.to_string());
         }));
-        Ok(Gpu { device, queue, adapter: summary(&info), limits, failure })
+        Ok(Gpu {
+            device,
+            queue,
+            adapter: summary(&info),
+            limits,
+            failure,
+        })
     }
 
     /// Runs `f` inside validation and out-of-memory error scopes; an error in either, or a
@@ -138,7 +158,10 @@ impl Gpu {
         let memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let value = f();
-        let errors = [pollster::block_on(validation.pop()), pollster::block_on(memory.pop())];
+        let errors = [
+            pollster::block_on(validation.pop()),
+            pollster::block_on(memory.pop()),
+        ];
         if let Some(e) = errors.into_iter().flatten().next() {
             return Err(Error::Gpu(format!("{what}: {e}")));
         }
@@ -157,15 +180,28 @@ impl Gpu {
     /// Waits for all submitted work, with a time-out, and reports a lost device.
     pub fn wait(&self) -> Result<()> {
         self.device
-            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(SUBMISSION_TIMEOUT) })
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(SUBMISSION_TIMEOUT),
+            })
             .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
         self.healthy()
     }
 
     /// A buffer holding `contents`.
-    pub fn buffer_init(&self, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    pub fn buffer_init(
+        &self,
+        label: &str,
+        contents: &[u8],
+        usage: wgpu::BufferUsages,
+    ) -> wgpu::Buffer {
         use wgpu::util::DeviceExt;
-        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
     }
 
     /// Copies `size` bytes of `buffer` (which must have `COPY_SRC`) back to the CPU.
@@ -176,19 +212,28 @@ impl Gpu {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read-back") });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("read-back"),
+            });
         encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
         self.queue.submit([encoder.finish()]);
         let mapped = Arc::new(Mutex::new(None));
         let done = mapped.clone();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| *done.lock().expect("map lock") = Some(r));
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            *done.lock().expect("map lock") = Some(r)
+        });
         self.wait()?;
         match mapped.lock().expect("map lock").take() {
             Some(Ok(())) => {}
             Some(Err(e)) => return Err(Error::Gpu(format!("mapping the results: {e}"))),
             None => return Err(Error::Gpu("the results were never mapped".into())),
         }
-        let bytes = staging.get_mapped_range(..).map_err(|e| Error::Gpu(format!("reading the results: {e}")))?.to_vec();
+        let bytes = staging
+            .get_mapped_range(..)
+            .map_err(|e| Error::Gpu(format!("reading the results: {e}")))?
+            .to_vec();
         staging.unmap();
         Ok(bytes)
     }

@@ -54,17 +54,27 @@ impl Gripper {
             return Self::from_toml_file(path);
         }
         let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-        Err(Error::invalid("--gripper", format!("unknown preset '{spec}' (presets: {}; or a .toml file)", names.join(", "))))
+        Err(Error::invalid(
+            "--gripper",
+            format!(
+                "unknown preset '{spec}' (presets: {}; or a .toml file)",
+                names.join(", ")
+            ),
+        ))
     }
 
     /// Reads and validates a gripper TOML file with SPEC §2's keys.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let g: Gripper = toml::from_str(&text).map_err(|e| {
-            let at = e.span().map(|s| format!("line {}", text[..s.start].matches('\n').count() + 1)).unwrap_or_else(|| "toml".into());
+            let at = e
+                .span()
+                .map(|s| format!("line {}", text[..s.start].matches('\n').count() + 1))
+                .unwrap_or_else(|| "toml".into());
             Error::parse(path, at, e.message().to_string())
         })?;
-        g.validate().map_err(|(key, message)| Error::parse(path, format!("key {key}"), message))?;
+        g.validate()
+            .map_err(|(key, message)| Error::parse(path, format!("key {key}"), message))?;
         Ok(g)
     }
 

@@ -40,9 +40,9 @@ pub mod map_table;
 pub mod pipeline;
 pub mod poses;
 pub mod render;
-pub mod workflows;
 mod rng;
 pub mod score;
+pub mod workflows;
 
 pub use cloud::Cloud;
 pub use error::{Error, Result};

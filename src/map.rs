@@ -13,9 +13,10 @@ use crate::score::{PoseResult, Status};
 
 /// The columns of `map.csv`, in order: SPEC §9's, then `q_fw`; extra input columns follow.
 pub const COLUMNS: [&str; 43] = [
-    "pose", "shell", "dir", "roll", "px", "py", "pz", "qx", "qy", "qz", "qw", "ax", "ay", "az", "cx", "cy", "cz", "status", "width",
-    "p1x", "p1y", "p1z", "n1x", "n1y", "n1z", "p2x", "p2y", "p2z", "n2x", "n2y", "n2z", "theta1", "theta2", "fca", "sd", "sdw", "sdl",
-    "pao", "q_fs", "q_fsp", "fc", "mu_min", "q_fw",
+    "pose", "shell", "dir", "roll", "px", "py", "pz", "qx", "qy", "qz", "qw", "ax", "ay", "az",
+    "cx", "cy", "cz", "status", "width", "p1x", "p1y", "p1z", "n1x", "n1y", "n1z", "p2x", "p2y",
+    "p2z", "n2x", "n2y", "n2z", "theta1", "theta2", "fca", "sd", "sdw", "sdl", "pao", "q_fs",
+    "q_fsp", "fc", "mu_min", "q_fw",
 ];
 
 /// Reads one figure of a result.
@@ -72,6 +73,25 @@ pub struct Timings {
     pub write: f64,
 }
 
+/// What `map.json` records of the cameras of a single-view map (SPEC §10).
+#[derive(Clone, Debug, Serialize)]
+pub struct ViewsInfo {
+    /// The cameras' positions.
+    pub cameras: Vec<[f32; 3]>,
+    /// Each camera's angular pixel `α` (radians).
+    pub camera_pixel: Vec<f32>,
+    /// Each camera's depth image, width and height in pixels.
+    pub image_size: Vec<[u32; 2]>,
+    /// `ε` (metres).
+    pub occlusion_margin: f32,
+    /// `"bodies"` (fingers and palm) or `"strict"` (the closing sweep too).
+    pub occlusion: String,
+    /// `"none"` or `"mirror"`.
+    pub complete: String,
+    /// Points added by mirror completion (counted in `points`).
+    pub mirrored_points: usize,
+}
+
 /// The inputs and run facts recorded in `map.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct MapInfo {
@@ -113,6 +133,9 @@ pub struct MapInfo {
     pub adapter: String,
     /// Phase timings.
     pub timings_s: Timings,
+    /// The cameras, for a single-view map: their keys sit at the top level of `map.json`.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub views: Option<ViewsInfo>,
 }
 
 /// A scored map.
@@ -150,13 +173,25 @@ impl GraspMap {
             let f = pose.frame();
             let q = pose.rotation;
             let _ = write!(out, "{i},{},{},{}", g.shell, g.dir, g.roll);
-            push_floats(&mut out, &[pose.origin.x, pose.origin.y, pose.origin.z, q.x, q.y, q.z, q.w]);
+            push_floats(
+                &mut out,
+                &[
+                    pose.origin.x,
+                    pose.origin.y,
+                    pose.origin.z,
+                    q.x,
+                    q.y,
+                    q.z,
+                    q.w,
+                ],
+            );
             push_floats(&mut out, &[f.a.x, f.a.y, f.a.z, f.c.x, f.c.y, f.c.z]);
             out.push(',');
             out.push_str(r.status.name());
             let values = [
-                r.width, r.p1.x, r.p1.y, r.p1.z, r.n1.x, r.n1.y, r.n1.z, r.p2.x, r.p2.y, r.p2.z, r.n2.x, r.n2.y, r.n2.z, r.theta1,
-                r.theta2, r.fca, r.sd, r.sdw, r.sdl, r.pao, r.q_fs, r.q_fsp, r.fc, r.mu_min, r.q_fw,
+                r.width, r.p1.x, r.p1.y, r.p1.z, r.n1.x, r.n1.y, r.n1.z, r.p2.x, r.p2.y, r.p2.z,
+                r.n2.x, r.n2.y, r.n2.z, r.theta1, r.theta2, r.fca, r.sd, r.sdw, r.sdl, r.pao,
+                r.q_fs, r.q_fsp, r.fc, r.mu_min, r.q_fw,
             ];
             push_floats(&mut out, &values);
             if let Some(extra) = self.poses.extra.get(i) {
@@ -176,11 +211,22 @@ impl GraspMap {
         for r in &self.results {
             *counts.entry(r.status.name()).or_default() += 1;
         }
-        let ok: Vec<&PoseResult> = self.results.iter().filter(|r| r.status == Status::Ok).collect();
+        let ok: Vec<&PoseResult> = self
+            .results
+            .iter()
+            .filter(|r| r.status == Status::Ok)
+            .collect();
         let (mut mean, mut max) = (BTreeMap::new(), BTreeMap::new());
         for (name, get) in MEASURES {
             let sum: f64 = ok.iter().map(|r| get(r) as f64).sum();
-            mean.insert(name, if ok.is_empty() { 0.0 } else { sum / ok.len() as f64 });
+            mean.insert(
+                name,
+                if ok.is_empty() {
+                    0.0
+                } else {
+                    sum / ok.len() as f64
+                },
+            );
             max.insert(name, ok.iter().map(|r| get(r) as f64).fold(0.0, f64::max));
         }
         let score_s = self.info.timings_s.score.max(1e-9);
@@ -194,7 +240,9 @@ impl GraspMap {
             },
             "summary": {"counts": counts, "mean": mean, "max": max},
         });
-        json.as_object_mut().expect("object").extend(extra.as_object().expect("object").clone());
+        json.as_object_mut()
+            .expect("object")
+            .extend(extra.as_object().expect("object").clone());
         json
     }
 
@@ -223,7 +271,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp"));
     std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))

@@ -31,9 +31,19 @@ pub struct MapTable {
 impl MapTable {
     /// Reads `DIR/map.csv` (or a CSV file given directly).
     pub fn read(path: &Path) -> Result<Self> {
-        let path = if path.is_dir() { path.join("map.csv") } else { path.to_path_buf() };
-        let mut reader = csv::Reader::from_path(&path).map_err(|e| Error::parse(&path, "file", e.to_string()))?;
-        let header: Vec<String> = reader.headers().map_err(|e| Error::parse(&path, "header", e.to_string()))?.iter().map(str::to_string).collect();
+        let path = if path.is_dir() {
+            path.join("map.csv")
+        } else {
+            path.to_path_buf()
+        };
+        let mut reader = csv::Reader::from_path(&path)
+            .map_err(|e| Error::parse(&path, "file", e.to_string()))?;
+        let header: Vec<String> = reader
+            .headers()
+            .map_err(|e| Error::parse(&path, "header", e.to_string()))?
+            .iter()
+            .map(str::to_string)
+            .collect();
         let mut numeric: Vec<(usize, String)> = Vec::new();
         for (i, h) in header.iter().enumerate() {
             if h != "status" {
@@ -45,7 +55,8 @@ impl MapTable {
         let mut status = Vec::new();
         for (row, record) in reader.records().enumerate() {
             let line = row + 2;
-            let record = record.map_err(|e| Error::parse(&path, format!("line {line}"), e.to_string()))?;
+            let record =
+                record.map_err(|e| Error::parse(&path, format!("line {line}"), e.to_string()))?;
             for (i, name) in &numeric {
                 if let Some(v) = record.get(*i).and_then(|t| t.parse::<f32>().ok()) {
                     columns.entry(name.clone()).or_default().push(v);
@@ -53,38 +64,81 @@ impl MapTable {
             }
             if let Some(c) = status_col {
                 let s = record.get(c).unwrap_or("");
-                status.push(Status::from_name(s).ok_or_else(|| Error::parse(&path, format!("line {line}"), format!("unknown status '{s}'")))?);
+                status.push(Status::from_name(s).ok_or_else(|| {
+                    Error::parse(
+                        &path,
+                        format!("line {line}"),
+                        format!("unknown status '{s}'"),
+                    )
+                })?);
             }
         }
-        let n = status.len().max(columns.values().map(Vec::len).max().unwrap_or(0));
+        let n = status
+            .len()
+            .max(columns.values().map(Vec::len).max().unwrap_or(0));
         let col = |name: &str| -> Result<Vec<f32>> {
             let c = columns.get(name).cloned().unwrap_or_default();
             if c.len() != n {
-                return Err(Error::parse(&path, "header", format!("column {name} is missing or not numeric on every row")));
+                return Err(Error::parse(
+                    &path,
+                    "header",
+                    format!("column {name} is missing or not numeric on every row"),
+                ));
             }
             Ok(c)
         };
         let [px, py, pz, qx, qy, qz, qw] = ["px", "py", "pz", "qx", "qy", "qz", "qw"].map(col);
         let (px, py, pz, qx, qy, qz, qw) = (px?, py?, pz?, qx?, qy?, qz?, qw?);
-        let poses = (0..n).map(|i| Pose { origin: Vec3::new(px[i], py[i], pz[i]), rotation: Quat::from_xyzw(qx[i], qy[i], qz[i], qw[i]) }).collect();
-        let grid = |name: &str| columns.get(name).filter(|c| c.len() == n).cloned().unwrap_or_else(|| vec![-1.0; n]);
+        let poses = (0..n)
+            .map(|i| Pose {
+                origin: Vec3::new(px[i], py[i], pz[i]),
+                rotation: Quat::from_xyzw(qx[i], qy[i], qz[i], qw[i]),
+            })
+            .collect();
+        let grid = |name: &str| {
+            columns
+                .get(name)
+                .filter(|c| c.len() == n)
+                .cloned()
+                .unwrap_or_else(|| vec![-1.0; n])
+        };
         let (s, d, r) = (grid("shell"), grid("dir"), grid("roll"));
-        let index = (0..n).map(|i| [s[i] as i32, d[i] as i32, r[i] as i32]).collect();
+        let index = (0..n)
+            .map(|i| [s[i] as i32, d[i] as i32, r[i] as i32])
+            .collect();
         if status.len() != n {
             status = vec![Status::Ok; n];
         }
         let json_path = path.with_file_name("map.json");
         let json = match std::fs::read_to_string(&json_path) {
-            Ok(text) => serde_json::from_str(&text).map_err(|e| Error::parse(&json_path, format!("line {}", e.line()), e.to_string()))?,
+            Ok(text) => serde_json::from_str(&text).map_err(|e| {
+                Error::parse(&json_path, format!("line {}", e.line()), e.to_string())
+            })?,
             Err(_) => serde_json::Value::Null,
         };
-        Ok(MapTable { path, header, poses, status, index, json, columns })
+        Ok(MapTable {
+            path,
+            header,
+            poses,
+            status,
+            index,
+            json,
+            columns,
+        })
     }
 
     /// The centre of mass recorded in `map.json`.
     pub fn com(&self) -> Result<Vec3> {
-        let a = self.json["com"].as_array().filter(|a| a.len() == 3 && a.iter().all(|v| v.is_number()));
-        let a = a.ok_or_else(|| Error::parse(self.path.with_file_name("map.json"), "key com", "expected [x, y, z]"))?;
+        let a = self.json["com"]
+            .as_array()
+            .filter(|a| a.len() == 3 && a.iter().all(|v| v.is_number()));
+        let a = a.ok_or_else(|| {
+            Error::parse(
+                self.path.with_file_name("map.json"),
+                "key com",
+                "expected [x, y, z]",
+            )
+        })?;
         let c = |i: usize| a[i].as_f64().unwrap_or(0.0) as f32;
         Ok(Vec3::new(c(0), c(1), c(2)))
     }
@@ -101,8 +155,12 @@ impl MapTable {
 
     /// A numeric column by name, or an error naming the file.
     pub fn column(&self, name: &str) -> Result<&[f32]> {
-        self.columns.get(name).map(Vec::as_slice).filter(|c| c.len() == self.len()).ok_or_else(|| {
-            Error::parse(&self.path, "header", format!("no numeric column '{name}'"))
-        })
+        self.columns
+            .get(name)
+            .map(Vec::as_slice)
+            .filter(|c| c.len() == self.len())
+            .ok_or_else(|| {
+                Error::parse(&self.path, "header", format!("no numeric column '{name}'"))
+            })
     }
 }

@@ -8,9 +8,12 @@ use glam::Vec3;
 use crate::cloud::{self, Cloud, LoadOptions};
 use crate::error::{Error, Result};
 use crate::gripper::Gripper;
-use crate::map::{GraspMap, MapInfo, SamplingInfo, Timings};
+use crate::map::{GraspMap, MapInfo, SamplingInfo, Timings, ViewsInfo};
 use crate::poses::{Pose, PoseSet, Sampling};
 use crate::score::{self, Backend, PoseResult, Scene, ScoreParams, Status};
+
+/// `ε` of SPEC §10 by default: 2 mm.
+pub const DEFAULT_OCCLUSION_MARGIN: f32 = 0.002;
 
 /// Clearance of the default shell: the palm face stays this far outside the object's sphere.
 pub const DEFAULT_CLEARANCE: f32 = 0.005;
@@ -27,12 +30,26 @@ pub struct ReachCone {
 impl ReachCone {
     /// Parses `X,Y,Z,DEG`.
     pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        let v: Vec<f32> = s.split(',').map(|t| t.trim().parse::<f32>()).collect::<std::result::Result<_, _>>().map_err(|_| format!("'{s}' is not X,Y,Z,DEG"))?;
+        let v: Vec<f32> = s
+            .split(',')
+            .map(|t| t.trim().parse::<f32>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| format!("'{s}' is not X,Y,Z,DEG"))?;
         match v.as_slice() {
-            [x, y, z, deg] if v.iter().all(|c| c.is_finite()) && Vec3::new(*x, *y, *z).length() > 1e-6 && *deg > 0.0 && *deg <= 180.0 => {
-                Ok(ReachCone { axis: Vec3::new(*x, *y, *z).normalize(), half_angle: deg.to_radians() })
+            [x, y, z, deg]
+                if v.iter().all(|c| c.is_finite())
+                    && Vec3::new(*x, *y, *z).length() > 1e-6
+                    && *deg > 0.0
+                    && *deg <= 180.0 =>
+            {
+                Ok(ReachCone {
+                    axis: Vec3::new(*x, *y, *z).normalize(),
+                    half_angle: deg.to_radians(),
+                })
             }
-            _ => Err(format!("'{s}' needs a non-zero axis X,Y,Z and an angle in (0, 180] degrees")),
+            _ => Err(format!(
+                "'{s}' needs a non-zero axis X,Y,Z and an angle in (0, 180] degrees"
+            )),
         }
     }
 
@@ -41,6 +58,51 @@ impl ReachCone {
         let d = origin - com;
         d.length() < 1e-9 || d.normalize().dot(self.axis).clamp(-1.0, 1.0).acos() <= self.half_angle
     }
+}
+
+/// Where a camera stood (SPEC §10).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CameraSource {
+    /// At this position, in the cloud's frame and units.
+    At(Vec3),
+    /// Where the cloud file says: a PCD `VIEWPOINT`, or the `comment camera X Y Z` line of
+    /// a PLY written by `graspmap scan`.
+    File,
+}
+
+impl CameraSource {
+    /// Parses `X,Y,Z` or `file`.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        if s.trim() == "file" {
+            return Ok(CameraSource::File);
+        }
+        let v: Vec<f32> = s
+            .split(',')
+            .map(|t| t.trim().parse::<f32>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| format!("'{s}' is neither X,Y,Z nor 'file'"))?;
+        match v.as_slice() {
+            [x, y, z] if v.iter().all(|c| c.is_finite()) => {
+                Ok(CameraSource::At(Vec3::new(*x, *y, *z)))
+            }
+            _ => Err(format!(
+                "'{s}' is neither X,Y,Z (three finite numbers) nor 'file'"
+            )),
+        }
+    }
+}
+
+/// Completion of what a single view cannot vouch for (`--complete`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Completion {
+    /// None: unseen space stays unseen.
+    #[default]
+    None,
+    /// Bohg et al. (ICRA 2011): the observed points mirrored through the plane that holds
+    /// the centre of mass and `u_p` and is perpendicular to the horizontal part of each
+    /// camera's viewing direction; the mirrored points are object, and each camera's mirror
+    /// image is added as a camera that saw them.
+    Mirror,
 }
 
 /// What both `map` and `score` take.
@@ -68,6 +130,17 @@ pub struct Inputs {
     pub adapter: Option<String>,
     /// Poses whose wrist lies outside this cone are `unreachable` and not scored.
     pub reach_cone: Option<ReachCone>,
+    /// The cameras that saw the cloud; none: the cloud is complete (SPEC §10).
+    pub cameras: Vec<CameraSource>,
+    /// The depth images' angular pixel (radians) [default: median point spacing over the
+    /// median distance to each camera].
+    pub camera_pixel: Option<f32>,
+    /// `ε`: how far behind the observed surface space counts as unseen (metres).
+    pub occlusion_margin: f32,
+    /// `--occlusion strict`: the closing sweep must be seen too.
+    pub strict_occlusion: bool,
+    /// Completion of the unseen side.
+    pub complete: Completion,
 }
 
 impl Inputs {
@@ -85,6 +158,11 @@ impl Inputs {
             backend: Backend::Auto,
             adapter: None,
             reach_cone: None,
+            cameras: Vec::new(),
+            camera_pixel: None,
+            occlusion_margin: DEFAULT_OCCLUSION_MARGIN,
+            strict_occlusion: false,
+            complete: Completion::None,
         }
     }
 }
@@ -104,16 +182,71 @@ pub struct Prepared {
     pub params: ScoreParams,
     /// Seconds spent loading (without normals).
     pub load_seconds: f64,
+    /// The cameras' positions (the real ones; mirrored ones follow them in the scene).
+    pub cameras: Vec<Vec3>,
+    /// Points added by `--complete mirror` (they are the cloud's last points).
+    pub mirrored_points: usize,
 }
 
 /// Loads the cloud and the obstacles and checks every parameter.
 pub fn prepare(inputs: &Inputs) -> Result<Prepared> {
     let start = Instant::now();
     if inputs.peduncle.length() < 1e-6 || !inputs.peduncle.is_finite() {
-        return Err(Error::invalid("--peduncle", "must be a non-zero finite vector"));
+        return Err(Error::invalid(
+            "--peduncle",
+            "must be a non-zero finite vector",
+        ));
     }
-    inputs.gripper.validate().map_err(|(key, m)| Error::invalid(format!("gripper {key}"), m))?;
-    let cloud = cloud::load(&inputs.cloud, &inputs.load)?;
+    inputs
+        .gripper
+        .validate()
+        .map_err(|(key, m)| Error::invalid(format!("gripper {key}"), m))?;
+    let mut cloud = cloud::load(&inputs.cloud, &inputs.load)?;
+    let cameras: Vec<Vec3> = inputs
+        .cameras
+        .iter()
+        .map(|c| match c {
+            CameraSource::At(p) => Ok(*p),
+            CameraSource::File => cloud.viewpoint.ok_or_else(|| Error::BadCloud {
+                path: inputs.cloud.clone(),
+                message: "the camera was asked for from the file, but it records none (a PCD VIEWPOINT or a PLY 'comment camera X Y Z' line)".into(),
+            }),
+        })
+        .collect::<Result<_>>()?;
+    if inputs.complete == Completion::Mirror && cameras.is_empty() {
+        return Err(Error::invalid(
+            "--complete",
+            "mirror completion needs the camera that saw the cloud (--camera)",
+        ));
+    }
+    let mut view_positions = cameras.clone();
+    let mut mirrored_points = 0;
+    if inputs.complete == Completion::Mirror {
+        let up = inputs.peduncle.normalize();
+        let observed = cloud.points.len();
+        for &cam in &cameras {
+            let view = cloud.com - cam;
+            let Some(h) = (view - view.dot(up) * up).try_normalize() else {
+                return Err(Error::invalid(
+                    "--complete",
+                    "mirror completion needs a camera that does not look along the peduncle axis",
+                ));
+            };
+            let reflect = |p: Vec3| p - 2.0 * (p - cloud.com).dot(h) * h;
+            for i in 0..observed {
+                let (p, n) = (cloud.points[i], cloud.normals[i]);
+                cloud.points.push(reflect(p));
+                cloud.normals.push(n - 2.0 * n.dot(h) * h);
+            }
+            view_positions.push(reflect(cam));
+            mirrored_points += observed;
+        }
+        cloud.r_max = cloud
+            .points
+            .iter()
+            .map(|p| p.distance(cloud.com))
+            .fold(0.0f32, f32::max);
+    }
     let obstacles = match &inputs.obstacles {
         Some(path) => cloud::load_obstacles(path, inputs.load.units)?,
         None => Vec::new(),
@@ -127,12 +260,92 @@ pub fn prepare(inputs: &Inputs) -> Result<Prepared> {
         peduncle: inputs.peduncle.normalize(),
     };
     params.validate()?;
-    let scene = Scene::new(&cloud.points, &cloud.normals, &obstacles);
+    let mut scene = Scene::new(&cloud.points, &cloud.normals, &obstacles);
+    if !view_positions.is_empty() {
+        if let Some(a) = inputs.camera_pixel {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(Error::invalid(
+                    "--camera-pixel",
+                    format!("must be a finite angle > 0 (radians), got {a}"),
+                ));
+            }
+        }
+        if !(inputs.occlusion_margin.is_finite() && inputs.occlusion_margin >= 0.0) {
+            return Err(Error::invalid(
+                "--occlusion-margin",
+                format!(
+                    "must be a finite length ≥ 0, got {}",
+                    inputs.occlusion_margin
+                ),
+            ));
+        }
+        let spacing = if inputs.camera_pixel.is_none() {
+            cloud::median_spacing(&cloud.points)
+        } else {
+            0.0
+        };
+        let alphas: Vec<f32> = view_positions
+            .iter()
+            .map(|&c| {
+                inputs.camera_pixel.unwrap_or_else(|| {
+                    crate::score::views::default_pixel(&cloud.points, spacing, c)
+                })
+            })
+            .collect();
+        if let Some(bad) = alphas.iter().find(|a| !(a.is_finite() && **a > 0.0)) {
+            return Err(Error::BadCloud {
+                path: inputs.cloud.clone(),
+                message: format!(
+                    "its points give no usable default angular pixel ({bad}); give --camera-pixel"
+                ),
+            });
+        }
+        scene.views = crate::score::Views::build(
+            &cloud.points,
+            &view_positions,
+            &alphas,
+            cloud.com,
+            inputs.occlusion_margin,
+            inputs.strict_occlusion,
+        )?;
+    }
     let load_seconds = start.elapsed().as_secs_f64() - cloud.normals_seconds;
-    Ok(Prepared { inputs: inputs.clone(), obstacle_points: obstacles.len(), cloud, scene, params, load_seconds })
+    Ok(Prepared {
+        inputs: inputs.clone(),
+        obstacle_points: obstacles.len(),
+        cloud,
+        scene,
+        params,
+        load_seconds,
+        cameras,
+        mirrored_points,
+    })
 }
 
 impl Prepared {
+    /// What `map.json` records of the cameras (`None` without cameras).
+    pub fn views_info(&self) -> Option<ViewsInfo> {
+        let views = &self.scene.views;
+        (!self.cameras.is_empty()).then(|| ViewsInfo {
+            cameras: self.cameras.iter().map(|c| c.to_array()).collect(),
+            camera_pixel: views.cameras[..self.cameras.len()]
+                .iter()
+                .map(|c| c.alpha)
+                .collect(),
+            image_size: views.cameras[..self.cameras.len()]
+                .iter()
+                .map(|c| [c.width, c.height])
+                .collect(),
+            occlusion_margin: views.margin,
+            occlusion: if views.strict { "strict" } else { "bodies" }.into(),
+            complete: match self.inputs.complete {
+                Completion::None => "none".into(),
+                Completion::Mirror => "mirror".into(),
+            },
+            mirrored_points: self.mirrored_points,
+        })
+    }
+
     /// The default shell radius, `R_max + 5 mm`.
     pub fn default_radius(&self) -> f32 {
         self.cloud.r_max + DEFAULT_CLEARANCE
@@ -157,9 +370,17 @@ impl Prepared {
     /// distance to `R_max + 5 mm`, every `step`.
     pub fn auto_radii(&self, step: f32) -> Result<Vec<f32>> {
         if !(step.is_finite() && step > 0.0) {
-            return Err(Error::invalid("--radius", format!("auto:STEP needs a step > 0, got {step}")));
+            return Err(Error::invalid(
+                "--radius",
+                format!("auto:STEP needs a step > 0, got {step}"),
+            ));
         }
-        let inner = self.cloud.points.iter().map(|p| p.distance(self.cloud.com)).fold(f32::INFINITY, f32::min);
+        let inner = self
+            .cloud
+            .points
+            .iter()
+            .map(|p| p.distance(self.cloud.com))
+            .fold(f32::INFINITY, f32::min);
         let outer = self.default_radius();
         let mut radii = Vec::new();
         let mut r = inner;
@@ -174,15 +395,30 @@ impl Prepared {
     /// Approach until contact (`--radius auto:STEP`): scores every candidate shell and keeps,
     /// for each direction and roll, the innermost shell whose pose is `ok` (else the
     /// outermost). The result is a one-shell map whose rows carry a `radius` column.
-    pub fn map_auto(&self, directions: crate::poses::Directions, rolls: usize, step: f32, progress: &(dyn Fn(usize) + Sync)) -> Result<GraspMap> {
+    pub fn map_auto(
+        &self,
+        directions: crate::poses::Directions,
+        rolls: usize,
+        step: f32,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<GraspMap> {
         let radii = self.auto_radii(step)?;
-        let sampling = Sampling { directions, radii: radii.clone(), rolls };
+        let sampling = Sampling {
+            directions,
+            radii: radii.clone(),
+            rolls,
+        };
         let mut all = self.map(&sampling, progress)?;
         let per_shell = directions.count() * rolls;
-        let mut poses = PoseSet { extra_header: vec!["radius".into()], ..Default::default() };
+        let mut poses = PoseSet {
+            extra_header: vec!["radius".into()],
+            ..Default::default()
+        };
         let mut results = Vec::with_capacity(per_shell);
         for i in 0..per_shell {
-            let shell = (0..radii.len()).find(|&s| all.results[s * per_shell + i].status == Status::Ok).unwrap_or(radii.len() - 1);
+            let shell = (0..radii.len())
+                .find(|&s| all.results[s * per_shell + i].status == Status::Ok)
+                .unwrap_or(radii.len() - 1);
             let k = shell * per_shell + i;
             let mut index = all.poses.index[k];
             index.shell = 0;
@@ -198,14 +434,36 @@ impl Prepared {
     }
 
     /// Scores the poses of a file (or any pose set) with `info` describing where they came from.
-    pub fn score(&self, poses: PoseSet, sampling: SamplingInfo, progress: &(dyn Fn(usize) + Sync)) -> Result<GraspMap> {
+    pub fn score(
+        &self,
+        poses: PoseSet,
+        sampling: SamplingInfo,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<GraspMap> {
         let start = Instant::now();
         let reachable: Vec<usize> = (0..poses.poses.len())
-            .filter(|&i| self.inputs.reach_cone.is_none_or(|cone| cone.contains(self.params.com, poses.poses[i].origin)))
+            .filter(|&i| {
+                self.inputs
+                    .reach_cone
+                    .is_none_or(|cone| cone.contains(self.params.com, poses.poses[i].origin))
+            })
             .collect();
         let subset: Vec<Pose> = reachable.iter().map(|&i| poses.poses[i]).collect();
-        let (scored, engine) = score::score(&self.scene, &self.params, &subset, self.inputs.backend, self.inputs.adapter.as_deref(), progress)?;
-        let mut results = vec![PoseResult { status: Status::Unreachable, ..Default::default() }; poses.poses.len()];
+        let (scored, engine) = score::score(
+            &self.scene,
+            &self.params,
+            &subset,
+            self.inputs.backend,
+            self.inputs.adapter.as_deref(),
+            progress,
+        )?;
+        let mut results = vec![
+            PoseResult {
+                status: Status::Unreachable,
+                ..Default::default()
+            };
+            poses.poses.len()
+        ];
         for (&i, r) in reachable.iter().zip(scored) {
             results[i] = r;
         }
@@ -230,8 +488,19 @@ impl Prepared {
             sampling,
             backend: engine.backend.into(),
             adapter: engine.adapter.clone(),
-            timings_s: Timings { load: self.load_seconds, normals: c.normals_seconds, score: score_seconds, write: 0.0 },
+            timings_s: Timings {
+                load: self.load_seconds,
+                normals: c.normals_seconds,
+                score: score_seconds,
+                write: 0.0,
+            },
+            views: self.views_info(),
         };
-        Ok(GraspMap { poses, results, info, notice: engine.notice })
+        Ok(GraspMap {
+            poses,
+            results,
+            info,
+            notice: engine.notice,
+        })
     }
 }

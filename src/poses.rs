@@ -36,13 +36,25 @@ impl Pose {
     /// The pose whose frame has closing axis `c` and approach axis `a` (orthonormal).
     pub fn from_axes(origin: Vec3, c: Vec3, a: Vec3) -> Self {
         let rotation = Quat::from_mat3(&Mat3::from_cols(c, a.cross(c), a)).normalize();
-        Pose { origin, rotation: if rotation.w < 0.0 { -rotation } else { rotation } }
+        Pose {
+            origin,
+            rotation: if rotation.w < 0.0 {
+                -rotation
+            } else {
+                rotation
+            },
+        }
     }
 
     /// The frame `o, c, b, a`.
     pub fn frame(&self) -> Frame {
         let m = Mat3::from_quat(self.rotation);
-        Frame { origin: self.origin, c: m.x_axis, b: m.y_axis, a: m.z_axis }
+        Frame {
+            origin: self.origin,
+            c: m.x_axis,
+            b: m.y_axis,
+            a: m.z_axis,
+        }
     }
 }
 
@@ -89,9 +101,17 @@ impl Directions {
 
     /// Parses `fibonacci:K` or `latlong:NLAT,NLON`.
     pub fn parse(s: &str) -> Result<Self> {
-        let bad = || Error::invalid("--grid", format!("'{s}' is neither fibonacci:K nor latlong:NLAT,NLON"));
+        let bad = || {
+            Error::invalid(
+                "--grid",
+                format!("'{s}' is neither fibonacci:K nor latlong:NLAT,NLON"),
+            )
+        };
         let (kind, args) = s.split_once(':').ok_or_else(bad)?;
-        let nums: Vec<usize> = args.split(',').map(|t| t.trim().parse().map_err(|_| bad())).collect::<Result<_>>()?;
+        let nums: Vec<usize> = args
+            .split(',')
+            .map(|t| t.trim().parse().map_err(|_| bad()))
+            .collect::<Result<_>>()?;
         let d = match (kind, nums.as_slice()) {
             ("fibonacci", [k]) => Directions::Fibonacci(*k),
             ("latlong", [a, b]) => Directions::LatLong { nlat: *a, nlon: *b },
@@ -151,7 +171,11 @@ pub struct PoseSet {
 pub fn roll_basis(a: Vec3, peduncle: Vec3) -> (Vec3, Vec3) {
     let mut r = peduncle;
     if a.dot(peduncle).abs() > 0.999 {
-        r = if a.dot(Vec3::X).abs() > 0.999 { Vec3::Y } else { Vec3::X };
+        r = if a.dot(Vec3::X).abs() > 0.999 {
+            Vec3::Y
+        } else {
+            Vec3::X
+        };
     }
     let e1 = a.cross(r).normalize();
     (e1, a.cross(e1))
@@ -161,13 +185,19 @@ impl Sampling {
     /// Checks counts and radii.
     pub fn validate(&self) -> Result<()> {
         if self.directions.count() == 0 {
-            return Err(Error::invalid("--directions", "needs at least one direction"));
+            return Err(Error::invalid(
+                "--directions",
+                "needs at least one direction",
+            ));
         }
         if self.rolls == 0 {
             return Err(Error::invalid("--rolls", "needs at least one roll"));
         }
         if self.radii.is_empty() || self.radii.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
-            return Err(Error::invalid("--radius", "every radius must be a finite length > 0"));
+            return Err(Error::invalid(
+                "--radius",
+                "every radius must be a finite length > 0",
+            ));
         }
         Ok(())
     }
@@ -180,7 +210,10 @@ impl Sampling {
     /// Every pose, index `i = (s K + k) M + m`, about `com` with reference axis `peduncle`.
     pub fn poses(&self, com: Vec3, peduncle: Vec3) -> PoseSet {
         let (k_count, m_count) = (self.directions.count(), self.rolls);
-        let mut set = PoseSet { poses: Vec::with_capacity(self.count()), ..Default::default() };
+        let mut set = PoseSet {
+            poses: Vec::with_capacity(self.count()),
+            ..Default::default()
+        };
         for (s, &radius) in self.radii.iter().enumerate() {
             for k in 0..k_count {
                 let d = self.directions.direction(k);
@@ -190,7 +223,11 @@ impl Sampling {
                     let psi = m as f32 * PI / m_count as f32;
                     let c = psi.cos() * e1 + psi.sin() * e2;
                     set.poses.push(Pose::from_axes(com + radius * d, c, a));
-                    set.index.push(GridIndex { shell: s as i32, dir: k as i32, roll: m as i32 });
+                    set.index.push(GridIndex {
+                        shell: s as i32,
+                        dir: k as i32,
+                        roll: m as i32,
+                    });
                 }
             }
         }
@@ -204,32 +241,72 @@ pub const POSE_COLUMNS: [&str; 7] = ["px", "py", "pz", "qx", "qy", "qz", "qw"];
 /// Reads a poses CSV (`px,py,pz,qx,qy,qz,qw` + extra columns), with warnings for
 /// quaternions that needed normalising.
 pub fn read_poses_csv(path: &Path) -> Result<(PoseSet, Vec<String>)> {
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| csv_error(path, e))?;
-    let header: Vec<String> = reader.headers().map_err(|e| csv_error(path, e))?.iter().map(str::to_string).collect();
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| csv_error(path, e))?;
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| csv_error(path, e))?
+        .iter()
+        .map(str::to_string)
+        .collect();
     let mut col = [0usize; 7];
-    let missing: Vec<&str> = POSE_COLUMNS.iter().filter(|c| !header.iter().any(|h| h == *c)).copied().collect();
+    let missing: Vec<&str> = POSE_COLUMNS
+        .iter()
+        .filter(|c| !header.iter().any(|h| h == *c))
+        .copied()
+        .collect();
     if !missing.is_empty() {
-        return Err(Error::parse(path, "header", format!("missing column(s) {} (needs {})", missing.join(", "), POSE_COLUMNS.join(","))));
+        return Err(Error::parse(
+            path,
+            "header",
+            format!(
+                "missing column(s) {} (needs {})",
+                missing.join(", "),
+                POSE_COLUMNS.join(",")
+            ),
+        ));
     }
     for (i, name) in POSE_COLUMNS.iter().enumerate() {
         col[i] = header.iter().position(|h| h == name).expect("checked");
     }
     let carried = ["pose", "shell", "dir", "roll"];
     let extra_cols: Vec<usize> = (0..header.len())
-        .filter(|i| !col.contains(i) && !carried.contains(&header[*i].as_str()) && !crate::map::COLUMNS.contains(&header[*i].as_str()))
+        .filter(|i| {
+            !col.contains(i)
+                && !carried.contains(&header[*i].as_str())
+                && !crate::map::COLUMNS.contains(&header[*i].as_str())
+        })
         .collect();
-    let mut set = PoseSet { extra_header: extra_cols.iter().map(|&i| header[i].clone()).collect(), ..Default::default() };
+    let mut set = PoseSet {
+        extra_header: extra_cols.iter().map(|&i| header[i].clone()).collect(),
+        ..Default::default()
+    };
     let mut warnings = Vec::new();
     for (row, record) in reader.records().enumerate() {
         let record = record.map_err(|e| csv_error(path, e))?;
-        let line = record.position().map(|p| p.line()).unwrap_or(row as u64 + 2);
+        let line = record
+            .position()
+            .map(|p| p.line())
+            .unwrap_or(row as u64 + 2);
         let at = || format!("line {line}");
         let mut v = [0f32; 7];
         for (k, &c) in col.iter().enumerate() {
             let t = record.get(c).unwrap_or("");
-            v[k] = t.parse().map_err(|_| Error::parse(path, at(), format!("column {}: '{t}' is not a number", POSE_COLUMNS[k])))?;
+            v[k] = t.parse().map_err(|_| {
+                Error::parse(
+                    path,
+                    at(),
+                    format!("column {}: '{t}' is not a number", POSE_COLUMNS[k]),
+                )
+            })?;
             if !v[k].is_finite() {
-                return Err(Error::parse(path, at(), format!("column {}: '{t}' is not finite", POSE_COLUMNS[k])));
+                return Err(Error::parse(
+                    path,
+                    at(),
+                    format!("column {}: '{t}' is not finite", POSE_COLUMNS[k]),
+                ));
             }
         }
         let mut q = Quat::from_xyzw(v[3], v[4], v[5], v[6]);
@@ -238,18 +315,38 @@ pub fn read_poses_csv(path: &Path) -> Result<(PoseSet, Vec<String>)> {
             return Err(Error::parse(path, at(), "zero quaternion"));
         }
         if (norm - 1.0).abs() > 0.1 {
-            return Err(Error::parse(path, at(), format!("quaternion norm {norm} is not 1 (within 10 %)")));
+            return Err(Error::parse(
+                path,
+                at(),
+                format!("quaternion norm {norm} is not 1 (within 10 %)"),
+            ));
         }
         if (norm - 1.0).abs() > 1e-5 {
             q = q.normalize();
-            warnings.push(format!("{}: {}: quaternion norm {norm} normalised", path.display(), at()));
+            warnings.push(format!(
+                "{}: {}: quaternion norm {norm} normalised",
+                path.display(),
+                at()
+            ));
         }
         if q.w < 0.0 {
             q = -q;
         }
-        set.poses.push(Pose { origin: Vec3::new(v[0], v[1], v[2]), rotation: q });
-        set.index.push(GridIndex { shell: -1, dir: -1, roll: -1 });
-        set.extra.push(extra_cols.iter().map(|&i| record.get(i).unwrap_or("").to_string()).collect());
+        set.poses.push(Pose {
+            origin: Vec3::new(v[0], v[1], v[2]),
+            rotation: q,
+        });
+        set.index.push(GridIndex {
+            shell: -1,
+            dir: -1,
+            roll: -1,
+        });
+        set.extra.push(
+            extra_cols
+                .iter()
+                .map(|&i| record.get(i).unwrap_or("").to_string())
+                .collect(),
+        );
     }
     if set.poses.is_empty() {
         return Err(Error::parse(path, "data", "no poses"));
@@ -258,7 +355,10 @@ pub fn read_poses_csv(path: &Path) -> Result<(PoseSet, Vec<String>)> {
 }
 
 fn csv_error(path: &Path, e: csv::Error) -> Error {
-    let at = e.position().map(|p| format!("line {}", p.line())).unwrap_or_else(|| "csv".into());
+    let at = e
+        .position()
+        .map(|p| format!("line {}", p.line()))
+        .unwrap_or_else(|| "csv".into());
     let message = e.to_string();
     match e.into_kind() {
         csv::ErrorKind::Io(io) => Error::io(path, io),

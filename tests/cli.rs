@@ -6,12 +6,19 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn graspmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_graspmap")).args(args).output().expect("graspmap runs")
+    Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(args)
+        .output()
+        .expect("graspmap runs")
 }
 
 fn ok(args: &[&str]) -> String {
     let out = graspmap(args);
-    assert!(out.status.success(), "graspmap {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "graspmap {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
@@ -21,28 +28,72 @@ fn fails(args: &[&str], out: &Path, needles: &[&str]) {
     let o = graspmap(args);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "graspmap {args:?} should fail");
-    assert!(!stderr.contains("panicked"), "graspmap {args:?} panicked: {stderr}");
+    assert!(
+        !stderr.contains("panicked"),
+        "graspmap {args:?} panicked: {stderr}"
+    );
     for n in needles {
-        assert!(stderr.contains(n), "graspmap {args:?}: '{n}' not in: {stderr}");
+        assert!(
+            stderr.contains(n),
+            "graspmap {args:?}: '{n}' not in: {stderr}"
+        );
     }
-    assert!(!out.join("map.csv").exists(), "graspmap {args:?} left a map.csv");
+    assert!(
+        !out.join("map.csv").exists(),
+        "graspmap {args:?} left a map.csv"
+    );
 }
 
 fn rows(path: &Path) -> Vec<Vec<String>> {
-    std::fs::read_to_string(path).unwrap().lines().map(|l| l.split(',').map(str::to_string).collect()).collect()
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
 }
 
 #[test]
 fn score_on_the_poses_of_a_map_reproduces_its_rows() {
     let dir = common::tempdir();
     let cloud = dir.path().join("apple.ply");
-    ok(&["gen", "apple", "--points", "3000", "--out", cloud.to_str().unwrap()]);
+    ok(&[
+        "gen",
+        "apple",
+        "--points",
+        "3000",
+        "--out",
+        cloud.to_str().unwrap(),
+    ]);
     let map_dir = dir.path().join("map");
-    ok(&["map", cloud.to_str().unwrap(), "--directions", "128", "--rolls", "4", "--backend", "cpu", "--quiet", "--out", map_dir.to_str().unwrap()]);
+    ok(&[
+        "map",
+        cloud.to_str().unwrap(),
+        "--directions",
+        "128",
+        "--rolls",
+        "4",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        map_dir.to_str().unwrap(),
+    ]);
     let score_dir = dir.path().join("score");
     let poses = map_dir.join("map.csv");
-    ok(&["score", cloud.to_str().unwrap(), "--poses", poses.to_str().unwrap(), "--backend", "cpu", "--out", score_dir.to_str().unwrap()]);
-    let (a, b) = (rows(&map_dir.join("map.csv")), rows(&score_dir.join("map.csv")));
+    ok(&[
+        "score",
+        cloud.to_str().unwrap(),
+        "--poses",
+        poses.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--out",
+        score_dir.to_str().unwrap(),
+    ]);
+    let (a, b) = (
+        rows(&map_dir.join("map.csv")),
+        rows(&score_dir.join("map.csv")),
+    );
     assert_eq!(a.len(), 128 * 4 + 1);
     assert_eq!(a[0], b[0], "same columns");
     assert_eq!(a.len(), b.len());
@@ -53,8 +104,17 @@ fn score_on_the_poses_of_a_map_reproduces_its_rows() {
         assert_eq!(&rb[1..4], &["-1", "-1", "-1"]);
         assert_eq!(ra[4..], rb[4..], "pose {}", ra[0]);
     }
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(map_dir.join("map.json")).unwrap()).unwrap();
-    for key in ["backend", "adapter", "poses", "points", "timings_s", "throughput", "summary"] {
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(map_dir.join("map.json")).unwrap()).unwrap();
+    for key in [
+        "backend",
+        "adapter",
+        "poses",
+        "points",
+        "timings_s",
+        "throughput",
+        "summary",
+    ] {
         assert!(json.get(key).is_some(), "map.json lacks {key}");
     }
     assert_eq!(json["poses"], 512);
@@ -69,13 +129,32 @@ fn score_on_the_poses_of_a_map_reproduces_its_rows() {
 fn extra_pose_columns_are_carried_through() {
     let dir = common::tempdir();
     let cloud = dir.path().join("sphere.xyz");
-    ok(&["gen", "sphere", "--points", "2000", "--radius", "0.03", "--out", cloud.to_str().unwrap()]);
+    ok(&[
+        "gen",
+        "sphere",
+        "--points",
+        "2000",
+        "--radius",
+        "0.03",
+        "--out",
+        cloud.to_str().unwrap(),
+    ]);
     let poses = dir.path().join("poses.csv");
     std::fs::write(&poses, "label,px,py,pz,qx,qy,qz,qw\n\"top, slanted\",0,0,0.07,1,0,0,0\nside,0.07,0,0,0,0.70710677,0,0.70710677\nfar,0,0,5,0,0,0,1.05\n").unwrap();
     let out = dir.path().join("out");
-    let o = graspmap(&["score", cloud.to_str().unwrap(), "--poses", poses.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = graspmap(&[
+        "score",
+        cloud.to_str().unwrap(),
+        "--poses",
+        poses.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("normalised"), "a warning for the 1.05 quaternion");
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("normalised"),
+        "a warning for the 1.05 quaternion"
+    );
     let text = std::fs::read_to_string(out.join("map.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[0].ends_with(",mu_min,q_fw,label"), "{}", lines[0]);
@@ -89,7 +168,10 @@ fn gripper_show_prints_toml_that_reads_back() {
     let dir = common::tempdir();
     let path = dir.path().join("g.toml");
     std::fs::write(&path, &text).unwrap();
-    assert_eq!(graspmap::Gripper::from_toml_file(&path).unwrap(), graspmap::Gripper::default());
+    assert_eq!(
+        graspmap::Gripper::from_toml_file(&path).unwrap(),
+        graspmap::Gripper::default()
+    );
     assert!(text.contains("opening = 0.1"), "{text}");
 }
 
@@ -97,12 +179,36 @@ fn gripper_show_prints_toml_that_reads_back() {
 fn info_and_demo_run() {
     let dir = common::tempdir();
     let cloud = dir.path().join("cube.pcd");
-    ok(&["gen", "cube", "--points", "6000", "--out", cloud.to_str().unwrap()]);
+    ok(&[
+        "gen",
+        "cube",
+        "--points",
+        "6000",
+        "--out",
+        cloud.to_str().unwrap(),
+    ]);
     let info = ok(&["info", cloud.to_str().unwrap()]);
     assert!(info.contains("57.5 × 57.5 × 57.5 mm"), "{info}");
     let demo = dir.path().join("demo");
-    ok(&["demo", "--points", "2000", "--directions", "64", "--rolls", "2", "--out", demo.to_str().unwrap()]);
-    for f in ["apple.ply", "cube.ply", "apple/map.csv", "apple/map.json", "cube/map.csv", "cube/map.json"] {
+    ok(&[
+        "demo",
+        "--points",
+        "2000",
+        "--directions",
+        "64",
+        "--rolls",
+        "2",
+        "--out",
+        demo.to_str().unwrap(),
+    ]);
+    for f in [
+        "apple.ply",
+        "cube.ply",
+        "apple/map.csv",
+        "apple/map.json",
+        "cube/map.csv",
+        "cube/map.json",
+    ] {
         assert!(demo.join(f).exists(), "demo wrote no {f}");
     }
 }
@@ -121,13 +227,32 @@ fn bad_input_fails_cleanly_without_a_map() {
         std::fs::write(&p, text).unwrap();
         p.to_str().unwrap().to_string()
     };
-    fails(&["map", "/nonexistent/cloud.ply", "--out", o], &out, &["/nonexistent/cloud.ply"]);
+    fails(
+        &["map", "/nonexistent/cloud.ply", "--out", o],
+        &out,
+        &["/nonexistent/cloud.ply"],
+    );
     let las = write("cloud.las", "x");
-    fails(&["map", &las, "--out", o], &out, &["cloud.las", "unknown format"]);
-    let bad_hdr = write("bad.ply", "ply\nformat ascii 1.0\nelement vertex\nend_header\n");
-    fails(&["map", &bad_hdr, "--out", o], &out, &["bad.ply", "header line 3"]);
+    fails(
+        &["map", &las, "--out", o],
+        &out,
+        &["cloud.las", "unknown format"],
+    );
+    let bad_hdr = write(
+        "bad.ply",
+        "ply\nformat ascii 1.0\nelement vertex\nend_header\n",
+    );
+    fails(
+        &["map", &bad_hdr, "--out", o],
+        &out,
+        &["bad.ply", "header line 3"],
+    );
     let token = write("token.xyz", "0 0 0\n0.1 0 0\n0 zz 0\n");
-    fails(&["map", &token, "--out", o], &out, &["token.xyz", "line 3", "zz"]);
+    fails(
+        &["map", &token, "--out", o],
+        &out,
+        &["token.xyz", "line 3", "zz"],
+    );
     let nan = write("nan.xyz", "0 0 0\n0.1 0 0\n0 NaN 0\n");
     fails(&["map", &nan, "--out", o], &out, &["nan.xyz", "point 2"]);
     for (name, body, needle) in [
@@ -139,18 +264,41 @@ fn bad_input_fails_cleanly_without_a_map() {
         let g = write(name, body);
         fails(&["map", c, "--gripper", &g, "--out", o], &out, &[name, needle]);
     }
-    fails(&["map", c, "--gripper", "jaw-999", "--out", o], &out, &["jaw-999", "preset"]);
-    fails(&["map", c, "--directions", "0", "--out", o], &out, &["--directions"]);
+    fails(
+        &["map", c, "--gripper", "jaw-999", "--out", o],
+        &out,
+        &["jaw-999", "preset"],
+    );
+    fails(
+        &["map", c, "--directions", "0", "--out", o],
+        &out,
+        &["--directions"],
+    );
     fails(&["map", c, "--rolls", "0", "--out", o], &out, &["--rolls"]);
     fails(&["map", c, "--mu", "0", "--out", o], &out, &["--mu"]);
     fails(&["map", c, "--mu", "NaN", "--out", o], &out, &["--mu"]);
     fails(&["map", c, "--mu", "-1", "--out", o], &out, &["--mu"]);
     let no_cols = write("nocols.csv", "px,py,pz,qx,qy,qz\n0,0,0,0,0,0\n");
-    fails(&["score", c, "--poses", &no_cols, "--out", o], &out, &["nocols.csv", "qw"]);
-    let zero_q = write("zeroq.csv", "px,py,pz,qx,qy,qz,qw\n0,0,0.1,0,0,0,1\n0,0,0.1,0,0,0,0\n");
-    fails(&["score", c, "--poses", &zero_q, "--out", o], &out, &["zeroq.csv", "line 3", "zero quaternion"]);
+    fails(
+        &["score", c, "--poses", &no_cols, "--out", o],
+        &out,
+        &["nocols.csv", "qw"],
+    );
+    let zero_q = write(
+        "zeroq.csv",
+        "px,py,pz,qx,qy,qz,qw\n0,0,0.1,0,0,0,1\n0,0,0.1,0,0,0,0\n",
+    );
+    fails(
+        &["score", c, "--poses", &zero_q, "--out", o],
+        &out,
+        &["zeroq.csv", "line 3", "zero quaternion"],
+    );
     let far_q = write("farq.csv", "px,py,pz,qx,qy,qz,qw\n0,0,0.1,0,0,0,2\n");
-    fails(&["score", c, "--poses", &far_q, "--out", o], &out, &["farq.csv", "line 2"]);
+    fails(
+        &["score", c, "--poses", &far_q, "--out", o],
+        &out,
+        &["farq.csv", "line 2"],
+    );
 }
 
 fn gpu_required() -> bool {
@@ -161,33 +309,95 @@ fn gpu_required() -> bool {
 fn gpu_backend_writes_the_cpu_map_and_names_its_adapter() {
     let dir = common::tempdir();
     let cloud = dir.path().join("apple.ply");
-    ok(&["gen", "apple", "--points", "4000", "--out", cloud.to_str().unwrap()]);
+    ok(&[
+        "gen",
+        "apple",
+        "--points",
+        "4000",
+        "--out",
+        cloud.to_str().unwrap(),
+    ]);
     let c = cloud.to_str().unwrap();
     let cpu_dir = dir.path().join("cpu");
-    ok(&["map", c, "--directions", "256", "--rolls", "4", "--backend", "cpu", "--out", cpu_dir.to_str().unwrap()]);
+    ok(&[
+        "map",
+        c,
+        "--directions",
+        "256",
+        "--rolls",
+        "4",
+        "--backend",
+        "cpu",
+        "--out",
+        cpu_dir.to_str().unwrap(),
+    ]);
     let gpu_dir = dir.path().join("gpu");
-    let out = graspmap(&["map", c, "--directions", "256", "--rolls", "4", "--backend", "gpu", "--out", gpu_dir.to_str().unwrap()]);
+    let out = graspmap(&[
+        "map",
+        c,
+        "--directions",
+        "256",
+        "--rolls",
+        "4",
+        "--backend",
+        "gpu",
+        "--out",
+        gpu_dir.to_str().unwrap(),
+    ]);
     if graspmap::gpu::list_adapters().is_empty() {
-        assert!(!gpu_required(), "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter");
+        assert!(
+            !gpu_required(),
+            "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter"
+        );
         eprintln!("\n***** SKIP: no wgpu adapter; the CLI GPU test did not run *****\n");
         return;
     }
-    assert!(out.status.success(), "--backend gpu failed with an adapter present: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "--backend gpu failed with an adapter present: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stdout).contains("scoring on the GPU"));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(gpu_dir.join("map.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(gpu_dir.join("map.json")).unwrap()).unwrap();
     assert_eq!(json["backend"], "gpu");
     assert!(!json["adapter"].as_str().unwrap().is_empty());
-    let (a, b) = (rows(&cpu_dir.join("map.csv")), rows(&gpu_dir.join("map.csv")));
+    let (a, b) = (
+        rows(&cpu_dir.join("map.csv")),
+        rows(&gpu_dir.join("map.csv")),
+    );
     assert_eq!(a.len(), b.len());
     for (ra, rb) in a.iter().zip(&b).skip(1) {
-        assert_eq!(ra[..18], rb[..18], "pose and status columns of pose {}", ra[0]);
+        assert_eq!(
+            ra[..18],
+            rb[..18],
+            "pose and status columns of pose {}",
+            ra[0]
+        );
         for (x, y) in ra[18..].iter().zip(&rb[18..]) {
             let (x, y): (f32, f32) = (x.parse().unwrap(), y.parse().unwrap());
-            assert!((x - y).abs() <= 1e-4 * x.abs().max(1.0), "pose {}: {x} vs {y}", ra[0]);
+            assert!(
+                (x - y).abs() <= 1e-4 * x.abs().max(1.0),
+                "pose {}: {x} vs {y}",
+                ra[0]
+            );
         }
     }
     let missing = dir.path().join("missing");
-    fails(&["map", c, "--backend", "gpu", "--adapter", "no-such-gpu-anywhere", "--out", missing.to_str().unwrap()], &missing, &["no-such-gpu-anywhere"]);
+    fails(
+        &[
+            "map",
+            c,
+            "--backend",
+            "gpu",
+            "--adapter",
+            "no-such-gpu-anywhere",
+            "--out",
+            missing.to_str().unwrap(),
+        ],
+        &missing,
+        &["no-such-gpu-anywhere"],
+    );
 }
 
 #[test]
@@ -195,8 +405,25 @@ fn bench_and_devices_report_every_backend() {
     let devices = ok(&["devices"]);
     let dir = common::tempdir();
     let cloud = dir.path().join("apple.ply");
-    ok(&["gen", "apple", "--points", "2000", "--out", cloud.to_str().unwrap()]);
-    let text = ok(&["bench", cloud.to_str().unwrap(), "--directions", "64", "--rolls", "2", "--runs", "1", "--json"]);
+    ok(&[
+        "gen",
+        "apple",
+        "--points",
+        "2000",
+        "--out",
+        cloud.to_str().unwrap(),
+    ]);
+    let text = ok(&[
+        "bench",
+        cloud.to_str().unwrap(),
+        "--directions",
+        "64",
+        "--rolls",
+        "2",
+        "--runs",
+        "1",
+        "--json",
+    ]);
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     let rows = json["rows"].as_array().unwrap();
     assert_eq!(rows[0]["backend"], "cpu");
@@ -208,7 +435,10 @@ fn bench_and_devices_report_every_backend() {
         assert!(r["seconds"].as_f64().unwrap() > 0.0);
     }
     if gpu_required() {
-        assert!(rows.len() >= 2, "GRASPMAP_REQUIRE_GPU=1 but bench found no adapter; devices said: {devices}");
+        assert!(
+            rows.len() >= 2,
+            "GRASPMAP_REQUIRE_GPU=1 but bench found no adapter; devices said: {devices}"
+        );
     }
 }
 
@@ -217,16 +447,36 @@ fn normals_out_writes_the_normals_used() {
     let dir = common::tempdir();
     let cloud = dir.path().join("sphere.xyz");
     let (points, _) = common::sphere(3000, 0.03);
-    std::fs::write(&cloud, graspmap::cloud::encode(&points, None, graspmap::cloud::CloudFormat::Xyz)).unwrap();
+    std::fs::write(
+        &cloud,
+        graspmap::cloud::encode(&points, None, graspmap::cloud::CloudFormat::Xyz),
+    )
+    .unwrap();
     let used = dir.path().join("used.ply");
     let out = dir.path().join("m");
-    ok(&["map", cloud.to_str().unwrap(), "--directions", "16", "--rolls", "1", "--no-render", "--normals-out", used.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    ok(&[
+        "map",
+        cloud.to_str().unwrap(),
+        "--directions",
+        "16",
+        "--rolls",
+        "1",
+        "--no-render",
+        "--normals-out",
+        used.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let raw = graspmap::cloud::read_raw(&used).unwrap();
     assert_eq!(raw.positions, points);
     let normals = raw.normals.expect("normals written");
     for (p, n) in points.iter().zip(&normals) {
-        assert!((n.length() - 1.0).abs() < 1e-5 && n.dot(p.normalize()) > 0.98, "{n} at {p}");
+        assert!(
+            (n.length() - 1.0).abs() < 1e-5 && n.dot(p.normalize()) > 0.98,
+            "{n} at {p}"
+        );
     }
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap()).unwrap();
     assert_eq!(json["normals"], "estimated");
 }

@@ -21,13 +21,24 @@ fn sphere_fca_and_sd_match_the_closed_form() {
     let lf = params.gripper.finger_length;
     for h in [0.002f32, 0.005, 0.008, 0.012] {
         for roll in [0.0f32, 0.7, 2.0] {
-            let pose = top_down(Vec3::new(0.0, 0.0, h + lf), Vec3::new(roll.cos(), roll.sin(), 0.0));
+            let pose = top_down(
+                Vec3::new(0.0, 0.0, h + lf),
+                Vec3::new(roll.cos(), roll.sin(), 0.0),
+            );
             let res = cpu::score_pose(&scene, &params, &pose.frame());
             assert_eq!(res.status, Status::Ok, "h {h} roll {roll}");
             let fca = (friction - (h / r).asin()) / friction;
-            assert!((res.fca - fca).abs() < 0.02, "h {h}: FCA {} vs closed form {fca}", res.fca);
+            assert!(
+                (res.fca - fca).abs() < 0.02,
+                "h {h}: FCA {} vs closed form {fca}",
+                res.fca
+            );
             assert!((res.sd - h).abs() < 0.0005, "h {h}: SD {} vs {h}", res.sd);
-            assert!((res.width - 2.0 * (r * r - h * h).sqrt()).abs() < 0.0005, "width {}", res.width);
+            assert!(
+                (res.width - 2.0 * (r * r - h * h).sqrt()).abs() < 0.0005,
+                "width {}",
+                res.width
+            );
         }
     }
 }
@@ -44,18 +55,48 @@ fn box_across_two_faces_is_force_closure_with_the_offset_as_sd() {
         assert_eq!(res.status, Status::Ok);
         assert!((res.fca - 1.0).abs() < 1e-5, "dy {dy}: FCA {}", res.fca);
         assert!(res.fc == 1.0 && res.mu_min < 1e-5);
-        let line_offset = Vec3::new(0.0, (res.p1.y + res.p2.y) / 2.0, (res.p1.z + res.p2.z) / 2.0).length();
-        assert!((res.sd - line_offset).abs() < 1e-5, "SD {} vs line offset {line_offset}", res.sd);
-        assert!((res.sd - dy.abs()).abs() < 0.0011, "SD {} vs dy {dy}", res.sd);
+        let line_offset = Vec3::new(
+            0.0,
+            (res.p1.y + res.p2.y) / 2.0,
+            (res.p1.z + res.p2.z) / 2.0,
+        )
+        .length();
+        assert!(
+            (res.sd - line_offset).abs() < 1e-5,
+            "SD {} vs line offset {line_offset}",
+            res.sd
+        );
+        assert!(
+            (res.sd - dy.abs()).abs() < 0.0011,
+            "SD {} vs dy {dy}",
+            res.sd
+        );
         assert!((res.width - size.x).abs() < 1e-5);
         let expected_sdw = (0.01 - res.sd).max(0.0) / 0.01;
         assert!((res.sdw - expected_sdw).abs() < 1e-5);
-        let q_fw = if expected_sdw > 0.0 { 0.5 + 0.5 * expected_sdw } else { 0.0 };
-        assert!((res.q_fw - q_fw).abs() < 1e-5, "dy {dy}: Q_FW {} vs {q_fw}", res.q_fw);
+        let q_fw = if expected_sdw > 0.0 {
+            0.5 + 0.5 * expected_sdw
+        } else {
+            0.0
+        };
+        assert!(
+            (res.q_fw - q_fw).abs() < 1e-5,
+            "dy {dy}: Q_FW {} vs {q_fw}",
+            res.q_fw
+        );
         // A vertical approach has b = a × c = −y ⟂ u_p = z: PAO = 0, so Q_FSP is cropped to 0.
-        assert!(res.pao < 1e-6 && res.q_fsp == 0.0, "PAO {} Q_FSP {}", res.pao, res.q_fsp);
+        assert!(
+            res.pao < 1e-6 && res.q_fsp == 0.0,
+            "PAO {} Q_FSP {}",
+            res.pao,
+            res.q_fsp
+        );
         let q_fs = 0.5 * res.fca + 0.5 * (1.0 - res.sd / (size.length() / 2.0));
-        assert!((res.q_fs - q_fs).abs() < 1e-5, "Q_FS {} vs {q_fs}", res.q_fs);
+        assert!(
+            (res.q_fs - q_fs).abs() < 1e-5,
+            "Q_FS {} vs {q_fs}",
+            res.q_fs
+        );
     }
 }
 
@@ -67,24 +108,57 @@ fn hand_placed_poses_get_every_status() {
     let params = common::params(size.length(), 0.001);
     let top = size.z / 2.0;
     let status = |pose: Pose| cpu::score_pose(&scene, &params, &pose.frame()).status;
-    assert_eq!(status(top_down(Vec3::new(0.0, 0.0, top + 0.005), Vec3::X)), Status::Ok);
-    assert_eq!(status(top_down(Vec3::new(0.0, 0.0, top - 0.005), Vec3::X)), Status::Collision, "palm");
+    assert_eq!(
+        status(top_down(Vec3::new(0.0, 0.0, top + 0.005), Vec3::X)),
+        Status::Ok
+    );
+    assert_eq!(
+        status(top_down(Vec3::new(0.0, 0.0, top - 0.005), Vec3::X)),
+        Status::Collision,
+        "palm"
+    );
     // Shifted so that only the "+" finger (at +x) lands on the box's +x face, then only the "−".
-    assert_eq!(status(top_down(Vec3::new(-0.025, 0.0, top + 0.005), Vec3::X)), Status::Collision, "finger +");
-    assert_eq!(status(top_down(Vec3::new(0.025, 0.0, top + 0.005), Vec3::X)), Status::Collision, "finger −");
-    assert_eq!(status(top_down(Vec3::new(0.0, 0.0, 1.0), Vec3::X)), Status::Empty);
+    assert_eq!(
+        status(top_down(Vec3::new(-0.025, 0.0, top + 0.005), Vec3::X)),
+        Status::Collision,
+        "finger +"
+    );
+    assert_eq!(
+        status(top_down(Vec3::new(0.025, 0.0, top + 0.005), Vec3::X)),
+        Status::Collision,
+        "finger −"
+    );
+    assert_eq!(
+        status(top_down(Vec3::new(0.0, 0.0, 1.0), Vec3::X)),
+        Status::Empty
+    );
 
     // A needle of points on the approach axis: both patches are the same points.
-    let needle: Vec<Vec3> = (0..50).map(|i| Vec3::new(0.0, 0.0, i as f32 * 0.001)).collect();
+    let needle: Vec<Vec3> = (0..50)
+        .map(|i| Vec3::new(0.0, 0.0, i as f32 * 0.001))
+        .collect();
     let needle_normals = vec![Vec3::X; needle.len()];
     let s = common::scene(&needle, &needle_normals);
-    let res = cpu::score_pose(&s, &params, &top_down(Vec3::new(0.0, 0.0, 0.055), Vec3::X).frame());
+    let res = cpu::score_pose(
+        &s,
+        &params,
+        &top_down(Vec3::new(0.0, 0.0, 0.055), Vec3::X).frame(),
+    );
     assert_eq!(res.status, Status::Degenerate, "coincident contacts");
     // Two points whose normals cancel at each extreme.
-    let pts = [Vec3::new(0.02, 0.0, 0.0), Vec3::new(0.02, 0.001, 0.0), Vec3::new(-0.02, 0.0, 0.0), Vec3::new(-0.02, 0.001, 0.0)];
+    let pts = [
+        Vec3::new(0.02, 0.0, 0.0),
+        Vec3::new(0.02, 0.001, 0.0),
+        Vec3::new(-0.02, 0.0, 0.0),
+        Vec3::new(-0.02, 0.001, 0.0),
+    ];
     let nrm = [Vec3::Y, -Vec3::Y, Vec3::Y, -Vec3::Y];
     let s = common::scene(&pts, &nrm);
-    let res = cpu::score_pose(&s, &params, &top_down(Vec3::new(0.0, 0.0, 0.03), Vec3::X).frame());
+    let res = cpu::score_pose(
+        &s,
+        &params,
+        &top_down(Vec3::new(0.0, 0.0, 0.03), Vec3::X).frame(),
+    );
     assert_eq!(res.status, Status::Degenerate, "zero normal sum");
     assert_eq!(res.fca, 0.0);
 }
@@ -100,7 +174,10 @@ fn obstacles_collide_but_never_contact() {
     assert_eq!(cpu::score_pose(&inside, &params, &pose.frame()), free);
     // … one in a finger makes the pose a collision.
     let in_finger = graspmap::score::Scene::new(&points, &normals, &[Vec3::new(0.055, 0.0, 0.0)]);
-    assert_eq!(cpu::score_pose(&in_finger, &params, &pose.frame()).status, Status::Collision);
+    assert_eq!(
+        cpu::score_pose(&in_finger, &params, &pose.frame()).status,
+        Status::Collision
+    );
 }
 
 #[test]
@@ -108,9 +185,16 @@ fn results_do_not_depend_on_the_thread_count() {
     let (points, normals) = generate(Shape::Apple, 3000, 0.0, 0);
     let scene = common::scene(&points, &normals);
     let params = common::params(0.08, 0.001);
-    let sampling = graspmap::Sampling { directions: graspmap::Directions::Fibonacci(200), radii: vec![0.045], rolls: 4 };
+    let sampling = graspmap::Sampling {
+        directions: graspmap::Directions::Fibonacci(200),
+        radii: vec![0.045],
+        rolls: 4,
+    };
     let poses = sampling.poses(Vec3::ZERO, Vec3::Z).poses;
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let serial = one.install(|| score_cpu(&scene, &params, &poses, &|_| {}));
     let parallel = score_cpu(&scene, &params, &poses, &|_| {});
     assert_eq!(serial, parallel);

@@ -44,14 +44,21 @@ fn open_gpu(chunk_blocks: u32, batch: u32) -> Option<GpuScorer> {
         return None;
     }
     // An adapter exists: a scorer that cannot start (a shader error, say) is a failure.
-    Some(GpuScorer::with_sizes(AdapterFilter::Any, None, chunk_blocks, batch).expect("the GPU scorer starts"))
+    Some(
+        GpuScorer::with_sizes(AdapterFilter::Any, None, chunk_blocks, batch)
+            .expect("the GPU scorer starts"),
+    )
 }
 
 struct Gpu(GpuScorer);
 
 impl Backend for Gpu {
     fn open() -> Option<Self> {
-        open_gpu(graspmap::score::gpu::DEFAULT_CHUNK_BLOCKS, graspmap::score::gpu::DEFAULT_BATCH_POSES).map(Gpu)
+        open_gpu(
+            graspmap::score::gpu::DEFAULT_CHUNK_BLOCKS,
+            graspmap::score::gpu::DEFAULT_BATCH_POSES,
+        )
+        .map(Gpu)
     }
     fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
         self.0.set_scene(scene, params).expect("scene uploads");
@@ -98,14 +105,23 @@ fn near_boundary(scene: &Scene, params: &ScoreParams, pose: &Pose, eps: f32) -> 
 /// The backend's results against the CPU twin: identical statuses but for rare boundary
 /// poses, every measure within 1e-4 (SD and the contacts within 1e-4 m); and every value
 /// in range, never NaN.
-fn check(name: &str, scene: &Scene, params: &ScoreParams, poses: &[Pose], got: &[PoseResult]) -> [usize; 5] {
+fn check(
+    name: &str,
+    scene: &Scene,
+    params: &ScoreParams,
+    poses: &[Pose],
+    got: &[PoseResult],
+) -> [usize; 6] {
     let reference = score_cpu(scene, params, poses, &|_| {});
     assert_eq!(got.len(), reference.len(), "{name}: result count");
     let mut boundary = 0;
-    let mut counts = [0usize; 5];
+    let mut counts = [0usize; 6];
     for (i, (g, c)) in got.iter().zip(&reference).enumerate() {
         counts[Status::ALL.iter().position(|s| *s == g.status).unwrap()] += 1;
-        for v in [g.width, g.theta1, g.theta2, g.fca, g.sd, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc, g.mu_min] {
+        for v in [
+            g.width, g.theta1, g.theta2, g.fca, g.sd, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc,
+            g.mu_min,
+        ] {
             assert!(v.is_finite() && v >= 0.0, "{name}: pose {i}: {g:?}");
         }
         for v in [g.fca, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc, g.q_fw] {
@@ -114,27 +130,55 @@ fn check(name: &str, scene: &Scene, params: &ScoreParams, poses: &[Pose], got: &
         let close = |a: f32, b: f32| (a - b).abs() <= 1e-4;
         let same = g.status == c.status
             && [
-                (g.width, c.width), (g.theta1, c.theta1), (g.theta2, c.theta2), (g.fca, c.fca), (g.sd, c.sd), (g.sdw, c.sdw),
-                (g.sdl, c.sdl), (g.pao, c.pao), (g.q_fs, c.q_fs), (g.q_fsp, c.q_fsp), (g.fc, c.fc), (g.q_fw, c.q_fw),
+                (g.width, c.width),
+                (g.theta1, c.theta1),
+                (g.theta2, c.theta2),
+                (g.fca, c.fca),
+                (g.sd, c.sd),
+                (g.sdw, c.sdw),
+                (g.sdl, c.sdl),
+                (g.pao, c.pao),
+                (g.q_fs, c.q_fs),
+                (g.q_fsp, c.q_fsp),
+                (g.fc, c.fc),
+                (g.q_fw, c.q_fw),
             ]
             .iter()
             .all(|(a, b)| close(*a, *b))
             && (g.mu_min - c.mu_min).abs() <= 1e-4 * c.mu_min.max(1.0)
-            && [(g.p1, c.p1), (g.p2, c.p2), (g.n1, c.n1), (g.n2, c.n2)].iter().all(|(a, b)| (*a - *b).abs().max_element() <= 1e-4);
+            && [(g.p1, c.p1), (g.p2, c.p2), (g.n1, c.n1), (g.n2, c.n2)]
+                .iter()
+                .all(|(a, b)| (*a - *b).abs().max_element() <= 1e-4);
         if !same {
-            assert!(near_boundary(scene, params, &poses[i], 1e-6), "{name}: pose {i} differs away from any boundary:\n got {g:?}\n cpu {c:?}");
+            assert!(
+                near_boundary(scene, params, &poses[i], 1e-6),
+                "{name}: pose {i} differs away from any boundary:\n got {g:?}\n cpu {c:?}"
+            );
             boundary += 1;
         }
     }
-    assert!(boundary * 1000 <= poses.len().max(1000), "{name}: {boundary} boundary poses of {} is not rare", poses.len());
+    assert!(
+        boundary * 1000 <= poses.len().max(1000),
+        "{name}: {boundary} boundary poses of {} is not rare",
+        poses.len()
+    );
     if boundary > 0 {
-        eprintln!("{name}: {boundary} of {} poses differ at a region or patch boundary", poses.len());
+        eprintln!(
+            "{name}: {boundary} of {} poses differ at a region or patch boundary",
+            poses.len()
+        );
     }
     counts
 }
 
 fn grid(scene_com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose> {
-    Sampling { directions: Directions::Fibonacci(directions), radii: vec![radius], rolls }.poses(scene_com, Vec3::Z).poses
+    Sampling {
+        directions: Directions::Fibonacci(directions),
+        radii: vec![radius],
+        rolls,
+    }
+    .poses(scene_com, Vec3::Z)
+    .poses
 }
 
 fn random_unit_quat(rng: &mut u64) -> Quat {
@@ -145,14 +189,19 @@ fn random_unit_quat(rng: &mut u64) -> Quat {
         (*rng >> 11) as f32 / (1u64 << 53) as f32 * 2.0 - 1.0
     };
     let q = Quat::from_xyzw(next(), next(), next(), next()).normalize();
-    if q.w < 0.0 { -q } else { q }
+    if q.w < 0.0 {
+        -q
+    } else {
+        q
+    }
 }
 
 fn seeded_random<B: Backend>(b: &mut B) {
     for seed in 1..=3u64 {
         let mut rng = seed * 0x9E37_79B9;
         let (mut points, mut normals) = generate(Shape::Apple, 3000, 0.001, seed);
-        let (box_points, box_normals) = generate(Shape::Box(Vec3::new(0.03, 0.05, 0.02)), 1500, 0.0, 0);
+        let (box_points, box_normals) =
+            generate(Shape::Box(Vec3::new(0.03, 0.05, 0.02)), 1500, 0.0, 0);
         points.extend(box_points.iter().map(|p| *p + Vec3::new(0.03, 0.0, 0.0)));
         normals.extend(box_normals);
         // Random normals on a tenth of the points: the patch flip must cope.
@@ -166,22 +215,42 @@ fn seeded_random<B: Backend>(b: &mut B) {
                 let q = random_unit_quat(&mut rng);
                 let a = q * Vec3::Z;
                 let offset = (random_unit_quat(&mut rng) * Vec3::X) * 0.01;
-                Pose { origin: -a * (0.02 + 0.04 * (q.x.abs())) + offset, rotation: q }
+                Pose {
+                    origin: -a * (0.02 + 0.04 * (q.x.abs())) + offset,
+                    rotation: q,
+                }
             })
             .collect();
-        let counts = check("seeded random", &scene, &params, &poses, &b.score(&scene, &params, &poses));
-        assert!(counts[0] > 100 && counts[1] > 100, "seed {seed}: ok and collision both common: {counts:?}");
+        let counts = check(
+            "seeded random",
+            &scene,
+            &params,
+            &poses,
+            &b.score(&scene, &params, &poses),
+        );
+        assert!(
+            counts[0] > 100 && counts[1] > 100,
+            "seed {seed}: ok and collision both common: {counts:?}"
+        );
     }
 }
 
 fn ycb<B: Backend>(b: &mut B) {
     for name in ["013_apple.ply", "077_rubiks_cube.ply"] {
-        let Some(path) = common::ycb(name) else { return };
+        let Some(path) = common::ycb(name) else {
+            return;
+        };
         let mut inputs = Inputs::new(&path);
         inputs.load.sample = Some(20_000);
         let prepared = graspmap::prepare(&inputs).unwrap();
         let poses = grid(prepared.params.com, prepared.default_radius(), 1024, 4);
-        let counts = check(name, &prepared.scene, &prepared.params, &poses, &b.score(&prepared.scene, &prepared.params, &poses));
+        let counts = check(
+            name,
+            &prepared.scene,
+            &prepared.params,
+            &poses,
+            &b.score(&prepared.scene, &prepared.params, &poses),
+        );
         assert!(counts[0] > poses.len() / 2, "{name}: {counts:?}");
     }
 }
@@ -196,7 +265,12 @@ fn over_100k_points<B: Backend>(b: &mut B) {
     assert_eq!(counts[0], poses.len(), "every pose about a sphere is ok");
     // On a sphere every ok pose's contact line passes near the centre: a truncated point
     // loop would miss the far side and put it elsewhere.
-    assert!(got.iter().all(|r| r.sd < 0.002 && (r.width - 0.07).abs() < 0.001), "{:?}", got.iter().map(|r| r.width).fold(0.0, f32::max));
+    assert!(
+        got.iter()
+            .all(|r| r.sd < 0.002 && (r.width - 0.07).abs() < 0.001),
+        "{:?}",
+        got.iter().map(|r| r.width).fold(0.0, f32::max)
+    );
 }
 
 fn all_collision_and_all_empty<B: Backend>(b: &mut B) {
@@ -204,10 +278,22 @@ fn all_collision_and_all_empty<B: Backend>(b: &mut B) {
     let scene = Scene::new(&points, &normals, &[]);
     let params = common::params(0.35, 0.001);
     let inside = grid(Vec3::ZERO, 0.11, 256, 4);
-    let counts = check("all collision", &scene, &params, &inside, &b.score(&scene, &params, &inside));
+    let counts = check(
+        "all collision",
+        &scene,
+        &params,
+        &inside,
+        &b.score(&scene, &params, &inside),
+    );
     assert_eq!(counts[1], inside.len(), "{counts:?}");
     let far = grid(Vec3::ZERO, 1.0, 256, 4);
-    let counts = check("all empty", &scene, &params, &far, &b.score(&scene, &params, &far));
+    let counts = check(
+        "all empty",
+        &scene,
+        &params,
+        &far,
+        &b.score(&scene, &params, &far),
+    );
     assert_eq!(counts[2], far.len(), "{counts:?}");
 }
 
@@ -215,7 +301,15 @@ fn obstacles<B: Backend>(b: &mut B) {
     let (points, normals) = generate(Shape::Apple, 5000, 0.0, 0);
     // A table 4 mm under the apple's lowest point.
     let floor = points.iter().map(|p| p.z).fold(f32::INFINITY, f32::min) - 0.004;
-    let table: Vec<Vec3> = (0..60 * 60).map(|i| Vec3::new((i % 60) as f32 * 0.005 - 0.15, (i / 60) as f32 * 0.005 - 0.15, floor)).collect();
+    let table: Vec<Vec3> = (0..60 * 60)
+        .map(|i| {
+            Vec3::new(
+                (i % 60) as f32 * 0.005 - 0.15,
+                (i / 60) as f32 * 0.005 - 0.15,
+                floor,
+            )
+        })
+        .collect();
     let scene = Scene::new(&points, &normals, &table);
     let params = common::params(0.08, 0.001);
     let poses = grid(Vec3::ZERO, 0.043, 512, 4);
@@ -224,7 +318,11 @@ fn obstacles<B: Backend>(b: &mut B) {
     for (pose, r) in poses.iter().zip(&got) {
         // From below, the palm (30 mm behind the wrist at 43 mm) reaches through the table.
         if pose.frame().a.z > 0.7 {
-            assert_eq!(r.status, Status::Collision, "a pose approaching from below hits the table");
+            assert_eq!(
+                r.status,
+                Status::Collision,
+                "a pose approaching from below hits the table"
+            );
         }
     }
     // Obstacles only ever add collisions: every other pose scores as without the table.
@@ -238,7 +336,10 @@ fn obstacles<B: Backend>(b: &mut B) {
         }
     }
     // The upper hemisphere, minus the rolls whose lower finger reaches the table.
-    assert!(unchanged > poses.len() / 8, "{unchanged} poses clear of the table");
+    assert!(
+        unchanged > poses.len() / 8,
+        "{unchanged} poses clear of the table"
+    );
 }
 
 macro_rules! conformance {

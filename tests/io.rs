@@ -6,7 +6,9 @@ use std::path::Path;
 
 use glam::Vec3;
 use graspmap::cloud::generate::{generate, Shape};
-use graspmap::cloud::{encode, load, read_raw, CloudFormat, Encoding, LoadOptions, NormalsMode, Units};
+use graspmap::cloud::{
+    encode, load, read_raw, CloudFormat, Encoding, LoadOptions, NormalsMode, Units,
+};
 use graspmap::{Directions, Error, Inputs, Sampling};
 
 const FORMATS: [(&str, CloudFormat); 6] = [
@@ -39,12 +41,19 @@ fn every_format_round_trips_bit_for_bit() {
 fn the_same_cloud_in_every_format_gives_the_same_map() {
     let (points, normals) = generate(Shape::Apple, 2000, 0.0, 0);
     let dir = common::tempdir();
-    let sampling = Sampling { directions: Directions::Fibonacci(64), radii: vec![0.045], rolls: 4 };
+    let sampling = Sampling {
+        directions: Directions::Fibonacci(64),
+        radii: vec![0.045],
+        rolls: 4,
+    };
     let mut reference: Option<String> = None;
     for (name, format) in FORMATS {
         let path = dir.path().join(name);
         write(&path, &encode(&points, Some(&normals), format));
-        let map = graspmap::prepare(&Inputs::new(&path)).unwrap().map(&sampling, &|_| {}).unwrap();
+        let map = graspmap::prepare(&Inputs::new(&path))
+            .unwrap()
+            .map(&sampling, &|_| {})
+            .unwrap();
         let csv = map.to_csv();
         match &reference {
             None => reference = Some(csv),
@@ -60,7 +69,14 @@ fn ply_reads_any_property_order_extra_properties_types_and_crlf() {
     let text = "ply\r\nformat ascii 1.0\r\ncomment odd\r\nelement vertex 3\r\nproperty uchar red\r\nproperty double z\r\nproperty float nz\r\nproperty short x\r\nproperty float ny\r\nproperty int y\r\nproperty float nx\r\nelement face 1\r\nproperty list uchar uint vertex_indices\r\nend_header\r\n255 0.5 1 1 0 2 0\r\n0 1.5 1 3 0 4 0\r\n7 2.5 1 5 0 6 0\r\n3 0 1 2\r\n";
     write(&path, text.as_bytes());
     let raw = read_raw(&path).unwrap();
-    assert_eq!(raw.positions, vec![Vec3::new(1.0, 2.0, 0.5), Vec3::new(3.0, 4.0, 1.5), Vec3::new(5.0, 6.0, 2.5)]);
+    assert_eq!(
+        raw.positions,
+        vec![
+            Vec3::new(1.0, 2.0, 0.5),
+            Vec3::new(3.0, 4.0, 1.5),
+            Vec3::new(5.0, 6.0, 2.5)
+        ]
+    );
     assert_eq!(raw.normals.unwrap()[1], Vec3::Z);
     assert_eq!(raw.faces, vec![[0, 1, 2]]);
 }
@@ -81,16 +97,25 @@ fn binary_ply_with_every_scalar_type() {
     }
     write(&path, &data);
     let raw = read_raw(&path).unwrap();
-    assert_eq!(raw.positions, vec![Vec3::new(1.25, -2.5, 7.0), Vec3::new(-3.0, 4.0, -9.0)]);
+    assert_eq!(
+        raw.positions,
+        vec![Vec3::new(1.25, -2.5, 7.0), Vec3::new(-3.0, 4.0, -9.0)]
+    );
 }
 
 #[test]
 fn xyz_with_commas_comments_and_a_header_naming_columns() {
     let dir = common::tempdir();
     let path = dir.path().join("pts.csv");
-    write(&path, b"# scan\nnz,x,y,z,nx,ny\n1,0.1,0.2,0.3,0,0 # first\n\n1,0.4,0.5,0.6,0,0\n");
+    write(
+        &path,
+        b"# scan\nnz,x,y,z,nx,ny\n1,0.1,0.2,0.3,0,0 # first\n\n1,0.4,0.5,0.6,0,0\n",
+    );
     let raw = read_raw(&path).unwrap();
-    assert_eq!(raw.positions, vec![Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.4, 0.5, 0.6)]);
+    assert_eq!(
+        raw.positions,
+        vec![Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.4, 0.5, 0.6)]
+    );
     assert_eq!(raw.normals.unwrap(), vec![Vec3::Z, Vec3::Z]);
     let plain = dir.path().join("plain.xyz");
     write(&plain, b"0 0 0\n1 1 1\n");
@@ -99,10 +124,22 @@ fn xyz_with_commas_comments_and_a_header_naming_columns() {
 
 /// A unit cube as 12 triangles wound outward, scaled to 50 mm.
 fn cube_mesh() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let v: Vec<Vec3> = (0..8).map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32) * 0.05).collect();
+    let v: Vec<Vec3> = (0..8)
+        .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32) * 0.05)
+        .collect();
     let f = vec![
-        [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-        [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
     ];
     (v, f)
 }
@@ -112,8 +149,10 @@ fn obj_and_stl_meshes_read_and_sample_alike() {
     let (v, f) = cube_mesh();
     let dir = common::tempdir();
     let mut obj = String::from("# cube\nvn 0 0 1\n");
-    v.iter().for_each(|p| obj += &format!("v {} {} {}\n", p.x, p.y, p.z));
-    f.iter().for_each(|t| obj += &format!("f {} {}/1 {}//1\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    v.iter()
+        .for_each(|p| obj += &format!("v {} {} {}\n", p.x, p.y, p.z));
+    f.iter()
+        .for_each(|t| obj += &format!("f {} {}/1 {}//1\n", t[0] + 1, t[1] + 1, t[2] + 1));
     let obj_path = dir.path().join("cube.obj");
     write(&obj_path, obj.as_bytes());
     let mut stl = String::from("solid cube\n");
@@ -125,7 +164,9 @@ fn obj_and_stl_meshes_read_and_sample_alike() {
         for &i in t {
             let p = v[i as usize];
             stl += &format!("vertex {} {} {}\n", p.x, p.y, p.z);
-            p.to_array().iter().for_each(|c| bin.extend_from_slice(&c.to_le_bytes()));
+            p.to_array()
+                .iter()
+                .for_each(|c| bin.extend_from_slice(&c.to_le_bytes()));
         }
         stl += "endloop\nendfacet\n";
         bin.extend_from_slice(&[0, 0]);
@@ -135,10 +176,18 @@ fn obj_and_stl_meshes_read_and_sample_alike() {
     let bin_path = dir.path().join("cube_bin.stl");
     write(&ascii_path, stl.as_bytes());
     write(&bin_path, &bin);
-    let opts = LoadOptions { sample: Some(3000), seed: 9, ..Default::default() };
+    let opts = LoadOptions {
+        sample: Some(3000),
+        seed: 9,
+        ..Default::default()
+    };
     let reference = load(&obj_path, &opts).unwrap();
     assert_eq!(reference.com_source, graspmap::cloud::ComSource::MeshVolume);
-    assert!((reference.com - Vec3::splat(0.025)).length() < 1e-6, "{}", reference.com);
+    assert!(
+        (reference.com - Vec3::splat(0.025)).length() < 1e-6,
+        "{}",
+        reference.com
+    );
     for path in [&ascii_path, &bin_path] {
         let raw = read_raw(path).unwrap();
         assert_eq!(raw.positions.len(), 8, "{}", path.display());
@@ -156,7 +205,18 @@ fn obj_and_stl_meshes_read_and_sample_alike() {
     }
     // The same seed gives the same points; another seed others.
     assert_eq!(load(&obj_path, &opts).unwrap().points, reference.points);
-    assert_ne!(load(&obj_path, &LoadOptions { seed: 10, ..opts.clone() }).unwrap().points, reference.points);
+    assert_ne!(
+        load(
+            &obj_path,
+            &LoadOptions {
+                seed: 10,
+                ..opts.clone()
+            }
+        )
+        .unwrap()
+        .points,
+        reference.points
+    );
 }
 
 #[test]
@@ -166,10 +226,24 @@ fn estimated_normals_on_a_sphere_point_outward() {
     let path = dir.path().join("bare.xyz");
     write(&path, &encode(&points, None, CloudFormat::Xyz));
     let cloud = load(&path, &LoadOptions::default()).unwrap();
-    assert_eq!(cloud.normals_source, graspmap::cloud::NormalsSource::Estimated);
-    let worst = cloud.normals.iter().zip(&exact).map(|(a, b)| a.dot(*b)).fold(1.0f32, f32::min);
+    assert_eq!(
+        cloud.normals_source,
+        graspmap::cloud::NormalsSource::Estimated
+    );
+    let worst = cloud
+        .normals
+        .iter()
+        .zip(&exact)
+        .map(|(a, b)| a.dot(*b))
+        .fold(1.0f32, f32::min);
     assert!(worst > 0.99, "worst cosine {worst}");
-    let forced = load(&path, &LoadOptions { normals: NormalsMode::File, ..Default::default() });
+    let forced = load(
+        &path,
+        &LoadOptions {
+            normals: NormalsMode::File,
+            ..Default::default()
+        },
+    );
     assert!(matches!(forced, Err(Error::BadCloud { .. })));
 }
 
@@ -180,12 +254,23 @@ fn bad_file_normals_are_replaced_and_counted() {
     normals[20] = Vec3::new(f32::NAN, 0.0, 1.0);
     let dir = common::tempdir();
     let path = dir.path().join("bad_normals.ply");
-    write(&path, &encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe)));
+    write(
+        &path,
+        &encode(
+            &points,
+            Some(&normals),
+            CloudFormat::Ply(Encoding::BinaryLe),
+        ),
+    );
     let cloud = load(&path, &LoadOptions::default()).unwrap();
     assert_eq!(cloud.bad_normals, 2);
     assert_eq!(cloud.warnings.len(), 1);
     for i in [10, 20] {
-        assert!(cloud.normals[i].dot(points[i].normalize()) > 0.99, "{i}: {}", cloud.normals[i]);
+        assert!(
+            cloud.normals[i].dot(points[i].normalize()) > 0.99,
+            "{i}: {}",
+            cloud.normals[i]
+        );
     }
 }
 
@@ -194,10 +279,28 @@ fn millimetres_scale_and_metre_files_of_metres_size_warn() {
     let (points, normals) = common::sphere(500, 40.0);
     let dir = common::tempdir();
     let path = dir.path().join("mm.ply");
-    write(&path, &encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe)));
+    write(
+        &path,
+        &encode(
+            &points,
+            Some(&normals),
+            CloudFormat::Ply(Encoding::BinaryLe),
+        ),
+    );
     let as_m = load(&path, &LoadOptions::default()).unwrap();
-    assert!(as_m.warnings.iter().any(|w| w.contains("--units mm")), "{:?}", as_m.warnings);
-    let as_mm = load(&path, &LoadOptions { units: Units::Mm, ..Default::default() }).unwrap();
+    assert!(
+        as_m.warnings.iter().any(|w| w.contains("--units mm")),
+        "{:?}",
+        as_m.warnings
+    );
+    let as_mm = load(
+        &path,
+        &LoadOptions {
+            units: Units::Mm,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert!((as_mm.r_max - 0.04).abs() < 1e-5 && as_mm.warnings.is_empty());
 }
 
@@ -213,9 +316,15 @@ fn parse_error(name: &str, bytes: &[u8]) -> String {
 
 #[test]
 fn bad_files_name_the_file_and_the_place() {
-    let e = parse_error("hdr.ply", b"ply\nformat ascii 1.0\nelement vertex three\nend_header\n");
+    let e = parse_error(
+        "hdr.ply",
+        b"ply\nformat ascii 1.0\nelement vertex three\nend_header\n",
+    );
     assert!(e.contains("header line 3"), "{e}");
-    let e = parse_error("nofmt.ply", b"ply\nelement vertex 1\nproperty float x\nend_header\n");
+    let e = parse_error(
+        "nofmt.ply",
+        b"ply\nelement vertex 1\nproperty float x\nend_header\n",
+    );
     assert!(e.contains("no format"), "{e}");
     let mut truncated = b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
     truncated.extend_from_slice(&[0u8; 12 * 2 + 5]);
@@ -237,12 +346,22 @@ fn bad_files_name_the_file_and_the_place() {
     assert!(e.contains("single point"), "{e}");
     let e = parse_error("same.xyz", b"1 2 3\n1 2 3\n1 2 3\n");
     assert!(e.contains("coincide"), "{e}");
-    let e = parse_error("cloud.pcd", b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nPOINTS 3\nDATA binary\n");
+    let e = parse_error(
+        "cloud.pcd",
+        b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nPOINTS 3\nDATA binary\n",
+    );
     assert!(e.contains("point 0") && e.contains("truncated"), "{e}");
     let e = parse_error("bad.obj", b"v 0 0 0\nv 1 0 zz\n");
     assert!(e.contains("line 2"), "{e}");
     let e = parse_error("cloud.las", b"whatever");
     assert!(e.contains("unknown format"), "{e}");
-    let missing = load(Path::new("/nonexistent/graspmap.ply"), &LoadOptions::default()).unwrap_err();
-    assert!(matches!(missing, Error::Io { .. }) && missing.to_string().contains("/nonexistent/graspmap.ply"));
+    let missing = load(
+        Path::new("/nonexistent/graspmap.ply"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(missing, Error::Io { .. })
+            && missing.to_string().contains("/nonexistent/graspmap.ply")
+    );
 }

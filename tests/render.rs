@@ -15,13 +15,28 @@ fn synthetic(f: impl Fn(Vec3) -> Option<f32>, points: Vec<Vec3>, normals: Vec<Ve
     let dirs = Directions::Fibonacci(4096);
     let values = (0..dirs.count()).map(|k| {
         let d = dirs.direction(k);
-        DirectionValue { direction: d, value: f(d) }
+        DirectionValue {
+            direction: d,
+            value: f(d),
+        }
     });
-    MapScene { values: values.collect(), com: Vec3::ZERO, radius: 0.05, points, normals, rolls: 1 }
+    MapScene {
+        values: values.collect(),
+        com: Vec3::ZERO,
+        radius: 0.05,
+        points,
+        normals,
+        rolls: 1,
+    }
 }
 
 fn front(projection: Projection) -> RenderOptions {
-    RenderOptions { views: vec![(0.0, 0.0)], projection, title: "test".into(), ..Default::default() }
+    RenderOptions {
+        views: vec![(0.0, 0.0)],
+        projection,
+        title: "test".into(),
+        ..Default::default()
+    }
 }
 
 fn luminance(c: [u8; 3]) -> f32 {
@@ -30,7 +45,10 @@ fn luminance(c: [u8; 3]) -> f32 {
 
 fn view_pixel(p: &Picture, fx: f32, fy: f32) -> [u8; 3] {
     let r = p.views[0];
-    p.pixel(r.x + (fx * r.w as f32) as usize, r.y + (fy * r.h as f32) as usize)
+    p.pixel(
+        r.x + (fx * r.w as f32) as usize,
+        r.y + (fy * r.h as f32) as usize,
+    )
 }
 
 #[test]
@@ -39,26 +57,41 @@ fn a_map_good_only_where_x_is_positive_is_bright_on_the_right_from_the_front() {
     let p = render::render(&scene, &front(Projection::Sphere), Backend::Cpu, None).unwrap();
     for fy in [0.35, 0.5, 0.65] {
         let (left, right) = (view_pixel(&p, 0.4, fy), view_pixel(&p, 0.6, fy));
-        assert!(luminance(right) > luminance(left) + 100.0, "right {right:?} vs left {left:?}");
+        assert!(
+            luminance(right) > luminance(left) + 100.0,
+            "right {right:?} vs left {left:?}"
+        );
     }
     // Grey where no pose is ok.
     let grey = synthetic(|d| (d.x > 0.0).then_some(1.0), vec![], vec![]);
     let p = render::render(&grey, &front(Projection::Sphere), Backend::Cpu, None).unwrap();
     let left = view_pixel(&p, 0.4, 0.5);
-    assert!(left[0] == left[1] && left[1] == left[2] && left[0] > 60, "grey expected, got {left:?}");
+    assert!(
+        left[0] == left[1] && left[1] == left[2] && left[0] > 60,
+        "grey expected, got {left:?}"
+    );
     let right = view_pixel(&p, 0.6, 0.5);
-    assert!(right[2] < right[1], "viridis yellow expected, got {right:?}");
+    assert!(
+        right[2] < right[1],
+        "viridis yellow expected, got {right:?}"
+    );
 }
 
 #[test]
 fn the_colour_bar_ends_are_the_colormaps_zero_and_one() {
     let scene = synthetic(|d| Some((d.z + 1.0) / 2.0), vec![], vec![]);
     for cmap in [Colormap::Viridis, Colormap::Turbo, Colormap::Gray] {
-        let options = RenderOptions { colormap: cmap, ..front(Projection::Sphere) };
+        let options = RenderOptions {
+            colormap: cmap,
+            ..front(Projection::Sphere)
+        };
         let p = render::render(&scene, &options, Backend::Cpu, None).unwrap();
         let lut = cmap.table();
         let b = p.bar;
-        let (top, bottom) = (p.pixel(b.x + b.w / 2, b.y), p.pixel(b.x + b.w / 2, b.y + b.h - 1));
+        let (top, bottom) = (
+            p.pixel(b.x + b.w / 2, b.y),
+            p.pixel(b.x + b.w / 2, b.y + b.h - 1),
+        );
         assert_eq!(top, lut[255].map(to_byte), "{cmap:?} at 1");
         assert_eq!(bottom, lut[0].map(to_byte), "{cmap:?} at 0");
     }
@@ -75,11 +108,16 @@ fn equirect_and_mollweide_pixels_have_the_map_value_of_their_direction() {
         let mut checked = 0;
         for (fx, fy) in [(0.3, 0.3), (0.5, 0.5), (0.7, 0.6), (0.45, 0.8), (0.6, 0.2)] {
             let (x, y) = ((fx * r.w as f32) as usize, (fy * r.h as f32) as usize);
-            let Some((lon, lat)) = render::panel_lonlat(projection, x, y, r.w, r.h) else { continue };
+            let Some((lon, lat)) = render::panel_lonlat(projection, x, y, r.w, r.h) else {
+                continue;
+            };
             let expected = lut[lut_index(f(direction(lon, lat)))].map(to_byte);
             let got = p.pixel(r.x + x, r.y + y);
             for c in 0..3 {
-                assert!((got[c] as i32 - expected[c] as i32).abs() <= 6, "{projection:?} at lon {lon} lat {lat}: {got:?} vs {expected:?}");
+                assert!(
+                    (got[c] as i32 - expected[c] as i32).abs() <= 6,
+                    "{projection:?} at lon {lon} lat {lat}: {got:?} vs {expected:?}"
+                );
             }
             checked += 1;
         }
@@ -95,11 +133,23 @@ fn apple_scene(measure: &str) -> MapScene {
     let (points, normals) = generate(Shape::Apple, 4000, 0.0, 0);
     let dir = common::tempdir();
     let path = dir.path().join("apple.ply");
-    std::fs::write(&path, graspmap::cloud::encode(&points, Some(&normals), graspmap::cloud::CloudFormat::Ply(graspmap::cloud::Encoding::BinaryLe))).unwrap();
+    std::fs::write(
+        &path,
+        graspmap::cloud::encode(
+            &points,
+            Some(&normals),
+            graspmap::cloud::CloudFormat::Ply(graspmap::cloud::Encoding::BinaryLe),
+        ),
+    )
+    .unwrap();
     let mut inputs = Inputs::new(&path);
     inputs.backend = Backend::Cpu;
     let prepared = graspmap::prepare(&inputs).unwrap();
-    let sampling = Sampling { directions: Directions::Fibonacci(1024), radii: vec![prepared.default_radius()], rolls: 4 };
+    let sampling = Sampling {
+        directions: Directions::Fibonacci(1024),
+        radii: vec![prepared.default_radius()],
+        rolls: 4,
+    };
     let map = prepared.map(&sampling, &|_| {}).unwrap();
     MapScene::from_map(&map, &points, &normals, measure, render::Aggregate::Max, 0).unwrap()
 }
@@ -107,25 +157,60 @@ fn apple_scene(measure: &str) -> MapScene {
 #[test]
 fn gpu_and_cpu_pictures_agree() {
     if graspmap::gpu::list_adapters().is_empty() {
-        assert!(!std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1"), "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter");
+        assert!(
+            !std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1"),
+            "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter"
+        );
         eprintln!("\n***** SKIP: no wgpu adapter; the GPU picture test did not run *****\n");
         return;
     }
     let scene = apple_scene("q_fs");
-    for (cut, views) in [(false, vec![(30.0, 20.0)]), (true, vec![(0.0, 0.0), (120.0, -30.0)])] {
-        let options = RenderOptions { cut, views, title: "gpu vs cpu".into(), ..Default::default() };
+    for (cut, views) in [
+        (false, vec![(30.0, 20.0)]),
+        (true, vec![(0.0, 0.0), (120.0, -30.0)]),
+    ] {
+        let options = RenderOptions {
+            cut,
+            views,
+            title: "gpu vs cpu".into(),
+            ..Default::default()
+        };
         let cpu = render::render(&scene, &options, Backend::Cpu, None).unwrap();
         let gpu = render::render(&scene, &options, Backend::Gpu, None).unwrap();
         assert_ne!(gpu.engine, "cpu");
-        let diffs: Vec<u8> = cpu.rgba.iter().zip(&gpu.rgba).map(|(a, b)| a.abs_diff(*b)).collect();
+        let diffs: Vec<u8> = cpu
+            .rgba
+            .iter()
+            .zip(&gpu.rgba)
+            .map(|(a, b)| a.abs_diff(*b))
+            .collect();
         let mean = diffs.iter().map(|&d| d as f64).sum::<f64>() / diffs.len() as f64;
-        let close = diffs.chunks(4).filter(|px| px.iter().all(|&d| d <= 8)).count() as f64 / (diffs.len() / 4) as f64;
-        let exact = diffs.chunks(4).filter(|px| px.iter().all(|&d| d == 0)).count() as f64 / (diffs.len() / 4) as f64;
-        assert!(mean < 2.0, "cut {cut}: mean absolute difference {mean:.3}/255");
-        assert!(close >= 0.99, "cut {cut}: only {:.2} % of pixels within 8/255", close * 100.0);
+        let close = diffs
+            .chunks(4)
+            .filter(|px| px.iter().all(|&d| d <= 8))
+            .count() as f64
+            / (diffs.len() / 4) as f64;
+        let exact = diffs
+            .chunks(4)
+            .filter(|px| px.iter().all(|&d| d == 0))
+            .count() as f64
+            / (diffs.len() / 4) as f64;
+        assert!(
+            mean < 2.0,
+            "cut {cut}: mean absolute difference {mean:.3}/255"
+        );
+        assert!(
+            close >= 0.99,
+            "cut {cut}: only {:.2} % of pixels within 8/255",
+            close * 100.0
+        );
         // Stricter than the bounds above: the twins compute the same picture, so all but
         // rounding cases at disc and sphere edges are identical (98.6–99.9 % on lavapipe).
-        assert!(exact >= 0.95, "cut {cut}: only {:.2} % of pixels identical", exact * 100.0);
+        assert!(
+            exact >= 0.95,
+            "cut {cut}: only {:.2} % of pixels identical",
+            exact * 100.0
+        );
     }
 }
 
@@ -143,11 +228,23 @@ fn the_ply_export_reads_back_with_its_colours() {
     assert_eq!(raw.faces.len(), 2 * 64 * 128);
     let colors = raw.colors.expect("colours read back");
     assert_eq!(colors.len(), raw.positions.len());
-    for (p, c) in raw.positions.iter().zip(&colors).take(sphere_vertices).step_by(97) {
+    for (p, c) in raw
+        .positions
+        .iter()
+        .zip(&colors)
+        .take(sphere_vertices)
+        .step_by(97)
+    {
         assert!(((*p - scene.com).length() - scene.radius).abs() < 1e-5);
-        assert_eq!(*c, render::flat_color(&field, &lut, (*p - scene.com).normalize()));
+        assert_eq!(
+            *c,
+            render::flat_color(&field, &lut, (*p - scene.com).normalize())
+        );
     }
-    assert_eq!(colors[sphere_vertices], graspmap::render::view::OBJECT_COLOR.map(to_byte));
+    assert_eq!(
+        colors[sphere_vertices],
+        graspmap::render::view::OBJECT_COLOR.map(to_byte)
+    );
 }
 
 #[test]
@@ -157,26 +254,96 @@ fn map_writes_a_picture_and_figures_write_every_file_they_name() {
     let cloud = dir.path().join("apple.ply");
     let run = |args: &[&str]| {
         let o = std::process::Command::new(bin).args(args).output().unwrap();
-        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     };
-    run(&["gen", "apple", "--points", "2000", "--out", cloud.to_str().unwrap()]);
+    run(&[
+        "gen",
+        "apple",
+        "--points",
+        "2000",
+        "--out",
+        cloud.to_str().unwrap(),
+    ]);
     let m = dir.path().join("m");
-    run(&["map", cloud.to_str().unwrap(), "--directions", "128", "--rolls", "2", "--backend", "cpu", "--cut", "--views", "0,0;90,30", "--ply", dir.path().join("m.ply").to_str().unwrap(), "--out", m.to_str().unwrap()]);
+    run(&[
+        "map",
+        cloud.to_str().unwrap(),
+        "--directions",
+        "128",
+        "--rolls",
+        "2",
+        "--backend",
+        "cpu",
+        "--cut",
+        "--views",
+        "0,0;90,30",
+        "--ply",
+        dir.path().join("m.ply").to_str().unwrap(),
+        "--out",
+        m.to_str().unwrap(),
+    ]);
     assert!(m.join("map.png").exists() && dir.path().join("m.ply").exists());
     let png = image::open(m.join("map.png")).unwrap();
     assert_eq!((png.width(), png.height()), (1024, 768));
     let r = dir.path().join("r.png");
-    run(&["render", m.to_str().unwrap(), "--measure", "fca", "--projection", "mollweide", "--size", "640,400", "--backend", "cpu", "--out", r.to_str().unwrap()]);
+    run(&[
+        "render",
+        m.to_str().unwrap(),
+        "--measure",
+        "fca",
+        "--projection",
+        "mollweide",
+        "--size",
+        "640,400",
+        "--backend",
+        "cpu",
+        "--out",
+        r.to_str().unwrap(),
+    ]);
     assert_eq!(image::open(&r).unwrap().width(), 640);
     let quiet = dir.path().join("q");
-    run(&["map", cloud.to_str().unwrap(), "--directions", "32", "--rolls", "1", "--no-render", "--out", quiet.to_str().unwrap()]);
+    run(&[
+        "map",
+        cloud.to_str().unwrap(),
+        "--directions",
+        "32",
+        "--rolls",
+        "1",
+        "--no-render",
+        "--out",
+        quiet.to_str().unwrap(),
+    ]);
     assert!(quiet.join("map.csv").exists() && !quiet.join("map.png").exists());
     let figs = dir.path().join("figs");
-    run(&["figures", "--points", "1500", "--directions", "128", "--rolls", "2", "--width", "320", "--backend", "cpu", "--out", figs.to_str().unwrap()]);
+    run(&[
+        "figures",
+        "--points",
+        "1500",
+        "--directions",
+        "128",
+        "--rolls",
+        "2",
+        "--width",
+        "320",
+        "--backend",
+        "cpu",
+        "--out",
+        figs.to_str().unwrap(),
+    ]);
     let captions = std::fs::read_to_string(figs.join("captions.md")).unwrap();
-    let named: Vec<&str> = captions.split('`').filter(|s| s.ends_with(".png")).collect();
+    let named: Vec<&str> = captions
+        .split('`')
+        .filter(|s| s.ends_with(".png"))
+        .collect();
     assert_eq!(named.len(), 6, "{captions}");
     for f in named {
-        assert!(figs.join(f).exists(), "figures named {f} but did not write it");
+        assert!(
+            figs.join(f).exists(),
+            "figures named {f} but did not write it"
+        );
     }
 }

@@ -4,10 +4,12 @@
 use std::mem::{offset_of, size_of};
 
 use graspmap::score::gpu::{GpuBlock, GpuChunk, GpuParams, GpuPose, GpuResult, GpuState, SHADER};
+use graspmap::score::views::Camera;
 use wgpu::naga;
 
 fn parse(source: &str, name: &str) -> naga::Module {
-    naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)))
+    naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)))
 }
 
 #[test]
@@ -21,13 +23,20 @@ fn every_shader_parses_and_validates() {
         }
         let source = std::fs::read_to_string(&path).unwrap();
         let module = parse(&source, &path.display().to_string());
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
         seen += 1;
     }
     assert!(seen >= 1, "no shader found in {}", dir.display());
-    assert_eq!(std::fs::read_to_string(dir.join("score.wgsl")).unwrap(), SHADER, "the embedded shader is shaders/score.wgsl");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("score.wgsl")).unwrap(),
+        SHADER,
+        "the embedded shader is shaders/score.wgsl"
+    );
 }
 
 /// The WGSL struct `name`'s size and its members' (name, offset).
@@ -35,7 +44,13 @@ fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     for (_, ty) in module.types.iter() {
         if ty.name.as_deref() == Some(name) {
             if let naga::TypeInner::Struct { members, span } = &ty.inner {
-                return (*span, members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect());
+                return (
+                    *span,
+                    members
+                        .iter()
+                        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                        .collect(),
+                );
             }
         }
     }
@@ -56,18 +71,121 @@ macro_rules! check_layout {
 
 #[test]
 fn the_shader_block_size_is_the_scenes() {
-    let line = SHADER.lines().find(|l| l.starts_with("const BLOCK: u32 = ")).expect("BLOCK in score.wgsl");
-    let value: usize = line.trim_start_matches("const BLOCK: u32 = ").trim_end_matches("u;").parse().unwrap();
+    let line = SHADER
+        .lines()
+        .find(|l| l.starts_with("const BLOCK: u32 = "))
+        .expect("BLOCK in score.wgsl");
+    let value: usize = line
+        .trim_start_matches("const BLOCK: u32 = ")
+        .trim_end_matches("u;")
+        .parse()
+        .unwrap();
     assert_eq!(value, graspmap::score::scene::BLOCK);
 }
 
 #[test]
 fn gpu_structs_match_their_wgsl_twins() {
     let module = parse(SHADER, "score.wgsl");
-    check_layout!(module, GpuParams, "Params", [h, outer, half_finger_width, half_palm_width, length, palm_depth, friction, depth, com, half_feature, peduncle, pose_count]);
+    check_layout!(
+        module,
+        GpuParams,
+        "Params",
+        [
+            h,
+            outer,
+            half_finger_width,
+            half_palm_width,
+            length,
+            palm_depth,
+            friction,
+            depth,
+            com,
+            half_feature,
+            peduncle,
+            pose_count,
+            camera_count,
+            margin,
+            strict
+        ]
+    );
+    check_layout!(
+        module,
+        Camera,
+        "Camera",
+        [
+            position,
+            alpha,
+            w,
+            width,
+            e1,
+            height,
+            e2,
+            depth_offset,
+            i0,
+            j0,
+            tiles_x,
+            tile_offset
+        ]
+    );
     check_layout!(module, GpuChunk, "Chunk", [block_begin, block_end, first]);
     check_layout!(module, GpuBlock, "Block", [center, radius, len, kind]);
     check_layout!(module, GpuPose, "PoseFrame", [c, b, a]);
-    check_layout!(module, GpuState, "State", [hit, count, x_max, x_min, sum_p1, count1, sum_n1, sum_p2, count2, sum_n2]);
-    check_layout!(module, GpuResult, "PoseResult", [p1, status, n1, width, p2, theta1, n2, theta2, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, mu_min, q_fw]);
+    check_layout!(
+        module,
+        GpuState,
+        "State",
+        [hit, count, x_max, x_min, sum_p1, count1, sum_n1, occluded, sum_p2, count2, sum_n2]
+    );
+    check_layout!(
+        module,
+        GpuResult,
+        "PoseResult",
+        [
+            p1, status, n1, width, p2, theta1, n2, theta2, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc,
+            mu_min, q_fw
+        ]
+    );
+}
+
+/// The value of `const NAME: TYPE = VALUE;` in score.wgsl, as text.
+fn wgsl_const(name: &str) -> String {
+    let prefix = format!("const {name}: ");
+    let line = SHADER
+        .lines()
+        .find(|l| l.starts_with(&prefix))
+        .unwrap_or_else(|| panic!("{name} in score.wgsl"));
+    line.split('=')
+        .nth(1)
+        .unwrap()
+        .trim()
+        .trim_end_matches(';')
+        .trim_end_matches('u')
+        .to_string()
+}
+
+#[test]
+fn the_shader_occlusion_constants_are_the_cpu_twins() {
+    use graspmap::score::{cpu, views};
+    assert_eq!(wgsl_const("TILE").parse::<u32>().unwrap(), views::TILE);
+    assert_eq!(
+        wgsl_const("MAX_CAMERAS").parse::<usize>().unwrap(),
+        views::MAX_CAMERAS
+    );
+    assert_eq!(
+        wgsl_const("MIN_AXIS_COSINE").parse::<f32>().unwrap(),
+        views::MIN_AXIS_COSINE
+    );
+    assert_eq!(wgsl_const("FAR").parse::<f32>().unwrap(), views::FAR);
+    assert_eq!(
+        wgsl_const("OCCLUSION_BUDGET").parse::<u32>().unwrap(),
+        cpu::OCCLUSION_BUDGET
+    );
+    assert_eq!(
+        wgsl_const("OCCLUSION_STACK").parse::<usize>().unwrap(),
+        cpu::OCCLUSION_STACK
+    );
+    assert_eq!(
+        wgsl_const("HALF_DIAGONAL").parse::<f32>().unwrap(),
+        cpu::HALF_DIAGONAL
+    );
 }

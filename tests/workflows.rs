@@ -9,15 +9,23 @@ use std::process::Command;
 use glam::Vec3;
 use graspmap::cloud::generate::{generate, Shape};
 use graspmap::cloud::{encode, CloudFormat, Encoding};
-use graspmap::pipeline::ReachCone;
 use graspmap::map_table::MapTable;
+use graspmap::pipeline::ReachCone;
 use graspmap::workflows::{best, compare, pearson, validate};
 use graspmap::{Directions, GraspMap, Inputs, Pose, Sampling, Status};
 
 fn write_cloud(dir: &Path, name: &str, shape: Shape, n: usize) -> std::path::PathBuf {
     let (points, normals) = generate(shape, n, 0.0, 0);
     let path = dir.join(name);
-    std::fs::write(&path, encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe))).unwrap();
+    std::fs::write(
+        &path,
+        encode(
+            &points,
+            Some(&normals),
+            CloudFormat::Ply(Encoding::BinaryLe),
+        ),
+    )
+    .unwrap();
     path
 }
 
@@ -26,13 +34,24 @@ fn map_of(path: &Path, sample: Option<usize>, directions: usize, rolls: usize) -
     inputs.load.sample = sample;
     inputs.backend = graspmap::Backend::Cpu;
     let prepared = graspmap::prepare(&inputs).unwrap();
-    let sampling = Sampling { directions: Directions::Fibonacci(directions), radii: vec![prepared.default_radius()], rolls };
+    let sampling = Sampling {
+        directions: Directions::Fibonacci(directions),
+        radii: vec![prepared.default_radius()],
+        rolls,
+    };
     prepared.map(&sampling, &|_| {}).unwrap()
 }
 
 fn graspmap(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_graspmap")).args(args).output().unwrap();
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    let o = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
@@ -42,7 +61,15 @@ fn validation_gives_the_exact_eq6_percentage_with_ties_agreeing() {
     let size = Vec3::new(0.06, 0.05, 0.04);
     let cloud = dir.path().join("box.ply");
     let (points, normals) = generate(Shape::Box(size), 3700, 0.0, 0);
-    std::fs::write(&cloud, encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe))).unwrap();
+    std::fs::write(
+        &cloud,
+        encode(
+            &points,
+            Some(&normals),
+            CloudFormat::Ply(Encoding::BinaryLe),
+        ),
+    )
+    .unwrap();
     // Across the box's x faces from above: FCA = 1 exactly; 1 m away: empty, FCA = 0.
     let on = Pose::from_axes(Vec3::new(0.0, 0.0, 0.025), Vec3::X, -Vec3::Z);
     let off = Pose::from_axes(Vec3::new(0.0, 0.0, 1.0), Vec3::X, -Vec3::Z);
@@ -58,25 +85,48 @@ fn validation_gives_the_exact_eq6_percentage_with_ties_agreeing() {
     let mut text = String::from("px,py,pz,qx,qy,qz,qw,q_b,q_s,q_dmg,q_est\n");
     for (p, g) in &trials {
         let (o, q) = (p.origin, p.rotation);
-        text += &format!("{},{},{},{},{},{},{},{g}\n", o.x, o.y, o.z, q.x, q.y, q.z, q.w);
+        text += &format!(
+            "{},{},{},{},{},{},{},{g}\n",
+            o.x, o.y, o.z, q.x, q.y, q.z, q.w
+        );
     }
     let trials_path = dir.path().join("trials.csv");
     std::fs::write(&trials_path, &text).unwrap();
     let (poses, grades, _) = validate::read_trials(&trials_path).unwrap();
-    assert_eq!(grades.iter().map(|g| g.q_phys()).collect::<Vec<_>>(), vec![0.0, 1.0, 1.0, 0.9, 0.8, 0.2, 0.0]);
+    assert_eq!(
+        grades.iter().map(|g| g.q_phys()).collect::<Vec<_>>(),
+        vec![0.0, 1.0, 1.0, 0.9, 0.8, 0.2, 0.0]
+    );
     let prepared = graspmap::prepare(&Inputs::new(&cloud)).unwrap();
     let (map, v) = validate::validate(&prepared, poses, &grades, "fca", 0.1, &trials_path).unwrap();
-    assert!((map.results[2].fca - 1.0).abs() < 1e-6, "{}", map.results[2].fca);
+    assert!(
+        (map.results[2].fca - 1.0).abs() < 1e-6,
+        "{}",
+        map.results[2].fca
+    );
     assert_eq!(v.correlated["fca"], 400.0 / 7.0);
     // Through the CLI: the files, and the same figure.
     let out = dir.path().join("val");
-    let printed = graspmap(&["validate", cloud.to_str().unwrap(), "--trials", trials_path.to_str().unwrap(), "--measure", "fca", "--out", out.to_str().unwrap()]);
+    let printed = graspmap(&[
+        "validate",
+        cloud.to_str().unwrap(),
+        "--trials",
+        trials_path.to_str().unwrap(),
+        "--measure",
+        "fca",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(printed.contains("57.1 %"), "{printed}");
     for f in ["trials.csv", "validation.json", "validation.png"] {
         assert!(out.join(f).exists(), "{f}");
     }
     let rows = std::fs::read_to_string(out.join("trials.csv")).unwrap();
-    assert_eq!(rows.lines().filter(|l| l.ends_with(",1")).count(), 4, "{rows}");
+    assert_eq!(
+        rows.lines().filter(|l| l.ends_with(",1")).count(),
+        4,
+        "{rows}"
+    );
     // A grade out of range names its line.
     std::fs::write(&trials_path, text.replace("1,1,4,4", "1,1,6,4")).unwrap();
     let e = validate::read_trials(&trials_path).unwrap_err().to_string();
@@ -94,10 +144,16 @@ fn findings(map: &GraspMap) -> Findings {
     let fca: Vec<f32> = map.results.iter().map(|r| r.fca).collect();
     let qfs: Vec<f32> = map.results.iter().map(|r| r.q_fs).collect();
     // Force-closure poses, split by how far their contact line passes from the centre of mass.
-    let mut fc: Vec<_> = map.results.iter().filter(|r| r.status == Status::Ok && r.fca > 0.8).collect();
+    let mut fc: Vec<_> = map
+        .results
+        .iter()
+        .filter(|r| r.status == Status::Ok && r.fca > 0.8)
+        .collect();
     fc.sort_by(|a, b| a.sd.total_cmp(&b.sd));
     let (near, far) = fc.split_at(fc.len() / 2);
-    let mean = |v: &[&graspmap::PoseResult], f: fn(&graspmap::PoseResult) -> f32| v.iter().map(|r| f(r)).sum::<f32>() / v.len().max(1) as f32;
+    let mean = |v: &[&graspmap::PoseResult], f: fn(&graspmap::PoseResult) -> f32| {
+        v.iter().map(|r| f(r)).sum::<f32>() / v.len().max(1) as f32
+    };
     // Q_FSP, best roll per direction, by latitude.
     let com = Vec3::from(map.info.com);
     let rolls = map.info.sampling.rolls.unwrap();
@@ -125,24 +181,50 @@ fn findings(map: &GraspMap) -> Findings {
 fn the_papers_qualitative_findings_hold() {
     let dir = common::tempdir();
     let mut objects = vec![
-        ("generated apple", true, write_cloud(dir.path(), "apple.ply", Shape::Apple, 20_000), None),
-        ("generated cube", false, write_cloud(dir.path(), "cube.ply", Shape::Cube, 20_000), None),
+        (
+            "generated apple",
+            true,
+            write_cloud(dir.path(), "apple.ply", Shape::Apple, 20_000),
+            None,
+        ),
+        (
+            "generated cube",
+            false,
+            write_cloud(dir.path(), "cube.ply", Shape::Cube, 20_000),
+            None,
+        ),
     ];
-    if let (Some(apple), Some(cube)) = (common::ycb("013_apple.ply"), common::ycb("077_rubiks_cube.ply")) {
+    if let (Some(apple), Some(cube)) = (
+        common::ycb("013_apple.ply"),
+        common::ycb("077_rubiks_cube.ply"),
+    ) {
         objects.push(("YCB apple", true, apple, Some(20_000)));
         objects.push(("YCB cube", false, cube, Some(20_000)));
     }
     for (name, is_apple, path, sample) in objects {
         let f = findings(&map_of(&path, sample, 1024, 8));
         if is_apple {
-            assert!(f.fca_qfs_r >= 0.8, "{name}: the FCA and Q_FS maps are alike: r = {}", f.fca_qfs_r);
+            assert!(
+                f.fca_qfs_r >= 0.8,
+                "{name}: the FCA and Q_FS maps are alike: r = {}",
+                f.fca_qfs_r
+            );
             let (belt, pole) = f.belt_pole_qfsp;
-            assert!(belt >= 1.2 * pole, "{name}: Q_FSP on the equatorial belt {belt} vs the poles {pole}");
+            assert!(
+                belt >= 1.2 * pole,
+                "{name}: Q_FSP on the equatorial belt {belt} vs the poles {pole}"
+            );
         } else {
             let ((qn, qf), (fnear, ffar)) = (f.near_far_qfs, f.near_far_fca);
-            assert!(qn > qf + 0.02, "{name}: Q_FS near the centre of mass {qn} vs far {qf}");
+            assert!(
+                qn > qf + 0.02,
+                "{name}: Q_FS near the centre of mass {qn} vs far {qf}"
+            );
             // Q_FS falls away from the centre of mass by clearly more than FCA does: the rest is SDL's.
-            assert!(qn - qf > (fnear - ffar) + 0.02, "{name}: FCA near {fnear} vs far {ffar}, Q_FS near {qn} vs far {qf}");
+            assert!(
+                qn - qf > (fnear - ffar) + 0.02,
+                "{name}: FCA near {fnear} vs far {ffar}, Q_FS near {qn} vs far {qf}"
+            );
         }
     }
 }
@@ -153,14 +235,39 @@ fn compare_a_map_with_itself_and_refuse_another_grid() {
     let cloud = write_cloud(dir.path(), "apple.ply", Shape::Apple, 3000);
     let c = cloud.to_str().unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    graspmap(&["map", c, "--directions", "128", "--rolls", "4", "--no-render", "--out", a.to_str().unwrap()]);
-    graspmap(&["map", c, "--directions", "64", "--rolls", "4", "--no-render", "--out", b.to_str().unwrap()]);
+    graspmap(&[
+        "map",
+        c,
+        "--directions",
+        "128",
+        "--rolls",
+        "4",
+        "--no-render",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    graspmap(&[
+        "map",
+        c,
+        "--directions",
+        "64",
+        "--rolls",
+        "4",
+        "--no-render",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
     let ta = MapTable::read(&a).unwrap();
     let same = compare::compare_maps(&ta, &ta, "q_fs", 0.1).unwrap();
     assert_eq!(same.agreement_percent, 100.0);
     assert!((same.pearson_r - 1.0).abs() < 1e-9 && same.mean_abs_difference == 0.0);
-    assert_eq!(same.confusion["ok"]["ok"], ta.status.iter().filter(|s| **s == Status::Ok).count());
-    let e = compare::compare_maps(&ta, &MapTable::read(&b).unwrap(), "q_fs", 0.1).unwrap_err().to_string();
+    assert_eq!(
+        same.confusion["ok"]["ok"],
+        ta.status.iter().filter(|s| **s == Status::Ok).count()
+    );
+    let e = compare::compare_maps(&ta, &MapTable::read(&b).unwrap(), "q_fs", 0.1)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("same pose grid"), "{e}");
     // An empirical map, pose,quality: agreement and r against a known answer.
     let values = compare::values(&ta, "q_fs").unwrap();
@@ -173,12 +280,28 @@ fn compare_a_map_with_itself_and_refuse_another_grid() {
     std::fs::write(&emp_path, emp).unwrap();
     let pairs = compare::read_empirical(&emp_path, &ta).unwrap();
     let c = compare::compare_empirical(&ta, &pairs, "q_fs", 0.1).unwrap();
-    assert!(c.agreement_percent >= 50.0 && c.agreement_percent < 100.0, "{}", c.agreement_percent);
+    assert!(
+        c.agreement_percent >= 50.0 && c.agreement_percent < 100.0,
+        "{}",
+        c.agreement_percent
+    );
     let out = dir.path().join("cmp");
-    let printed = graspmap(&["compare", a.to_str().unwrap(), a.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(printed.contains("100.0 %") && printed.contains("Pearson r: 1.0000"), "{printed}");
+    let printed = graspmap(&[
+        "compare",
+        a.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        printed.contains("100.0 %") && printed.contains("Pearson r: 1.0000"),
+        "{printed}"
+    );
     assert!(out.join("comparison.json").exists() && out.join("comparison.png").exists());
-    let o = Command::new(env!("CARGO_BIN_EXE_graspmap")).args(["compare", a.to_str().unwrap(), b.to_str().unwrap()]).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(["compare", a.to_str().unwrap(), b.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("same pose grid"));
 }
 
@@ -188,31 +311,78 @@ fn a_table_collides_from_below_and_the_reach_cone_marks_exactly_the_poses_outsid
     let cloud = write_cloud(dir.path(), "apple.ply", Shape::Apple, 4000);
     let (points, _) = generate(Shape::Apple, 4000, 0.0, 0);
     let floor = points.iter().map(|p| p.z).fold(f32::INFINITY, f32::min) - 0.003;
-    let table: Vec<Vec3> = (0..80 * 80).map(|i| Vec3::new((i % 80) as f32 * 0.004 - 0.16, (i / 80) as f32 * 0.004 - 0.16, floor)).collect();
+    let table: Vec<Vec3> = (0..80 * 80)
+        .map(|i| {
+            Vec3::new(
+                (i % 80) as f32 * 0.004 - 0.16,
+                (i / 80) as f32 * 0.004 - 0.16,
+                floor,
+            )
+        })
+        .collect();
     let table_path = dir.path().join("table.xyz");
     std::fs::write(&table_path, encode(&table, None, CloudFormat::Xyz)).unwrap();
     let under = dir.path().join("under");
-    graspmap(&["map", cloud.to_str().unwrap(), "--obstacles", table_path.to_str().unwrap(), "--directions", "256", "--rolls", "4", "--no-render", "--out", under.to_str().unwrap()]);
+    graspmap(&[
+        "map",
+        cloud.to_str().unwrap(),
+        "--obstacles",
+        table_path.to_str().unwrap(),
+        "--directions",
+        "256",
+        "--rolls",
+        "4",
+        "--no-render",
+        "--out",
+        under.to_str().unwrap(),
+    ]);
     let t = MapTable::read(&under).unwrap();
     let mut from_below = 0;
     for (p, s) in t.poses.iter().zip(&t.status) {
         // From below, the palm (30 mm behind the wrist) reaches through the table.
         if p.frame().a.z > 0.7 {
-            assert_eq!(*s, Status::Collision, "a pose approaching from below must hit the table");
+            assert_eq!(
+                *s,
+                Status::Collision,
+                "a pose approaching from below must hit the table"
+            );
             from_below += 1;
         }
     }
     assert!(from_below > 100 && t.status.contains(&Status::Ok));
     let out = dir.path().join("cone");
-    graspmap(&["map", cloud.to_str().unwrap(), "--reach-cone", "0,0,1,100", "--directions", "256", "--rolls", "4", "--no-render", "--out", out.to_str().unwrap()]);
+    graspmap(&[
+        "map",
+        cloud.to_str().unwrap(),
+        "--reach-cone",
+        "0,0,1,100",
+        "--directions",
+        "256",
+        "--rolls",
+        "4",
+        "--no-render",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let t = MapTable::read(&out).unwrap();
     let cone = ReachCone::parse("0,0,1,100").unwrap();
     let com = t.com().unwrap();
     for (p, s) in t.poses.iter().zip(&t.status) {
-        assert_eq!(*s == Status::Unreachable, !cone.contains(com, p.origin), "pose at {} ({s:?})", p.origin);
+        assert_eq!(
+            *s == Status::Unreachable,
+            !cone.contains(com, p.origin),
+            "pose at {} ({s:?})",
+            p.origin
+        );
     }
     assert!(t.status.contains(&Status::Ok) && t.status.contains(&Status::Unreachable));
-    assert_eq!(t.json["summary"]["counts"]["unreachable"], t.status.iter().filter(|s| **s == Status::Unreachable).count());
+    assert_eq!(
+        t.json["summary"]["counts"]["unreachable"],
+        t.status
+            .iter()
+            .filter(|s| **s == Status::Unreachable)
+            .count()
+    );
 }
 
 fn read_npy(path: &Path) -> (Vec<usize>, Vec<f32>) {
@@ -220,11 +390,27 @@ fn read_npy(path: &Path) -> (Vec<usize>, Vec<f32>) {
     assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
     let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
     let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
-    assert!(header.contains("'descr': '<f4'") && header.contains("'fortran_order': False"), "{header}");
+    assert!(
+        header.contains("'descr': '<f4'") && header.contains("'fortran_order': False"),
+        "{header}"
+    );
     assert_eq!((10 + len) % 64, 0, "the data starts 64-byte aligned");
-    let shape_text = header.split("'shape': (").nth(1).unwrap().split(')').next().unwrap();
-    let shape: Vec<usize> = shape_text.split(',').filter(|s| !s.trim().is_empty()).map(|s| s.trim().parse().unwrap()).collect();
-    let data: Vec<f32> = bytes[10 + len..].chunks(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    let shape_text = header
+        .split("'shape': (")
+        .nth(1)
+        .unwrap()
+        .split(')')
+        .next()
+        .unwrap();
+    let shape: Vec<usize> = shape_text
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| s.trim().parse().unwrap())
+        .collect();
+    let data: Vec<f32> = bytes[10 + len..]
+        .chunks(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
     assert_eq!(data.len(), shape.iter().product::<usize>());
     (shape, data)
 }
@@ -234,41 +420,94 @@ fn best_grasps_are_sorted_thinned_and_exported() {
     let dir = common::tempdir();
     let cloud = write_cloud(dir.path(), "apple.ply", Shape::Apple, 4000);
     let m = dir.path().join("m");
-    graspmap(&["map", cloud.to_str().unwrap(), "--directions", "256", "--rolls", "8", "--no-render", "--out", m.to_str().unwrap()]);
+    graspmap(&[
+        "map",
+        cloud.to_str().unwrap(),
+        "--directions",
+        "256",
+        "--rolls",
+        "8",
+        "--no-render",
+        "--out",
+        m.to_str().unwrap(),
+    ]);
     let t = MapTable::read(&m).unwrap();
     let score = t.column("q_fsp").unwrap();
-    let plain = best::best(&t, &best::BestOptions { measure: "q_fsp".into(), top: 12, min_distance: None }).unwrap();
+    let plain = best::best(
+        &t,
+        &best::BestOptions {
+            measure: "q_fsp".into(),
+            top: 12,
+            min_distance: None,
+        },
+    )
+    .unwrap();
     assert_eq!(plain.len(), 12);
     assert!(plain.windows(2).all(|w| score[w[0]] >= score[w[1]]));
-    let top = score.iter().zip(&t.status).filter(|(_, s)| **s == Status::Ok).map(|(v, _)| *v).fold(0.0f32, f32::max);
+    let top = score
+        .iter()
+        .zip(&t.status)
+        .filter(|(_, s)| **s == Status::Ok)
+        .map(|(v, _)| *v)
+        .fold(0.0f32, f32::max);
     assert_eq!(score[plain[0]], top);
     let d = 0.03;
-    let thinned = best::best(&t, &best::BestOptions { measure: "q_fsp".into(), top: 12, min_distance: Some(d) }).unwrap();
+    let thinned = best::best(
+        &t,
+        &best::BestOptions {
+            measure: "q_fsp".into(),
+            top: 12,
+            min_distance: Some(d),
+        },
+    )
+    .unwrap();
     assert!(thinned.windows(2).all(|w| score[w[0]] >= score[w[1]]));
     for (k, &i) in thinned.iter().enumerate() {
         for &j in &thinned[..k] {
             let (a, b) = (&t.poses[i], &t.poses[j]);
             let angle = 2.0 * a.rotation.dot(b.rotation).abs().min(1.0).acos();
-            assert!(a.origin.distance(b.origin) > d || angle.to_degrees() > 15.0, "poses {i} and {j} are too close");
+            assert!(
+                a.origin.distance(b.origin) > d || angle.to_degrees() > 15.0,
+                "poses {i} and {j} are too close"
+            );
         }
     }
     let out = dir.path().join("best");
-    graspmap(&["best", m.to_str().unwrap(), "--top", "7", "--min-distance", "0.02", "--out", out.to_str().unwrap()]);
+    graspmap(&[
+        "best",
+        m.to_str().unwrap(),
+        "--top",
+        "7",
+        "--min-distance",
+        "0.02",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let (shape, rows) = read_npy(&out.join("best_graspnet.npy"));
     assert_eq!(shape, vec![7, 17]);
     let (shape, mats) = read_npy(&out.join("best_poses.npy"));
     assert_eq!(shape, vec![7, 4, 4]);
     let csv = std::fs::read_to_string(out.join("best.csv")).unwrap();
     assert_eq!(csv.lines().count(), 8);
-    let first: Vec<f32> = csv.lines().nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let first: Vec<f32> = csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
     assert_eq!(rows[0], first[15], "graspnet score is the ranking measure");
     // graspnet's rotation has the approach as its first column; our matrix has it third.
     let approach = Vec3::new(first[9], first[10], first[11]);
     assert!((Vec3::new(rows[4], rows[7], rows[10]) - approach).length() < 1e-6);
     assert!((Vec3::new(mats[2], mats[6], mats[10]) - approach).length() < 1e-6);
     assert_eq!(&mats[12..16], &[0.0, 0.0, 0.0, 1.0]);
-    assert!((mats[3] - first[2]).abs() < 1e-7, "translation column is the wrist position");
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
+    assert!(
+        (mats[3] - first[2]).abs() < 1e-7,
+        "translation column is the wrist position"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
     assert_eq!(json["grasps"].as_array().unwrap().len(), 7);
 }
 
@@ -277,24 +516,49 @@ fn widening_the_opening_makes_the_apple_graspable() {
     let dir = common::tempdir();
     let cloud = write_cloud(dir.path(), "apple.ply", Shape::Apple, 4000);
     let out = dir.path().join("sweep");
-    graspmap(&["gripper-sweep", cloud.to_str().unwrap(), "--vary", "opening=0.05:0.12:8", "--directions", "256", "--rolls", "4", "--quiet", "--out", out.to_str().unwrap()]);
+    graspmap(&[
+        "gripper-sweep",
+        cloud.to_str().unwrap(),
+        "--vary",
+        "opening=0.05:0.12:8",
+        "--directions",
+        "256",
+        "--rolls",
+        "4",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let rows: Vec<(f32, f64)> = csv
         .lines()
         .skip(1)
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            (f[0].trim_matches('"').trim_start_matches("opening=").parse().unwrap(), f[1].parse().unwrap())
+            (
+                f[0].trim_matches('"')
+                    .trim_start_matches("opening=")
+                    .parse()
+                    .unwrap(),
+                f[1].parse().unwrap(),
+            )
         })
         .collect();
     assert_eq!(rows.len(), 8);
     assert_eq!(rows[0].0, 0.05);
     for (opening, fraction) in &rows {
         if *opening < 0.07 {
-            assert!(*fraction < 0.02, "opening {opening}: {fraction} of poses graspable while narrower than the apple");
+            assert!(
+                *fraction < 0.02,
+                "opening {opening}: {fraction} of poses graspable while narrower than the apple"
+            );
         }
     }
-    assert!(rows[7].1 > 0.8, "the widest opening covers most poses: {}", rows[7].1);
+    assert!(
+        rows[7].1 > 0.8,
+        "the widest opening covers most poses: {}",
+        rows[7].1
+    );
     for f in ["sweep.md", "sweep.png", "opening=0.12/map.csv"] {
         assert!(out.join(f).exists(), "{f}");
     }
@@ -311,18 +575,43 @@ fn radius_auto_keeps_the_innermost_ok_shell_of_each_direction_and_roll() {
     let radii = prepared.auto_radii(step).unwrap();
     assert!(radii.len() >= 3 && (radii[1] - radii[0] - step).abs() < 1e-6);
     assert_eq!(*radii.last().unwrap(), prepared.default_radius());
-    let all = prepared.map(&Sampling { directions, radii: radii.clone(), rolls }, &|_| {}).unwrap();
+    let all = prepared
+        .map(
+            &Sampling {
+                directions,
+                radii: radii.clone(),
+                rolls,
+            },
+            &|_| {},
+        )
+        .unwrap();
     let auto = prepared.map_auto(directions, rolls, step, &|_| {}).unwrap();
     let per_shell = 128 * rolls;
     assert_eq!(auto.results.len(), per_shell);
     assert_eq!(auto.poses.extra_header, vec!["radius".to_string()]);
     let mut moved_in = 0;
     for i in 0..per_shell {
-        let shell = (0..radii.len()).find(|&s| all.results[s * per_shell + i].status == Status::Ok).unwrap_or(radii.len() - 1);
-        assert_eq!(auto.results[i], all.results[shell * per_shell + i], "pose {i}");
+        let shell = (0..radii.len())
+            .find(|&s| all.results[s * per_shell + i].status == Status::Ok)
+            .unwrap_or(radii.len() - 1);
+        assert_eq!(
+            auto.results[i],
+            all.results[shell * per_shell + i],
+            "pose {i}"
+        );
         assert_eq!(auto.poses.extra[i][0].parse::<f32>().unwrap(), radii[shell]);
-        assert!((auto.poses.poses[i].origin.distance(Vec3::from(auto.info.com)) - radii[shell]).abs() < 1e-5);
+        assert!(
+            (auto.poses.poses[i]
+                .origin
+                .distance(Vec3::from(auto.info.com))
+                - radii[shell])
+                .abs()
+                < 1e-5
+        );
         moved_in += (shell + 1 < radii.len()) as usize;
     }
-    assert!(moved_in > 0, "some poses find contact before the outermost shell");
+    assert!(
+        moved_in > 0,
+        "some poses find contact before the outermost shell"
+    );
 }

@@ -32,7 +32,11 @@ pub struct BenchArgs {
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let default_apple = PathBuf::from("../shared/data/ycb/013_apple.ply");
     let generated = std::env::temp_dir().join(format!("graspmap-bench-apple-{}.ply", args.sample));
-    let (name, path, is_mesh) = match args.cloud.clone().or_else(|| default_apple.exists().then_some(default_apple)) {
+    let (name, path, is_mesh) = match args
+        .cloud
+        .clone()
+        .or_else(|| default_apple.exists().then_some(default_apple))
+    {
         Some(p) => {
             let is_mesh = !graspmap::cloud::read_raw(&p)?.faces.is_empty();
             (p.display().to_string(), p, is_mesh)
@@ -48,20 +52,53 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     }
     let prepared = graspmap::prepare(&inputs)?;
     let (scene, params, radius) = (&prepared.scene, &prepared.params, prepared.default_radius());
-    let sampling = Sampling { directions: Directions::Fibonacci(args.directions), radii: vec![radius], rolls: args.rolls };
+    let sampling = Sampling {
+        directions: Directions::Fibonacci(args.directions),
+        radii: vec![radius],
+        rolls: args.rolls,
+    };
     sampling.validate()?;
     let poses = sampling.poses(params.com, params.peduncle).poses;
     let (rows, failures) = graspmap::bench::bench(scene, params, &poses, args.runs)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({"cloud": name, "runs": args.runs, "rows": rows, "failed_adapters": failures}))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({"cloud": name, "runs": args.runs, "rows": rows, "failed_adapters": failures})
+            )?
+        );
         return Ok(());
     }
-    println!("{name}: {} poses × {} points, median of {} runs after a warm-up", poses.len(), scene.total_points(), args.runs);
-    println!("{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10}", "backend", "adapter", "poses", "points", "seconds", "poses/s", "pairs/s", "vs cpu", "mismatch");
+    println!(
+        "{name}: {} poses × {} points, median of {} runs after a warm-up",
+        poses.len(),
+        scene.total_points(),
+        args.runs
+    );
+    println!(
+        "{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10}",
+        "backend",
+        "adapter",
+        "poses",
+        "points",
+        "seconds",
+        "poses/s",
+        "pairs/s",
+        "vs cpu",
+        "mismatch"
+    );
     for r in &rows {
         println!(
             "{:<7} {:<48} {:>7} {:>7} {:>9.3} {:>11.0} {:>10.3e} {:>7.2}× {:>10}",
-            r.backend, r.adapter, r.poses, r.points, r.seconds, r.poses_per_s, r.pairs_per_s, r.time_vs_cpu, r.status_mismatches
+            r.backend,
+            r.adapter,
+            r.poses,
+            r.points,
+            r.seconds,
+            r.poses_per_s,
+            r.pairs_per_s,
+            r.time_vs_cpu,
+            r.status_mismatches
         );
     }
     for f in failures {

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use graspmap::workflows::best::{self, BestOptions};
 use graspmap::map_table::MapTable;
+use graspmap::workflows::best::{self, BestOptions};
 
 /// Arguments of `graspmap best`.
 #[derive(Debug, Args)]
@@ -31,17 +31,39 @@ pub struct BestArgs {
 /// Runs `graspmap best`.
 pub fn run(args: BestArgs, quiet: bool) -> anyhow::Result<()> {
     let table = MapTable::read(&args.map_dir)?;
-    let options = BestOptions { measure: args.measure.clone(), top: args.top, min_distance: args.min_distance };
+    let options = BestOptions {
+        measure: args.measure.clone(),
+        top: args.top,
+        min_distance: args.min_distance,
+    };
     let rows = best::best(&table, &options)?;
-    let out = args.out.clone().unwrap_or_else(|| args.map_dir.join("best"));
-    best::write_best(&table, &rows, &options, &args.map_dir, &out, args.object_id as f32)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.map_dir.join("best"));
+    best::write_best(
+        &table,
+        &rows,
+        &options,
+        &args.map_dir,
+        &out,
+        args.object_id as f32,
+    )?;
     if !quiet {
         let score = table.column(&args.measure)?;
         for (rank, &i) in rows.iter().enumerate() {
             let p = &table.poses[i];
-            println!("{rank:>3}: pose {i:>6}  {} {:.4}  at {:?}", args.measure, score[i], p.origin.to_array());
+            println!(
+                "{rank:>3}: pose {i:>6}  {} {:.4}  at {:?}",
+                args.measure,
+                score[i],
+                p.origin.to_array()
+            );
         }
-        println!("wrote {}/best.csv, best.json, best_graspnet.npy and best_poses.npy", out.display());
+        println!(
+            "wrote {}/best.csv, best.json, best_graspnet.npy and best_poses.npy",
+            out.display()
+        );
     }
     Ok(())
 }

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use graspmap::workflows::compare;
 use graspmap::map_table::MapTable;
+use graspmap::workflows::compare;
 
 /// Arguments of `graspmap compare`.
 #[derive(Debug, Args)]
@@ -27,24 +27,41 @@ pub struct CompareArgs {
 /// Runs `graspmap compare`.
 pub fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
     let a = MapTable::read(&args.map_a)?;
-    let b_is_map = args.map_b.is_dir() || MapTable::read(&args.map_b).is_ok_and(|t| t.column(&args.measure).is_ok());
+    let b_is_map = args.map_b.is_dir()
+        || MapTable::read(&args.map_b).is_ok_and(|t| t.column(&args.measure).is_ok());
     let com = a.com()?;
     let (comparison, b_values) = if b_is_map {
         let b = MapTable::read(&args.map_b)?;
         let c = compare::compare_maps(&a, &b, &args.measure, args.tolerance)?;
         let v = compare::values(&b, &args.measure)?;
-        (c, b.status.iter().zip(v).map(|(s, v)| (*s == graspmap::Status::Ok).then_some(v)).collect::<Vec<_>>())
+        (
+            c,
+            b.status
+                .iter()
+                .zip(v)
+                .map(|(s, v)| (*s == graspmap::Status::Ok).then_some(v))
+                .collect::<Vec<_>>(),
+        )
     } else {
         let e = compare::read_empirical(&args.map_b, &a)?;
         let mut per_pose = vec![None; a.len()];
         for (i, q) in &e {
             per_pose[*i] = Some(*q);
         }
-        (compare::compare_empirical(&a, &e, &args.measure, args.tolerance)?, per_pose)
+        (
+            compare::compare_empirical(&a, &e, &args.measure, args.tolerance)?,
+            per_pose,
+        )
     };
     if !quiet {
-        println!("{} poses compared on {}", comparison.poses, comparison.measure);
-        println!("  Eq. 6 agreement (|a - b| <= {}): {:.1} %", comparison.tolerance, comparison.agreement_percent);
+        println!(
+            "{} poses compared on {}",
+            comparison.poses, comparison.measure
+        );
+        println!(
+            "  Eq. 6 agreement (|a - b| <= {}): {:.1} %",
+            comparison.tolerance, comparison.agreement_percent
+        );
         println!("  Pearson r: {:.4}", comparison.pearson_r);
         println!("  mean |a - b|: {:.4}", comparison.mean_abs_difference);
         for (sa, row) in &comparison.confusion {
@@ -53,17 +70,34 @@ pub fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
     }
     if let Some(out) = &args.out {
         std::fs::create_dir_all(out)?;
-        graspmap::map::write_atomic(&out.join("comparison.json"), serde_json::to_string_pretty(&comparison)?.as_bytes())?;
+        graspmap::map::write_atomic(
+            &out.join("comparison.json"),
+            serde_json::to_string_pretty(&comparison)?.as_bytes(),
+        )?;
         let va = compare::values(&a, &args.measure)?;
-        let a_values: Vec<Option<f32>> = a.status.iter().zip(va).map(|(s, v)| (*s == graspmap::Status::Ok).then_some(v)).collect();
+        let a_values: Vec<Option<f32>> = a
+            .status
+            .iter()
+            .zip(va)
+            .map(|(s, v)| (*s == graspmap::Status::Ok).then_some(v))
+            .collect();
         let pa = compare::direction_values(&a, &a_values, com);
         let pb = compare::direction_values(&a, &b_values, com);
-        let labels = [args.map_a.display().to_string(), args.map_b.display().to_string()];
-        graspmap::render::side_by_side(&pa, &pb, [&labels[0], &labels[1]], &args.measure, graspmap::render::Colormap::Viridis).save_png(&out.join("comparison.png"))?;
+        let labels = [
+            args.map_a.display().to_string(),
+            args.map_b.display().to_string(),
+        ];
+        graspmap::render::side_by_side(
+            &pa,
+            &pb,
+            [&labels[0], &labels[1]],
+            &args.measure,
+            graspmap::render::Colormap::Viridis,
+        )
+        .save_png(&out.join("comparison.png"))?;
         if !quiet {
             println!("wrote {}/comparison.json and comparison.png", out.display());
         }
     }
     Ok(())
 }
-

@@ -35,19 +35,41 @@ pub fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
         let mut inputs = Inputs::new(&cloud_path);
         inputs.backend = args.backend;
         let prepared = graspmap::prepare(&inputs)?;
-        let sampling = Sampling { directions: Directions::Fibonacci(args.directions), radii: vec![prepared.default_radius()], rolls: args.rolls };
+        let sampling = Sampling {
+            directions: Directions::Fibonacci(args.directions),
+            radii: vec![prepared.default_radius()],
+            rolls: args.rolls,
+        };
         let bar = super::progress_bar(sampling.count(), 1e9, quiet, name);
         let mut map = prepared.map(&sampling, &|done| bar.set_position(done as u64))?;
         bar.finish_and_clear();
         let dir = args.out.join(name);
         map.write(&dir)?;
         let c = &prepared.cloud;
-        let scene = graspmap::render::MapScene::from_map(&map, &c.points, &c.normals, "q_fs", graspmap::render::Aggregate::Max, 0)?;
-        let options = graspmap::render::RenderOptions { cut: name == "apple", title: format!("generated {name} - Q_FS"), ..Default::default() };
-        graspmap::render::render(&scene, &options, args.backend, None)?.save_png(&dir.join("map.png"))?;
+        let scene = graspmap::render::MapScene::from_map(
+            &map,
+            &c.points,
+            &c.normals,
+            "q_fs",
+            graspmap::render::Aggregate::Max,
+            0,
+        )?;
+        let options = graspmap::render::RenderOptions {
+            cut: name == "apple",
+            title: format!("generated {name} - Q_FS"),
+            ..Default::default()
+        };
+        graspmap::render::render(&scene, &options, args.backend, None)?
+            .save_png(&dir.join("map.png"))?;
         if !quiet {
             println!("{name}: {}", super::summary_line(&map));
-            println!("{name}: wrote {}, {}, {} and {}", cloud_path.display(), dir.join("map.csv").display(), dir.join("map.json").display(), dir.join("map.png").display());
+            println!(
+                "{name}: wrote {}, {}, {} and {}",
+                cloud_path.display(),
+                dir.join("map.csv").display(),
+                dir.join("map.json").display(),
+                dir.join("map.png").display()
+            );
         }
     }
     Ok(())

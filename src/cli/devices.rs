@@ -7,7 +7,10 @@ pub fn run() -> anyhow::Result<()> {
         println!("no wgpu adapter found (install a Vulkan driver, e.g. mesa-vulkan-drivers); the CPU backend still works");
     }
     for a in adapters {
-        println!("{:<40} {:<8} {:<14} {}", a.name, a.backend, a.device_type, a.driver);
+        println!(
+            "{:<40} {:<8} {:<14} {}",
+            a.name, a.backend, a.device_type, a.driver
+        );
     }
     Ok(())
 }

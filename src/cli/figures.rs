@@ -40,12 +40,42 @@ pub struct FiguresArgs {
 
 /// (figure, object kind, measure, cut, what the paper's figure shows)
 const FIGURES: [(&str, &str, &str, bool, &str); 6] = [
-    ("fig2a", "apple", "q_fs", true, "Q_FS graspability map, half cut to show the object"),
-    ("fig3a", "cube", "fca", false, "FCA map, symmetric like the object"),
-    ("fig3b", "cube", "q_fs", false, "Q_FS map: grasps far from the centre of mass score lower"),
+    (
+        "fig2a",
+        "apple",
+        "q_fs",
+        true,
+        "Q_FS graspability map, half cut to show the object",
+    ),
+    (
+        "fig3a",
+        "cube",
+        "fca",
+        false,
+        "FCA map, symmetric like the object",
+    ),
+    (
+        "fig3b",
+        "cube",
+        "q_fs",
+        false,
+        "Q_FS map: grasps far from the centre of mass score lower",
+    ),
     ("fig4b", "apple", "fca", false, "map based on FCA"),
-    ("fig4c", "apple", "q_fw", false, "map based on FCA and SDW_f"),
-    ("fig4d", "apple", "q_fsp", false, "map based on FCA, SDW_f and PAO (peduncle along +z)"),
+    (
+        "fig4c",
+        "apple",
+        "q_fw",
+        false,
+        "map based on FCA and SDW_f",
+    ),
+    (
+        "fig4d",
+        "apple",
+        "q_fsp",
+        false,
+        "map based on FCA, SDW_f and PAO (peduncle along +z)",
+    ),
 ];
 
 /// Runs `graspmap figures`.
@@ -58,10 +88,20 @@ pub fn run(args: FiguresArgs, quiet: bool) -> anyhow::Result<()> {
         objects.push((format!("generated {kind}"), kind, path, false));
     }
     if let Some(p) = &args.apple {
-        objects.push((format!("{} (scan)", super::picture::object_name(p)), "apple", p.clone(), true));
+        objects.push((
+            format!("{} (scan)", super::picture::object_name(p)),
+            "apple",
+            p.clone(),
+            true,
+        ));
     }
     if let Some(p) = &args.cube {
-        objects.push((format!("{} (scan)", super::picture::object_name(p)), "cube", p.clone(), true));
+        objects.push((
+            format!("{} (scan)", super::picture::object_name(p)),
+            "cube",
+            p.clone(),
+            true,
+        ));
     }
     let mut captions = String::from("# graspmap figures\n\nThe paper's figure set (Eizicovits & Berman), made by `graspmap figures`.\n\n");
     for (label, kind, path, sampled) in &objects {
@@ -71,12 +111,21 @@ pub fn run(args: FiguresArgs, quiet: bool) -> anyhow::Result<()> {
             inputs.load.sample = Some(args.points);
         }
         let prepared = graspmap::prepare(&inputs)?;
-        let sampling = Sampling { directions: Directions::Fibonacci(args.directions), radii: vec![prepared.default_radius()], rolls: args.rolls };
+        let sampling = Sampling {
+            directions: Directions::Fibonacci(args.directions),
+            radii: vec![prepared.default_radius()],
+            rolls: args.rolls,
+        };
         let map = prepared.map(&sampling, &|_| {})?;
         let c = &prepared.cloud;
         for (fig, fig_kind, measure, cut, what) in FIGURES.iter().filter(|f| f.1 == *kind) {
-            let scene = MapScene::from_map(&map, &c.points, &c.normals, measure, Aggregate::Max, 0)?;
-            let stem = label.split_whitespace().collect::<Vec<_>>().join("_").replace(['(', ')'], "");
+            let scene =
+                MapScene::from_map(&map, &c.points, &c.normals, measure, Aggregate::Max, 0)?;
+            let stem = label
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join("_")
+                .replace(['(', ')'], "");
             let file = format!("{fig}_{stem}.png");
             let options = RenderOptions {
                 cut: *cut,
@@ -85,7 +134,8 @@ pub fn run(args: FiguresArgs, quiet: bool) -> anyhow::Result<()> {
                 measure: measure.to_string(),
                 ..Default::default()
             };
-            render::render(&scene, &options, args.backend, None)?.save_png(&args.out.join(&file))?;
+            render::render(&scene, &options, args.backend, None)?
+                .save_png(&args.out.join(&file))?;
             let _ = writeln!(
                 captions,
                 "- `{file}`: Fig. {} ({fig_kind}) — {what}. {label}; {}, max over {} rolls{}; gripper jaw-100 (opening 100 mm); {} Fibonacci directions × {} rolls on one shell at R_max + 5 mm ({:.1} mm); μ = 0.5, δ = 1 mm; {} points.",

@@ -18,6 +18,8 @@ pub enum ShapeName {
     Sphere,
     /// An axis-aligned box of --size.
     Box,
+    /// An 80 × 80 × 40 mm box with a 60 × 60 × 30 mm cavity open towards +z.
+    Tray,
 }
 
 /// A cloud file format to write.
@@ -74,6 +76,9 @@ pub struct GenArgs {
     /// File format [default: by the extension of --out; .ply is binary little-endian].
     #[arg(long, value_enum)]
     pub format: Option<FormatName>,
+    /// Write the object's triangle mesh (binary PLY with faces) instead of points: an input for `scan` and `--sample`.
+    #[arg(long)]
+    pub mesh: bool,
     /// The file to write (.ply, .xyz, .pcd).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -85,25 +90,59 @@ pub fn shape(name: ShapeName, radius: f32, size: Vec3) -> anyhow::Result<Shape> 
         ShapeName::Apple => Shape::Apple,
         ShapeName::Cube => Shape::Cube,
         ShapeName::Sphere => {
-            anyhow::ensure!(radius.is_finite() && radius > 0.0, "invalid --radius: must be > 0, got {radius}");
+            anyhow::ensure!(
+                radius.is_finite() && radius > 0.0,
+                "invalid --radius: must be > 0, got {radius}"
+            );
             Shape::Sphere(radius)
         }
         ShapeName::Box => {
-            anyhow::ensure!(size.is_finite() && size.min_element() > 0.0, "invalid --size: every size must be > 0");
+            anyhow::ensure!(
+                size.is_finite() && size.min_element() > 0.0,
+                "invalid --size: every size must be > 0"
+            );
             Shape::Box(size)
         }
+        ShapeName::Tray => Shape::Tray,
     })
 }
 
 /// Runs `graspmap gen`.
 pub fn run(args: GenArgs, quiet: bool) -> anyhow::Result<()> {
-    anyhow::ensure!(args.points >= 2, "invalid --points: needs at least 2, got {}", args.points);
-    anyhow::ensure!(args.noise.is_finite() && args.noise >= 0.0, "invalid --noise: must be ≥ 0");
+    anyhow::ensure!(
+        args.points >= 2,
+        "invalid --points: needs at least 2, got {}",
+        args.points
+    );
+    anyhow::ensure!(
+        args.noise.is_finite() && args.noise >= 0.0,
+        "invalid --noise: must be ≥ 0"
+    );
     let shape = shape(args.shape, args.radius, args.size)?;
     let format = match args.format {
         Some(f) => f.format(),
         None => CloudFormat::from_path(&args.out)?,
     };
+    if args.mesh {
+        anyhow::ensure!(
+            matches!(format, CloudFormat::Ply(_)),
+            "invalid --out: --mesh writes .ply"
+        );
+        let (vertices, faces) = graspmap::cloud::generate::mesh(shape);
+        graspmap::map::write_atomic(
+            &args.out,
+            &graspmap::cloud::encode_mesh(&vertices, None, &faces),
+        )?;
+        if !quiet {
+            println!(
+                "wrote a mesh of {} vertices and {} triangles to {}",
+                vertices.len(),
+                faces.len(),
+                args.out.display()
+            );
+        }
+        return Ok(());
+    }
     let (points, normals) = generate(shape, args.points, args.noise, args.seed);
     graspmap::map::write_atomic(&args.out, &encode(&points, Some(&normals), format))?;
     if !quiet {

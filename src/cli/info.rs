@@ -21,9 +21,27 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     println!("file:        {}", args.cloud.cloud.display());
     println!("points:      {}", cloud.points.len());
     println!("faces:       {}", cloud.face_count);
-    println!("extents:     {:.1} × {:.1} × {:.1} mm (min {:?}, max {:?})", size.x, size.y, size.z, lo.to_array(), hi.to_array());
-    println!("c_m:         {:?} ({:?})", cloud.com.to_array(), cloud.com_source);
-    println!("R_max:       {:.2} mm (L = {:.2} mm)", cloud.r_max * 1000.0, 2.0 * cloud.r_max * 1000.0);
-    println!("normals:     {:?}, {} bad normal(s) replaced", cloud.normals_source, cloud.bad_normals);
+    println!(
+        "extents:     {:.1} × {:.1} × {:.1} mm (min {:?}, max {:?})",
+        size.x,
+        size.y,
+        size.z,
+        lo.to_array(),
+        hi.to_array()
+    );
+    println!(
+        "c_m:         {:?} ({:?})",
+        cloud.com.to_array(),
+        cloud.com_source
+    );
+    println!(
+        "R_max:       {:.2} mm (L = {:.2} mm)",
+        cloud.r_max * 1000.0,
+        2.0 * cloud.r_max * 1000.0
+    );
+    println!(
+        "normals:     {:?}, {} bad normal(s) replaced",
+        cloud.normals_source, cloud.bad_normals
+    );
     Ok(())
 }

@@ -51,7 +51,11 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     super::warn_all(&prepared.cloud.warnings);
     let auto_step = match args.radius.as_deref() {
         Some("auto") => Some(0.005),
-        Some(s) if s.starts_with("auto:") => Some(s[5..].parse::<f32>().map_err(|_| anyhow::anyhow!("invalid --radius: '{s}' (auto:STEP)"))?),
+        Some(s) if s.starts_with("auto:") => Some(
+            s[5..]
+                .parse::<f32>()
+                .map_err(|_| anyhow::anyhow!("invalid --radius: '{s}' (auto:STEP)"))?,
+        ),
         _ => None,
     };
     let radii = match (&args.radius, auto_step) {
@@ -59,10 +63,18 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
         (None, None) => vec![prepared.default_radius()],
         (Some(list), None) => list
             .split(',')
-            .map(|t| t.trim().parse::<f32>().map_err(|_| anyhow::anyhow!("invalid --radius: '{t}' is not a number")))
+            .map(|t| {
+                t.trim()
+                    .parse::<f32>()
+                    .map_err(|_| anyhow::anyhow!("invalid --radius: '{t}' is not a number"))
+            })
             .collect::<anyhow::Result<_>>()?,
     };
-    let sampling = Sampling { directions, radii, rolls: args.rolls };
+    let sampling = Sampling {
+        directions,
+        radii,
+        rolls: args.rolls,
+    };
     sampling.validate()?;
     super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
     let work = sampling.count() as f64 * prepared.scene.total_points() as f64;
@@ -76,14 +88,32 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     map.write(&args.out)?;
     if !quiet {
         println!("{}", super::summary_line(&map));
-        println!("wrote {} and {}", args.out.join("map.csv").display(), args.out.join("map.json").display());
+        println!(
+            "wrote {} and {}",
+            args.out.join("map.csv").display(),
+            args.out.join("map.json").display()
+        );
     }
     if !args.no_render {
         let p = &args.picture;
         let c = &prepared.cloud;
-        let scene = graspmap::render::MapScene::from_map(&map, &c.points, &c.normals, &p.measure, p.aggregate, p.shell)?;
+        let scene = graspmap::render::MapScene::from_map(
+            &map,
+            &c.points,
+            &c.normals,
+            &p.measure,
+            p.aggregate,
+            p.shell,
+        )?;
         let png = args.out.join("map.png");
-        let engine = picture::draw(&scene, p, &picture::object_name(&args.cloud.cloud), args.score.backend, args.score.adapter.as_deref(), &png)?;
+        let engine = picture::draw(
+            &scene,
+            p,
+            &picture::object_name(&args.cloud.cloud),
+            args.score.backend,
+            args.score.adapter.as_deref(),
+            &png,
+        )?;
         if !quiet {
             println!("drew {} ({engine})", png.display());
         }

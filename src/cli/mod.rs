@@ -12,6 +12,7 @@ mod info;
 mod map;
 mod picture;
 mod render;
+mod scan;
 mod score;
 mod sweep;
 mod validate;
@@ -47,6 +48,8 @@ pub enum Command {
     Score(score::ScoreArgs),
     /// Describe a cloud: points, extents, centre of mass, R_max, normals.
     Info(info::InfoArgs),
+    /// Simulate a depth camera: the single view of a mesh or cloud from --camera, as PLY or PCD.
+    Scan(scan::ScanArgs),
     /// Write one of the project's generated objects (apple, cube, sphere, box) as a cloud file.
     Gen(gen::GenArgs),
     /// Generate an apple and a cube and map both into ./graspmap-demo/ (no argument needed).
@@ -78,6 +81,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Map(a) => map::run(a, quiet),
         Command::Score(a) => score::run(a, quiet),
         Command::Info(a) => info::run(a),
+        Command::Scan(a) => scan::run(a, quiet),
         Command::Gen(a) => gen::run(a, quiet),
         Command::Demo(a) => demo::run(a, quiet),
         Command::Gripper(a) => gripper::run(a),
@@ -94,7 +98,14 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
 
 /// Parses `X,Y,Z`.
 pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let v: Vec<f32> = s.split(',').map(|t| t.trim().parse::<f32>().map_err(|_| format!("'{t}' is not a number"))).collect::<Result<_, _>>()?;
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("'{t}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
     match v.as_slice() {
         [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
         _ => Err(format!("expected three finite numbers X,Y,Z, got '{s}'")),
@@ -132,7 +143,11 @@ pub struct CloudArgs {
 impl CloudArgs {
     /// The library's load options.
     pub fn load_options(&self) -> anyhow::Result<LoadOptions> {
-        anyhow::ensure!(self.knn >= 3, "invalid --knn: needs at least 3 neighbours, got {}", self.knn);
+        anyhow::ensure!(
+            self.knn >= 3,
+            "invalid --knn: needs at least 3 neighbours, got {}",
+            self.knn
+        );
         Ok(LoadOptions {
             units: self.units,
             sample: self.sample,
@@ -178,6 +193,39 @@ pub struct ScoringArgs {
     /// Also write the object's points with the normals used, as PLY.
     #[arg(long, value_name = "FILE.ply")]
     pub normals_out: Option<PathBuf>,
+    /// A camera that saw the cloud, X,Y,Z in the cloud's frame and units, or `file` (a PCD VIEWPOINT, or the camera comment `scan` writes into PLY); repeat for merged views. Poses reaching space no camera saw become `occluded`.
+    #[arg(long, value_name = "X,Y,Z|file", value_parser = graspmap::pipeline::CameraSource::parse, allow_hyphen_values = true)]
+    pub camera: Vec<graspmap::pipeline::CameraSource>,
+    /// Angular pixel of the cameras' depth images in radians [default: median point spacing / median distance to the camera].
+    #[arg(long, value_name = "RAD")]
+    pub camera_pixel: Option<f32>,
+    /// How far behind the observed surface space counts as unseen, in metres.
+    #[arg(long, default_value_t = graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN, value_name = "M", allow_negative_numbers = true)]
+    pub occlusion_margin: f32,
+    /// What must lie in seen space: the finger bodies and palm (bodies), or also the closing sweep between each finger and its contact (strict).
+    #[arg(long, value_enum, default_value = "bodies")]
+    pub occlusion: OcclusionArg,
+    /// Complete the unseen side: none, or mirror (the observed points mirrored through the plane of the centre of mass and the peduncle axis that faces the camera; Bohg et al. 2011).
+    #[arg(long, value_enum, default_value = "none")]
+    pub complete: CompleteArg,
+}
+
+/// `--occlusion`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OcclusionArg {
+    /// Finger bodies and palm must lie in seen space.
+    Bodies,
+    /// The closing sweep too.
+    Strict,
+}
+
+/// `--complete`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CompleteArg {
+    /// No completion.
+    None,
+    /// Mirror completion.
+    Mirror,
 }
 
 /// The library inputs of a cloud and scoring options.
@@ -193,6 +241,14 @@ pub fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
     inputs.adapter = s.adapter.clone();
     inputs.reach_cone = s.reach_cone;
     inputs.obstacles = s.obstacles.clone();
+    inputs.cameras = s.camera.clone();
+    inputs.camera_pixel = s.camera_pixel;
+    inputs.occlusion_margin = s.occlusion_margin;
+    inputs.strict_occlusion = s.occlusion == OcclusionArg::Strict;
+    inputs.complete = match s.complete {
+        CompleteArg::None => graspmap::pipeline::Completion::None,
+        CompleteArg::Mirror => graspmap::pipeline::Completion::Mirror,
+    };
     Ok(inputs)
 }
 
@@ -222,7 +278,11 @@ pub fn progress_bar(total: usize, work: f64, quiet: bool, what: &str) -> Progres
 /// Writes the cloud with its normals as PLY when asked.
 pub fn write_normals(path: Option<&PathBuf>, cloud: &graspmap::Cloud) -> anyhow::Result<()> {
     if let Some(path) = path {
-        let bytes = graspmap::cloud::encode(&cloud.points, Some(&cloud.normals), graspmap::cloud::CloudFormat::from_path(path)?);
+        let bytes = graspmap::cloud::encode(
+            &cloud.points,
+            Some(&cloud.normals),
+            graspmap::cloud::CloudFormat::from_path(path)?,
+        );
         graspmap::map::write_atomic(path, &bytes).with_context(|| "writing --normals-out")?;
     }
     Ok(())
@@ -234,7 +294,10 @@ pub fn summary_line(map: &graspmap::GraspMap) -> String {
     for r in &map.results {
         *counts.entry(r.status).or_insert(0usize) += 1;
     }
-    let counts: Vec<String> = counts.iter().map(|(s, n)| format!("{} {n}", s.name())).collect();
+    let counts: Vec<String> = counts
+        .iter()
+        .map(|(s, n)| format!("{} {n}", s.name()))
+        .collect();
     format!(
         "{}\nscored {} poses × {} points in {:.2} s on {} ({}): {}",
         map.notice,

@@ -19,7 +19,12 @@ pub struct PictureArgs {
     #[arg(long, default_value_t = 0)]
     pub shell: i32,
     /// Camera azimuth and elevation in degrees (0,0 looks along +y: +x right, +z up).
-    #[arg(long, value_name = "AZ,EL", default_value = "30,20", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "AZ,EL",
+        default_value = "30,20",
+        allow_negative_numbers = true
+    )]
     pub view: String,
     /// A row of views instead of --view: "AZ,EL;AZ,EL;…".
     #[arg(long, value_name = "AZ,EL;…", allow_negative_numbers = true)]
@@ -45,7 +50,11 @@ pub struct PictureArgs {
 }
 
 fn pair(s: &str, what: &str) -> anyhow::Result<(f32, f32)> {
-    let v: Vec<f32> = s.split(',').map(|t| t.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| anyhow::anyhow!("invalid {what}: '{s}'"))?;
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("invalid {what}: '{s}'"))?;
     match v.as_slice() {
         [a, b] if a.is_finite() && b.is_finite() => Ok((*a, *b)),
         _ => anyhow::bail!("invalid {what}: expected two numbers A,B, got '{s}'"),
@@ -56,7 +65,10 @@ impl PictureArgs {
     /// The library's render options, titled with `name`.
     pub fn options(&self, name: &str, rolls: usize) -> anyhow::Result<RenderOptions> {
         let views = match &self.views {
-            Some(list) => list.split(';').map(|v| pair(v, "--views")).collect::<anyhow::Result<Vec<_>>>()?,
+            Some(list) => list
+                .split(';')
+                .map(|v| pair(v, "--views"))
+                .collect::<anyhow::Result<Vec<_>>>()?,
             None => vec![pair(&self.view, "--view")?],
         };
         let (w, h) = pair(&self.size, "--size")?;
@@ -65,12 +77,22 @@ impl PictureArgs {
             "black" => [0.0; 3],
             "gray" | "grey" => [0.5; 3],
             other => {
-                let c: Vec<f32> = other.split(',').filter_map(|t| t.trim().parse::<f32>().ok()).collect();
-                anyhow::ensure!(c.len() == 3 && c.iter().all(|v| (0.0..=255.0).contains(v)), "invalid --background: '{other}'");
+                let c: Vec<f32> = other
+                    .split(',')
+                    .filter_map(|t| t.trim().parse::<f32>().ok())
+                    .collect();
+                anyhow::ensure!(
+                    c.len() == 3 && c.iter().all(|v| (0.0..=255.0).contains(v)),
+                    "invalid --background: '{other}'"
+                );
                 [c[0] / 255.0, c[1] / 255.0, c[2] / 255.0]
             }
         };
-        let title = format!("{name} - {} ({})", self.measure.to_uppercase(), self.aggregate.describe(rolls));
+        let title = format!(
+            "{name} - {} ({})",
+            self.measure.to_uppercase(),
+            self.aggregate.describe(rolls)
+        );
         Ok(RenderOptions {
             views,
             cut: self.cut,
@@ -85,17 +107,31 @@ impl PictureArgs {
 }
 
 /// Draws `scene` to `out` (and the PLY when asked); returns what drew it.
-pub fn draw(scene: &MapScene, args: &PictureArgs, name: &str, backend: Backend, adapter: Option<&str>, out: &Path) -> anyhow::Result<String> {
+pub fn draw(
+    scene: &MapScene,
+    args: &PictureArgs,
+    name: &str,
+    backend: Backend,
+    adapter: Option<&str>,
+    out: &Path,
+) -> anyhow::Result<String> {
     let options = args.options(name, scene.rolls)?;
     let picture = render::render(scene, &options, backend, adapter)?;
     picture.save_png(out)?;
     if let Some(ply) = &args.ply {
-        render::export_ply(ply, scene, &render::Field::new(&scene.values), &options.colormap.table())?;
+        render::export_ply(
+            ply,
+            scene,
+            &render::Field::new(&scene.values),
+            &options.colormap.table(),
+        )?;
     }
     Ok(picture.engine)
 }
 
 /// The object's name for titles: the file stem.
 pub fn object_name(path: &Path) -> String {
-    path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "object".into())
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "object".into())
 }

@@ -33,10 +33,26 @@ pub struct RenderArgs {
 /// Runs `graspmap render`.
 pub fn run(args: RenderArgs, quiet: bool) -> anyhow::Result<()> {
     let p = &args.picture;
-    let scene = MapScene::from_dir(&args.map_dir, args.cloud.as_deref(), &p.measure, p.aggregate, p.shell)?;
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(args.map_dir.join("map.json"))?)?;
-    let name = picture::object_name(std::path::Path::new(json["cloud"].as_str().unwrap_or("object")));
-    let engine = picture::draw(&scene, p, &name, args.backend, args.adapter.as_deref(), &args.out)?;
+    let scene = MapScene::from_dir(
+        &args.map_dir,
+        args.cloud.as_deref(),
+        &p.measure,
+        p.aggregate,
+        p.shell,
+    )?;
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(args.map_dir.join("map.json"))?)?;
+    let name = picture::object_name(std::path::Path::new(
+        json["cloud"].as_str().unwrap_or("object"),
+    ));
+    let engine = picture::draw(
+        &scene,
+        p,
+        &name,
+        args.backend,
+        args.adapter.as_deref(),
+        &args.out,
+    )?;
     if !quiet {
         println!("drew {} ({engine})", args.out.display());
     }

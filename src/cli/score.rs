@@ -33,7 +33,12 @@ pub fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
     super::warn_all(&prepared.cloud.warnings);
     super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
     let n = poses.poses.len();
-    let bar = super::progress_bar(n, n as f64 * prepared.scene.total_points() as f64, quiet, "scoring");
+    let bar = super::progress_bar(
+        n,
+        n as f64 * prepared.scene.total_points() as f64,
+        quiet,
+        "scoring",
+    );
     let sampling = SamplingInfo {
         kind: "file".into(),
         directions: None,
@@ -47,7 +52,11 @@ pub fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
     map.write(&args.out)?;
     if !quiet {
         println!("{}", super::summary_line(&map));
-        println!("wrote {} and {}", args.out.join("map.csv").display(), args.out.join("map.json").display());
+        println!(
+            "wrote {} and {}",
+            args.out.join("map.csv").display(),
+            args.out.join("map.json").display()
+        );
     }
     Ok(())
 }

@@ -44,7 +44,11 @@ pub fn run(args: SweepArgs, quiet: bool) -> anyhow::Result<()> {
     let variants = sweep::variants(&base_inputs.gripper, &args.vary)?;
     let mut prepared = graspmap::prepare(&base_inputs)?;
     super::warn_all(&prepared.cloud.warnings);
-    let sampling = Sampling { directions: Directions::Fibonacci(args.directions), radii: vec![prepared.default_radius()], rolls: args.rolls };
+    let sampling = Sampling {
+        directions: Directions::Fibonacci(args.directions),
+        radii: vec![prepared.default_radius()],
+        rolls: args.rolls,
+    };
     sampling.validate()?;
     let mut rows = Vec::new();
     for (label, gripper) in &variants {
@@ -53,19 +57,34 @@ pub fn run(args: SweepArgs, quiet: bool) -> anyhow::Result<()> {
         map.write(&args.out.join(label.replace(',', "_")))?;
         let row = sweep::summarise(label, gripper, &map, &args.measure, args.threshold)?;
         if !quiet {
-            println!("{label}: graspable {:.1} %, mean {:.3}, max {:.3}", 100.0 * row.graspable_fraction, row.mean, row.max);
+            println!(
+                "{label}: graspable {:.1} %, mean {:.3}, max {:.3}",
+                100.0 * row.graspable_fraction,
+                row.mean,
+                row.max
+            );
         }
         rows.push(row);
     }
     let (csv, md) = sweep::tables(&rows, &args.measure, args.threshold);
     graspmap::map::write_atomic(&args.out.join("sweep.csv"), csv.as_bytes())?;
     graspmap::map::write_atomic(&args.out.join("sweep.md"), md.as_bytes())?;
-    let bars: Vec<(String, f32)> = rows.iter().map(|r| (r.variant.clone(), r.graspable_fraction as f32)).collect();
-    let title = format!("graspable fraction ({} > {})", args.measure.to_uppercase(), args.threshold);
+    let bars: Vec<(String, f32)> = rows
+        .iter()
+        .map(|r| (r.variant.clone(), r.graspable_fraction as f32))
+        .collect();
+    let title = format!(
+        "graspable fraction ({} > {})",
+        args.measure.to_uppercase(),
+        args.threshold
+    );
     plot::bars(&bars, "fraction", &title).save_png(&args.out.join("sweep.png"))?;
     if !quiet {
         print!("{md}");
-        println!("wrote {}/sweep.csv, sweep.md and sweep.png", args.out.display());
+        println!(
+            "wrote {}/sweep.csv, sweep.md and sweep.png",
+            args.out.display()
+        );
     }
     Ok(())
 }

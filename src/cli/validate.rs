@@ -37,20 +37,59 @@ pub fn run(args: ValidateArgs, quiet: bool) -> anyhow::Result<()> {
     super::warn_all(&warnings);
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
-    let (map, v) = validate::validate(&prepared, poses, &grades, &args.measure, args.tolerance, &args.trials)?;
+    let (map, v) = validate::validate(
+        &prepared,
+        poses,
+        &grades,
+        &args.measure,
+        args.tolerance,
+        &args.trials,
+    )?;
     std::fs::create_dir_all(&args.out)?;
-    graspmap::map::write_atomic(&args.out.join("trials.csv"), validate::trials_csv(&map, &grades, &v)?.as_bytes())?;
-    graspmap::map::write_atomic(&args.out.join("validation.json"), serde_json::to_string_pretty(&v)?.as_bytes())?;
+    graspmap::map::write_atomic(
+        &args.out.join("trials.csv"),
+        validate::trials_csv(&map, &grades, &v)?.as_bytes(),
+    )?;
+    graspmap::map::write_atomic(
+        &args.out.join("validation.json"),
+        serde_json::to_string_pretty(&v)?.as_bytes(),
+    )?;
     let get = graspmap::render::scene::measure_reader(&args.measure)?;
-    let points: Vec<(f32, f32)> = map.results.iter().zip(&grades).map(|(r, g)| (get(r), g.q_phys())).collect();
-    let title = format!("Q_PHYS vs {} - {:.0} % within {}", args.measure.to_uppercase(), v.correlated[&args.measure], args.tolerance);
-    plot::scatter(&points, args.tolerance, &args.measure.to_uppercase(), &title).save_png(&args.out.join("validation.png"))?;
+    let points: Vec<(f32, f32)> = map
+        .results
+        .iter()
+        .zip(&grades)
+        .map(|(r, g)| (get(r), g.q_phys()))
+        .collect();
+    let title = format!(
+        "Q_PHYS vs {} - {:.0} % within {}",
+        args.measure.to_uppercase(),
+        v.correlated[&args.measure],
+        args.tolerance
+    );
+    plot::scatter(
+        &points,
+        args.tolerance,
+        &args.measure.to_uppercase(),
+        &title,
+    )
+    .save_png(&args.out.join("validation.png"))?;
     if !quiet {
-        println!("{} trials; Correlated(%) (Eq. 6, tolerance {}):", v.trials, v.tolerance);
+        println!(
+            "{} trials; Correlated(%) (Eq. 6, tolerance {}):",
+            v.trials, v.tolerance
+        );
         for (m, pct) in &v.correlated {
-            println!("  {:<6} {pct:6.1} %{}", m, if *m == args.measure { "  (chosen)" } else { "" });
+            println!(
+                "  {:<6} {pct:6.1} %{}",
+                m,
+                if *m == args.measure { "  (chosen)" } else { "" }
+            );
         }
-        println!("wrote {}/trials.csv, validation.json and validation.png", args.out.display());
+        println!(
+            "wrote {}/trials.csv, validation.json and validation.png",
+            args.out.display()
+        );
     }
     Ok(())
 }

@@ -17,6 +17,9 @@ pub enum Shape {
     Sphere(f32),
     /// An axis-aligned box with the given full sizes (metres), sharp edges.
     Box(Vec3),
+    /// An 80 × 80 × 40 mm box with a 60 × 60 × 30 mm cavity open towards +z: a concave
+    /// object whose inner walls a camera sees only from above.
+    Tray,
 }
 
 /// About `n` points on `shape` with unit outward normals, centred on the origin; `noise`
@@ -27,11 +30,19 @@ pub fn generate(shape: Shape, n: usize, noise: f32, seed: u64) -> (Vec<Vec3>, Ve
         Shape::Sphere(r) => fibonacci_surface(n, |theta, phi| spherical(theta, phi) * r as f64),
         Shape::Cube => rounded_box(DVec3::splat(0.0575), 0.002, n),
         Shape::Box(size) => rounded_box(size.as_dvec3(), 0.0, n),
+        Shape::Tray => {
+            let (vertices, faces) = mesh(Shape::Tray);
+            super::sample_surface(&vertices, &faces, n, seed)
+        }
     };
     if noise > 0.0 {
         let mut rng = SplitMix64::new(seed);
         for p in &mut points {
-            let d = DVec3::new(rng.next_gaussian(), rng.next_gaussian(), rng.next_gaussian()) * noise as f64;
+            let d = DVec3::new(
+                rng.next_gaussian(),
+                rng.next_gaussian(),
+                rng.next_gaussian(),
+            ) * noise as f64;
             *p += d.as_vec3();
         }
     }
@@ -41,18 +52,27 @@ pub fn generate(shape: Shape, n: usize, noise: f32, seed: u64) -> (Vec<Vec3>, Ve
 /// Writes `n` points of `shape` (no noise) with their normals to `path` as binary PLY.
 pub fn write_generated(path: &std::path::Path, shape: Shape, n: usize) -> crate::error::Result<()> {
     let (points, normals) = generate(shape, n, 0.0, 0);
-    let bytes = super::encode(&points, Some(&normals), super::CloudFormat::Ply(super::Encoding::BinaryLe));
+    let bytes = super::encode(
+        &points,
+        Some(&normals),
+        super::CloudFormat::Ply(super::Encoding::BinaryLe),
+    );
     crate::map::write_atomic(path, &bytes)
 }
 
 fn spherical(theta: f64, phi: f64) -> DVec3 {
-    DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+    DVec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    )
 }
 
 /// The apple's surface at polar angle `theta` (from +z) and azimuth `phi`: a slightly
 /// oblate radius with a 12 mm stem dimple at the top and a shallower calyx at the bottom.
 fn apple_point(theta: f64, phi: f64) -> DVec3 {
-    let r = 0.036 * (1.0 + 0.04 * theta.sin().powi(2)) - 0.012 * (-(theta / 0.35).powi(2)).exp()
+    let r = 0.036 * (1.0 + 0.04 * theta.sin().powi(2))
+        - 0.012 * (-(theta / 0.35).powi(2)).exp()
         - 0.005 * (-((PI - theta) / 0.35).powi(2)).exp();
     spherical(theta, phi) * r
 }
@@ -115,4 +135,124 @@ fn rounded_box(size: DVec3, round: f64, n: usize) -> (Vec<Vec3>, Vec<Vec3>) {
         }
     }
     (points, normals)
+}
+
+/// A triangle mesh of `shape` (outward winding), for `graspmap scan` and completeness tests:
+/// the apple and sphere as latitude–longitude grids (96 rings × 192), the cube as a sharp
+/// 57.5 mm box (its generated points have 2 mm rounded edges), boxes and the tray exactly.
+pub fn mesh(shape: Shape) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    match shape {
+        Shape::Apple => revolution_mesh(apple_point),
+        Shape::Sphere(r) => revolution_mesh(|theta, phi| spherical(theta, phi) * r as f64),
+        Shape::Cube => box_mesh(DVec3::splat(0.0575)),
+        Shape::Box(size) => box_mesh(size.as_dvec3()),
+        Shape::Tray => tray_mesh(),
+    }
+}
+
+fn revolution_mesh(surface: impl Fn(f64, f64) -> DVec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let (rings, around) = (96usize, 192usize);
+    let mut vertices = vec![surface(0.0, 0.0).as_vec3()];
+    for i in 1..rings {
+        let theta = PI * i as f64 / rings as f64;
+        for j in 0..around {
+            vertices.push(surface(theta, 2.0 * PI * j as f64 / around as f64).as_vec3());
+        }
+    }
+    vertices.push(surface(PI, 0.0).as_vec3());
+    let south = (vertices.len() - 1) as u32;
+    let at = |i: usize, j: usize| (1 + (i - 1) * around + j % around) as u32;
+    let mut faces = Vec::new();
+    for j in 0..around {
+        faces.push([0, at(1, j), at(1, j + 1)]);
+        faces.push([south, at(rings - 1, j + 1), at(rings - 1, j)]);
+        for i in 1..rings - 1 {
+            faces.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            faces.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    orient_outward(&vertices, &mut faces, |centre, _| centre);
+    (vertices, faces)
+}
+
+/// Turns each triangle so that its winding normal points along `outward(centre, normal)`.
+fn orient_outward(vertices: &[Vec3], faces: &mut [[u32; 3]], outward: impl Fn(Vec3, Vec3) -> Vec3) {
+    for f in faces.iter_mut() {
+        let [a, b, c] = f.map(|i| vertices[i as usize]);
+        let n = (b - a).cross(c - a);
+        if n.dot(outward((a + b + c) / 3.0, n)) < 0.0 {
+            f.swap(1, 2);
+        }
+    }
+}
+
+/// Two triangles for the rectangle `corner`, `corner + u`, `corner + u + v`, `corner + v`,
+/// wound so that their normal is `normal`.
+fn quad(
+    vertices: &mut Vec<Vec3>,
+    faces: &mut Vec<[u32; 3]>,
+    corner: DVec3,
+    u: DVec3,
+    v: DVec3,
+    normal: DVec3,
+) {
+    let base = vertices.len() as u32;
+    for p in [corner, corner + u, corner + u + v, corner + v] {
+        vertices.push(p.as_vec3());
+    }
+    let (mut t1, mut t2) = ([base, base + 1, base + 2], [base, base + 2, base + 3]);
+    if u.cross(v).dot(normal) < 0.0 {
+        t1.swap(1, 2);
+        t2.swap(1, 2);
+    }
+    faces.push(t1);
+    faces.push(t2);
+}
+
+fn box_mesh(size: DVec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let half = size / 2.0;
+    let (mut vertices, mut faces) = (Vec::new(), Vec::new());
+    for axis in 0..3 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        for sign in [-1.0, 1.0] {
+            let mut corner = -half;
+            corner[axis] = sign * half[axis];
+            let mut du = DVec3::ZERO;
+            du[u] = size[u];
+            let mut dv = DVec3::ZERO;
+            dv[v] = size[v];
+            let mut normal = DVec3::ZERO;
+            normal[axis] = sign;
+            quad(&mut vertices, &mut faces, corner, du, dv, normal);
+        }
+    }
+    (vertices, faces)
+}
+
+fn tray_mesh() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let (a, b, h, floor) = (0.04, 0.03, 0.02, -0.01);
+    let (mut vertices, mut faces) = (Vec::new(), Vec::new());
+    let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
+    let mut q = |corner: DVec3, u: DVec3, v: DVec3, normal: DVec3| {
+        quad(&mut vertices, &mut faces, corner, u, v, normal)
+    };
+    // Outside: bottom and four walls.
+    q(DVec3::new(-a, -a, -h), x * 2.0 * a, y * 2.0 * a, -z);
+    q(DVec3::new(a, -a, -h), y * 2.0 * a, z * 2.0 * h, x);
+    q(DVec3::new(-a, -a, -h), y * 2.0 * a, z * 2.0 * h, -x);
+    q(DVec3::new(-a, a, -h), x * 2.0 * a, z * 2.0 * h, y);
+    q(DVec3::new(-a, -a, -h), x * 2.0 * a, z * 2.0 * h, -y);
+    // The rim around the opening, as four rectangles.
+    q(DVec3::new(-a, b, h), x * 2.0 * a, y * (a - b), z);
+    q(DVec3::new(-a, -a, h), x * 2.0 * a, y * (a - b), z);
+    q(DVec3::new(b, -b, h), x * (a - b), y * 2.0 * b, z);
+    q(DVec3::new(-a, -b, h), x * (a - b), y * 2.0 * b, z);
+    // Inside: four walls facing the cavity, and its floor.
+    let depth = h - floor;
+    q(DVec3::new(b, -b, floor), y * 2.0 * b, z * depth, -x);
+    q(DVec3::new(-b, -b, floor), y * 2.0 * b, z * depth, x);
+    q(DVec3::new(-b, b, floor), x * 2.0 * b, z * depth, -y);
+    q(DVec3::new(-b, -b, floor), x * 2.0 * b, z * depth, y);
+    q(DVec3::new(-b, -b, floor), x * 2.0 * b, y * 2.0 * b, z);
+    (vertices, faces)
 }

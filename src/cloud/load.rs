@@ -53,7 +53,15 @@ pub struct LoadOptions {
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { units: Units::M, sample: None, seed: 0, normals: NormalsMode::Auto, knn: 20, viewpoint: None, com: None }
+        LoadOptions {
+            units: Units::M,
+            sample: None,
+            seed: 0,
+            normals: NormalsMode::Auto,
+            knn: 20,
+            viewpoint: None,
+            com: None,
+        }
     }
 }
 
@@ -61,9 +69,14 @@ fn read_scaled(path: &Path, units: Units) -> Result<(RawCloud, Vec<String>)> {
     let mut raw = read_raw(path)?;
     if units == Units::Mm {
         raw.positions.iter_mut().for_each(|p| *p *= 0.001);
+        raw.viewpoint = raw.viewpoint.map(|v| v * 0.001);
     }
     if let Some(i) = raw.positions.iter().position(|p| !p.is_finite()) {
-        return Err(Error::parse(path, format!("point {i}"), format!("coordinate is not finite: {}", raw.positions[i])));
+        return Err(Error::parse(
+            path,
+            format!("point {i}"),
+            format!("coordinate is not finite: {}", raw.positions[i]),
+        ));
     }
     let mut warnings = Vec::new();
     if !raw.positions.is_empty() {
@@ -83,7 +96,10 @@ fn read_scaled(path: &Path, units: Units) -> Result<(RawCloud, Vec<String>)> {
 pub fn load_obstacles(path: &Path, units: Units) -> Result<Vec<Vec3>> {
     let (raw, _) = read_scaled(path, units)?;
     if raw.positions.is_empty() {
-        return Err(Error::BadCloud { path: path.into(), message: "the obstacle cloud has no points".into() });
+        return Err(Error::BadCloud {
+            path: path.into(),
+            message: "the obstacle cloud has no points".into(),
+        });
     }
     Ok(raw.positions)
 }
@@ -91,7 +107,10 @@ pub fn load_obstacles(path: &Path, units: Units) -> Result<Vec<Vec3>> {
 /// Loads the object to be grasped, as SPEC §1 and §6 say.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Cloud> {
     let (raw, mut warnings) = read_scaled(path, options.units)?;
-    let bad = |message: &str| Error::BadCloud { path: path.into(), message: message.into() };
+    let bad = |message: &str| Error::BadCloud {
+        path: path.into(),
+        message: message.into(),
+    };
     match raw.positions.len() {
         0 => return Err(bad("the cloud has no points")),
         1 => return Err(bad("the cloud has a single point; a grasp needs a surface")),
@@ -101,7 +120,9 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Cloud> {
     if (hi - lo).max_element() <= 0.0 {
         return Err(bad("all points coincide"));
     }
-    let mesh_com = (!raw.faces.is_empty()).then(|| mesh_centroid(&raw.positions, &raw.faces)).flatten();
+    let mesh_com = (!raw.faces.is_empty())
+        .then(|| mesh_centroid(&raw.positions, &raw.faces))
+        .flatten();
     let (points, file_normals, from_faces) = match options.sample {
         Some(0) => return Err(Error::invalid("--sample", "needs at least one point")),
         Some(n) => {
@@ -129,10 +150,14 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Cloud> {
     let all: Vec<usize> = (0..points.len()).collect();
     let normals_start = std::time::Instant::now();
     let (normals, normals_source, bad_normals) = match (options.normals, file_normals) {
-        (NormalsMode::Estimate, _) | (NormalsMode::Auto, None) => {
-            (estimate_normals(&points, &all, options.knn, orientation), NormalsSource::Estimated, 0)
+        (NormalsMode::Estimate, _) | (NormalsMode::Auto, None) => (
+            estimate_normals(&points, &all, options.knn, orientation),
+            NormalsSource::Estimated,
+            0,
+        ),
+        (NormalsMode::File, None) => {
+            return Err(bad("--normals file, but the file has no normals"))
         }
-        (NormalsMode::File, None) => return Err(bad("--normals file, but the file has no normals")),
         (_, Some(mut normals)) => {
             let bad_idx: Vec<usize> = normals
                 .iter()
@@ -154,11 +179,18 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Cloud> {
                     bad_idx.len()
                 ));
             }
-            let source = if from_faces { NormalsSource::Faces } else { NormalsSource::File };
+            let source = if from_faces {
+                NormalsSource::Faces
+            } else {
+                NormalsSource::File
+            };
             (normals, source, bad_idx.len())
         }
     };
-    let r_max = points.iter().map(|p| p.distance(com)).fold(0.0f32, f32::max);
+    let r_max = points
+        .iter()
+        .map(|p| p.distance(com))
+        .fold(0.0f32, f32::max);
     Ok(Cloud {
         points,
         normals,
@@ -170,6 +202,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Cloud> {
         bad_normals,
         normals_seconds: normals_start.elapsed().as_secs_f64(),
         warnings,
+        viewpoint: raw.viewpoint,
     })
 }
 

@@ -8,6 +8,7 @@ mod obj;
 mod pcd;
 mod ply;
 mod sample;
+pub mod scan;
 mod stl;
 mod xyz;
 
@@ -17,7 +18,7 @@ use glam::Vec3;
 
 pub use centroid::ComSource;
 pub use load::{load, load_obstacles, LoadOptions, NormalsMode, Units};
-pub use normals::estimate_normals;
+pub use normals::{estimate_normals, median_spacing};
 pub use sample::sample_surface;
 
 use crate::error::{Error, Result};
@@ -33,6 +34,9 @@ pub struct RawCloud {
     pub faces: Vec<[u32; 3]>,
     /// Per-vertex colours (`red green blue`) when a PLY file has them.
     pub colors: Option<Vec<[u8; 3]>>,
+    /// The sensor position the file records: a PCD `VIEWPOINT`'s translation, or a PLY
+    /// `comment camera X Y Z` line (as `graspmap scan` writes), in the file's units.
+    pub viewpoint: Option<Vec3>,
 }
 
 /// The byte encoding of a PLY body.
@@ -64,14 +68,24 @@ const READABLE: &str = ".ply, .xyz, .txt, .csv, .pts, .pcd, .obj, .stl";
 
 /// Reads any supported file, chosen by extension and checked by content.
 pub fn read_raw(path: &Path) -> Result<RawCloud> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     let reader: fn(&Path, &[u8]) -> Result<RawCloud> = match ext.as_str() {
         "ply" => ply::read,
         "xyz" | "txt" | "csv" | "pts" => xyz::read,
         "pcd" => pcd::read,
         "obj" => obj::read,
         "stl" => stl::read,
-        _ => return Err(Error::UnknownFormat { path: path.into(), ext, expected: READABLE }),
+        _ => {
+            return Err(Error::UnknownFormat {
+                path: path.into(),
+                ext,
+                expected: READABLE,
+            })
+        }
     };
     let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     reader(path, &data)
@@ -79,24 +93,58 @@ pub fn read_raw(path: &Path) -> Result<RawCloud> {
 
 /// Encodes points (and normals) in `format`.
 pub fn encode(points: &[Vec3], normals: Option<&[Vec3]>, format: CloudFormat) -> Vec<u8> {
+    encode_view(points, normals, format, None)
+}
+
+/// Encodes points (and normals) in `format`, recording the sensor position `viewpoint`: PCD
+/// in its `VIEWPOINT` line, PLY in a `comment camera X Y Z` line (XYZ text has no place for it).
+pub fn encode_view(
+    points: &[Vec3],
+    normals: Option<&[Vec3]>,
+    format: CloudFormat,
+    viewpoint: Option<Vec3>,
+) -> Vec<u8> {
     let mut out = Vec::new();
     match format {
-        CloudFormat::Ply(encoding) => ply::write(&mut out, points, normals, encoding),
+        CloudFormat::Ply(encoding) => ply::write(&mut out, points, normals, encoding, viewpoint),
         CloudFormat::Xyz => xyz::write(&mut out, points, normals),
-        CloudFormat::Pcd { binary } => pcd::write(&mut out, points, normals, binary),
+        CloudFormat::Pcd { binary } => pcd::write(
+            &mut out,
+            points,
+            normals,
+            binary,
+            viewpoint.unwrap_or(Vec3::ZERO),
+        ),
     }
+    out
+}
+
+/// Encodes a triangle mesh (vertices, normals, faces) as binary little-endian PLY.
+pub fn encode_mesh(vertices: &[Vec3], normals: Option<&[Vec3]>, faces: &[[u32; 3]]) -> Vec<u8> {
+    let mut out = Vec::new();
+    ply::write_mesh(&mut out, vertices, normals, faces, Encoding::BinaryLe, None);
     out
 }
 
 impl CloudFormat {
     /// The format a path's extension asks for: `.ply` (binary little-endian), `.xyz`/`.txt`/`.csv`, `.pcd` (binary).
     pub fn from_path(path: &Path) -> Result<Self> {
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
         Ok(match ext.as_str() {
             "ply" => CloudFormat::Ply(Encoding::BinaryLe),
             "xyz" | "txt" | "csv" => CloudFormat::Xyz,
             "pcd" => CloudFormat::Pcd { binary: true },
-            _ => return Err(Error::UnknownFormat { path: path.into(), ext, expected: ".ply, .xyz, .txt, .csv, .pcd" }),
+            _ => {
+                return Err(Error::UnknownFormat {
+                    path: path.into(),
+                    ext,
+                    expected: ".ply, .xyz, .txt, .csv, .pcd",
+                })
+            }
         })
     }
 }
@@ -136,6 +184,8 @@ pub struct Cloud {
     pub normals_seconds: f64,
     /// Notices for the user (millimetre-sized extents, replaced normals, …).
     pub warnings: Vec<String>,
+    /// The sensor position the file records (metres), for `--camera file`.
+    pub viewpoint: Option<Vec3>,
 }
 
 impl Cloud {
@@ -147,5 +197,17 @@ impl Cloud {
 
 /// The axis-aligned bounds `(min, max)` of a set of points.
 pub fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
-    points.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+    points.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
+/// The median of `values` (the upper one of an even count); 0 for none.
+pub fn median(values: &mut [f32]) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mid = values.len() / 2;
+    *values.select_nth_unstable_by(mid, f32::total_cmp).1
 }

@@ -17,15 +17,28 @@ pub enum Orientation {
 
 /// Estimated unit normals at the points `targets` of `points`, from their `k` nearest
 /// neighbours (the point included).
-pub fn estimate_normals(points: &[Vec3], targets: &[usize], k: usize, orientation: Orientation) -> Vec<Vec3> {
+pub fn estimate_normals(
+    points: &[Vec3],
+    targets: &[usize],
+    k: usize,
+    orientation: Orientation,
+) -> Vec<Vec3> {
     let coords: Vec<[f64; 3]> = points.iter().map(|p| p.as_dvec3().to_array()).collect();
-    let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
+    let tree: ImmutableKdTree<f64, 3> =
+        ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
     let k = NonZero::new(k.clamp(3, points.len().max(3))).expect("k ≥ 3");
     targets
         .par_iter()
         .map(|&i| {
-            let neighbours = tree.query(&coords[i]).nearest_n::<SquaredEuclidean<f64>>(k).execute();
-            let mean = neighbours.iter().map(|nb| DVec3::from(coords[nb.item as usize])).sum::<DVec3>() / neighbours.len() as f64;
+            let neighbours = tree
+                .query(&coords[i])
+                .nearest_n::<SquaredEuclidean<f64>>(k)
+                .execute();
+            let mean = neighbours
+                .iter()
+                .map(|nb| DVec3::from(coords[nb.item as usize]))
+                .sum::<DVec3>()
+                / neighbours.len() as f64;
             let mut cov = DMat3::ZERO;
             for nb in &neighbours {
                 let d = DVec3::from(coords[nb.item as usize]) - mean;
@@ -80,7 +93,9 @@ pub fn smallest_eigenvector(m: DMat3) -> DVec3 {
             }
         }
     }
-    let j = (0..3).min_by(|&x, &y| a[x][x].total_cmp(&a[y][y])).expect("three eigenvalues");
+    let j = (0..3)
+        .min_by(|&x, &y| a[x][x].total_cmp(&a[y][y]))
+        .expect("three eigenvalues");
     DVec3::new(v[0][j], v[1][j], v[2][j]).normalize_or(DVec3::Z)
 }
 
@@ -93,14 +108,52 @@ mod tests {
         let r = DMat3::from_euler(glam::EulerRot::XYZ, 0.3, -0.7, 1.1);
         let m = r * DMat3::from_diagonal(DVec3::new(3.0, 0.01, 1.5)) * r.transpose();
         let n = smallest_eigenvector(m);
-        assert!(n.dot(r.col(1)).abs() > 1.0 - 1e-9, "{n:?} vs {:?}", r.col(1));
+        assert!(
+            n.dot(r.col(1)).abs() > 1.0 - 1e-9,
+            "{n:?} vs {:?}",
+            r.col(1)
+        );
     }
 
     #[test]
     fn plane_normals_point_to_the_viewpoint() {
-        let points: Vec<Vec3> = (0..100).map(|i| Vec3::new((i % 10) as f32 * 0.01, (i / 10) as f32 * 0.01, 0.0)).collect();
+        let points: Vec<Vec3> = (0..100)
+            .map(|i| Vec3::new((i % 10) as f32 * 0.01, (i / 10) as f32 * 0.01, 0.0))
+            .collect();
         let targets: Vec<usize> = (0..points.len()).collect();
-        let normals = estimate_normals(&points, &targets, 8, Orientation::Viewpoint(Vec3::new(0.0, 0.0, -1.0)));
-        assert!(normals.iter().all(|n| (n.z + 1.0).abs() < 1e-5), "{:?}", &normals[..3]);
+        let normals = estimate_normals(
+            &points,
+            &targets,
+            8,
+            Orientation::Viewpoint(Vec3::new(0.0, 0.0, -1.0)),
+        );
+        assert!(
+            normals.iter().all(|n| (n.z + 1.0).abs() < 1e-5),
+            "{:?}",
+            &normals[..3]
+        );
     }
+}
+
+/// The median nearest-neighbour spacing of `points` (over at most 20 000 of them, evenly
+/// strided, so that large clouds stay quick).
+pub fn median_spacing(points: &[Vec3]) -> f32 {
+    use kiddo::{ImmutableKdTree, SquaredEuclidean};
+    let coords: Vec<[f32; 3]> = points.iter().map(|p| p.to_array()).collect();
+    let tree: ImmutableKdTree<f32, 3> =
+        ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
+    let k = std::num::NonZero::new(2).expect("2 > 0");
+    let stride = points.len().div_ceil(20_000).max(1);
+    let mut gaps: Vec<f32> = coords
+        .iter()
+        .step_by(stride)
+        .map(|c| {
+            let nn = tree
+                .query(c)
+                .nearest_n::<SquaredEuclidean<f32>>(k)
+                .execute();
+            nn.iter().map(|n| n.distance).fold(0.0f32, f32::max).sqrt()
+        })
+        .collect();
+    super::median(&mut gaps)
 }

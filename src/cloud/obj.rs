@@ -12,7 +12,8 @@ type Corner = (i64, Option<i64>);
 
 /// Reads an OBJ mesh. A vertex's normal is the `vn` its faces name, when they name one.
 pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
-    let text = std::str::from_utf8(data).map_err(|_| Error::parse(path, "file", "not a text file"))?;
+    let text =
+        std::str::from_utf8(data).map_err(|_| Error::parse(path, "file", "not a text file"))?;
     let mut cloud = RawCloud::default();
     let mut file_normals: Vec<Vec3> = Vec::new();
     let mut vertex_normal: Vec<Option<Vec3>> = Vec::new();
@@ -24,15 +25,24 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
         let mut words = line.split_whitespace();
         let number = |t: Option<&str>| -> Result<f32> {
             let t = t.ok_or_else(|| Error::parse(path, at(), "too few values"))?;
-            t.parse().map_err(|_| Error::parse(path, at(), format!("non-numeric token '{t}'")))
+            t.parse()
+                .map_err(|_| Error::parse(path, at(), format!("non-numeric token '{t}'")))
         };
         match words.next() {
             Some("v") => {
-                let (x, y, z) = (number(words.next())?, number(words.next())?, number(words.next())?);
+                let (x, y, z) = (
+                    number(words.next())?,
+                    number(words.next())?,
+                    number(words.next())?,
+                );
                 cloud.positions.push(Vec3::new(x, y, z));
                 vertex_normal.push(None);
             }
-            Some("vn") => file_normals.push(Vec3::new(number(words.next())?, number(words.next())?, number(words.next())?)),
+            Some("vn") => file_normals.push(Vec3::new(
+                number(words.next())?,
+                number(words.next())?,
+                number(words.next())?,
+            )),
             Some("f") => {
                 let mut corners = Vec::new();
                 for w in words {
@@ -40,10 +50,13 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
                     let index = |t: Option<&str>| -> Result<Option<i64>> {
                         match t {
                             None | Some("") => Ok(None),
-                            Some(t) => t.parse().map(Some).map_err(|_| Error::parse(path, at(), format!("bad face index '{w}'"))),
+                            Some(t) => t.parse().map(Some).map_err(|_| {
+                                Error::parse(path, at(), format!("bad face index '{w}'"))
+                            }),
                         }
                     };
-                    let v = index(parts.next())?.ok_or_else(|| Error::parse(path, at(), format!("bad face index '{w}'")))?;
+                    let v = index(parts.next())?
+                        .ok_or_else(|| Error::parse(path, at(), format!("bad face index '{w}'")))?;
                     let _texture = parts.next();
                     corners.push((v, index(parts.next())?));
                 }
@@ -62,11 +75,21 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     for (line_no, corners) in faces {
         let mut idx = Vec::with_capacity(corners.len());
         for (v, vn) in corners {
-            let vi = resolve(v, cloud.positions.len())
-                .ok_or_else(|| Error::parse(path, format!("line {line_no}"), format!("vertex index {v} out of range")))?;
+            let vi = resolve(v, cloud.positions.len()).ok_or_else(|| {
+                Error::parse(
+                    path,
+                    format!("line {line_no}"),
+                    format!("vertex index {v} out of range"),
+                )
+            })?;
             if let Some(n) = vn {
-                let ni = resolve(n, file_normals.len())
-                    .ok_or_else(|| Error::parse(path, format!("line {line_no}"), format!("normal index {n} out of range")))?;
+                let ni = resolve(n, file_normals.len()).ok_or_else(|| {
+                    Error::parse(
+                        path,
+                        format!("line {line_no}"),
+                        format!("normal index {n} out of range"),
+                    )
+                })?;
                 vertex_normal[vi] = Some(file_normals[ni]);
             }
             idx.push(vi as u32);
@@ -76,7 +99,12 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
         }
     }
     if !vertex_normal.is_empty() && vertex_normal.iter().all(Option::is_some) {
-        cloud.normals = Some(vertex_normal.into_iter().map(|n| n.expect("checked")).collect());
+        cloud.normals = Some(
+            vertex_normal
+                .into_iter()
+                .map(|n| n.expect("checked"))
+                .collect(),
+        );
     }
     Ok(cloud)
 }

@@ -44,13 +44,22 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let mut counts: Vec<usize> = Vec::new();
     let mut points: Option<usize> = None;
     let (mut width, mut height) = (None, None);
+    let mut viewpoint = None;
     let binary;
     loop {
         let end = data[pos..]
             .iter()
             .position(|&b| b == b'\n')
-            .ok_or_else(|| Error::parse(path, format!("line {}", line_no + 1), "header has no DATA line"))?;
-        let line = String::from_utf8_lossy(&data[pos..pos + end]).trim().to_string();
+            .ok_or_else(|| {
+                Error::parse(
+                    path,
+                    format!("line {}", line_no + 1),
+                    "header has no DATA line",
+                )
+            })?;
+        let line = String::from_utf8_lossy(&data[pos..pos + end])
+            .trim()
+            .to_string();
         pos += end + 1;
         line_no += 1;
         let at = format!("line {line_no}");
@@ -59,15 +68,46 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
         let rest: Vec<&str> = words.collect();
         let numbers = |rest: &[&str]| -> Result<Vec<usize>> {
             rest.iter()
-                .map(|w| w.parse().map_err(|_| Error::parse(path, at.clone(), format!("'{w}' is not a whole number"))))
+                .map(|w| {
+                    w.parse().map_err(|_| {
+                        Error::parse(path, at.clone(), format!("'{w}' is not a whole number"))
+                    })
+                })
                 .collect()
         };
         match key.to_ascii_uppercase().as_str() {
             k if k.starts_with('#') => {}
-            "VERSION" | "VIEWPOINT" => {}
+            "VERSION" => {}
+            "VIEWPOINT" => {
+                let v: Vec<f32> = rest
+                    .iter()
+                    .map(|w| {
+                        w.parse::<f32>().map_err(|_| {
+                            Error::parse(
+                                path,
+                                at.clone(),
+                                format!("VIEWPOINT value '{w}' is not a number"),
+                            )
+                        })
+                    })
+                    .collect::<Result<_>>()?;
+                if v.len() != 7 || !v.iter().all(|x| x.is_finite()) {
+                    return Err(Error::parse(
+                        path,
+                        at,
+                        "VIEWPOINT needs 7 finite numbers: tx ty tz qw qx qy qz",
+                    ));
+                }
+                viewpoint = Some(Vec3::new(v[0], v[1], v[2]));
+            }
             "FIELDS" => names = rest.iter().map(|s| s.to_string()).collect(),
             "SIZE" => sizes = numbers(&rest)?,
-            "TYPE" => kinds = rest.iter().map(|s| s.bytes().next().unwrap_or(b'?').to_ascii_uppercase()).collect(),
+            "TYPE" => {
+                kinds = rest
+                    .iter()
+                    .map(|s| s.bytes().next().unwrap_or(b'?').to_ascii_uppercase())
+                    .collect()
+            }
             "COUNT" => counts = numbers(&rest)?,
             "WIDTH" => width = numbers(&rest)?.first().copied(),
             "HEIGHT" => height = numbers(&rest)?.first().copied(),
@@ -77,29 +117,67 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
                     Some("ascii") => false,
                     Some("binary") => true,
                     other => {
-                        return Err(Error::parse(path, at, format!("DATA {} is not supported (ascii or binary)", other.unwrap_or(""))))
+                        return Err(Error::parse(
+                            path,
+                            at,
+                            format!(
+                                "DATA {} is not supported (ascii or binary)",
+                                other.unwrap_or("")
+                            ),
+                        ))
                     }
                 };
                 break;
             }
-            other => return Err(Error::parse(path, at, format!("unknown header keyword '{other}'"))),
+            other => {
+                return Err(Error::parse(
+                    path,
+                    at,
+                    format!("unknown header keyword '{other}'"),
+                ))
+            }
         }
     }
     if counts.is_empty() {
         counts = vec![1; names.len()];
     }
-    if names.is_empty() || sizes.len() != names.len() || kinds.len() != names.len() || counts.len() != names.len() {
-        return Err(Error::parse(path, "header", "FIELDS, SIZE, TYPE and COUNT must list the same number of fields"));
+    if names.is_empty()
+        || sizes.len() != names.len()
+        || kinds.len() != names.len()
+        || counts.len() != names.len()
+    {
+        return Err(Error::parse(
+            path,
+            "header",
+            "FIELDS, SIZE, TYPE and COUNT must list the same number of fields",
+        ));
     }
     let fields: Vec<Field> = (0..names.len())
-        .map(|i| Field { name: names[i].clone(), size: sizes[i], kind: kinds[i], count: counts[i] })
+        .map(|i| Field {
+            name: names[i].clone(),
+            size: sizes[i],
+            kind: kinds[i],
+            count: counts[i],
+        })
         .collect();
     for f in &fields {
-        if !matches!((f.kind, f.size), (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8)) {
-            return Err(Error::parse(path, "header", format!("field {} has unsupported TYPE/SIZE {}{}", f.name, f.kind as char, f.size)));
+        if !matches!(
+            (f.kind, f.size),
+            (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8)
+        ) {
+            return Err(Error::parse(
+                path,
+                "header",
+                format!(
+                    "field {} has unsupported TYPE/SIZE {}{}",
+                    f.name, f.kind as char, f.size
+                ),
+            ));
         }
     }
-    let n = points.or(width.zip(height).map(|(w, h)| w * h)).ok_or_else(|| Error::parse(path, "header", "no POINTS or WIDTH/HEIGHT"))?;
+    let n = points
+        .or(width.zip(height).map(|(w, h)| w * h))
+        .ok_or_else(|| Error::parse(path, "header", "no POINTS or WIDTH/HEIGHT"))?;
     let find = |name: &str| -> Option<usize> {
         let mut offset = 0;
         for f in &fields {
@@ -116,12 +194,20 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let normal = ["normal_x", "normal_y", "normal_z"].map(find);
     let has_normals = normal.iter().all(Option::is_some);
     let per_point: usize = fields.iter().map(|f| f.count).sum();
-    let mut cloud = RawCloud::default();
+    let mut cloud = RawCloud {
+        viewpoint,
+        ..Default::default()
+    };
     let mut push = |v: &[f64]| {
-        cloud.positions.push(Vec3::new(v[ix] as f32, v[iy] as f32, v[iz] as f32));
+        cloud
+            .positions
+            .push(Vec3::new(v[ix] as f32, v[iy] as f32, v[iz] as f32));
         if has_normals {
             let n = normal.map(|i| v[i.expect("checked")] as f32);
-            cloud.normals.get_or_insert_with(Vec::new).push(Vec3::from(n));
+            cloud
+                .normals
+                .get_or_insert_with(Vec::new)
+                .push(Vec3::from(n));
         }
     };
     let mut values = vec![0.0f64; per_point];
@@ -130,7 +216,11 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
         for row in 0..n {
             let start = pos + row * stride;
             let bytes = data.get(start..start + stride).ok_or_else(|| {
-                Error::parse(path, format!("point {row}"), format!("truncated binary data: the header declares {n} points"))
+                Error::parse(
+                    path,
+                    format!("point {row}"),
+                    format!("truncated binary data: the header declares {n} points"),
+                )
             })?;
             let mut off = 0;
             let mut k = 0;
@@ -154,30 +244,58 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
             let at = format!("line {}", line_no + i + 1);
             let tokens: Vec<&str> = line.split_whitespace().collect();
             if tokens.len() < per_point {
-                return Err(Error::parse(path, at, format!("expected {per_point} values, found {}", tokens.len())));
+                return Err(Error::parse(
+                    path,
+                    at,
+                    format!("expected {per_point} values, found {}", tokens.len()),
+                ));
             }
             for (k, t) in tokens.iter().take(per_point).enumerate() {
-                values[k] = t.parse::<f32>().map(f64::from).or_else(|_| t.parse::<f64>()).map_err(|_| Error::parse(path, at.clone(), format!("non-numeric token '{t}'")))?;
+                values[k] = t
+                    .parse::<f32>()
+                    .map(f64::from)
+                    .or_else(|_| t.parse::<f64>())
+                    .map_err(|_| {
+                        Error::parse(path, at.clone(), format!("non-numeric token '{t}'"))
+                    })?;
             }
             push(&values);
             rows += 1;
         }
         if rows < n {
-            return Err(Error::parse(path, format!("point {rows}"), format!("the header declares {n} points but the data ends after {rows}")));
+            return Err(Error::parse(
+                path,
+                format!("point {rows}"),
+                format!("the header declares {n} points but the data ends after {rows}"),
+            ));
         }
     }
     Ok(cloud)
 }
 
-/// Writes points with normals as PCD (`DATA ascii` or `DATA binary`).
-pub fn write(out: &mut Vec<u8>, points: &[Vec3], normals: Option<&[Vec3]>, binary: bool) {
-    let (fields, k) = if normals.is_some() { ("x y z normal_x normal_y normal_z", 6) } else { ("x y z", 3) };
+/// Writes points with normals as PCD (`DATA ascii` or `DATA binary`), with the sensor at
+/// `viewpoint` (identity orientation).
+pub fn write(
+    out: &mut Vec<u8>,
+    points: &[Vec3],
+    normals: Option<&[Vec3]>,
+    binary: bool,
+    viewpoint: Vec3,
+) {
+    let (fields, k) = if normals.is_some() {
+        ("x y z normal_x normal_y normal_z", 6)
+    } else {
+        ("x y z", 3)
+    };
     let n = points.len();
     let head = format!(
-        "# .PCD v0.7 - written by graspmap\nVERSION 0.7\nFIELDS {fields}\nSIZE{}\nTYPE{}\nCOUNT{}\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {}\n",
+        "# .PCD v0.7 - written by graspmap\nVERSION 0.7\nFIELDS {fields}\nSIZE{}\nTYPE{}\nCOUNT{}\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT {} {} {} 1 0 0 0\nPOINTS {n}\nDATA {}\n",
         " 4".repeat(k),
         " F".repeat(k),
         " 1".repeat(k),
+        viewpoint.x,
+        viewpoint.y,
+        viewpoint.z,
         if binary { "binary" } else { "ascii" }
     );
     out.extend_from_slice(head.as_bytes());
@@ -187,7 +305,8 @@ pub fn write(out: &mut Vec<u8>, points: &[Vec3], normals: Option<&[Vec3]>, binar
             row.extend_from_slice(&nm[i].to_array());
         }
         if binary {
-            row.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+            row.iter()
+                .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
         } else {
             let line: Vec<String> = row.iter().map(f32::to_string).collect();
             out.extend_from_slice(line.join(" ").as_bytes());

@@ -48,7 +48,11 @@ impl Scalar {
         macro_rules! get {
             ($t:ty, $n:expr) => {{
                 let a: [u8; $n] = b[..$n].try_into().expect("sized slice");
-                (if big { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) }) as f64
+                (if big {
+                    <$t>::from_be_bytes(a)
+                } else {
+                    <$t>::from_le_bytes(a)
+                }) as f64
             }};
         }
         match self {
@@ -81,7 +85,9 @@ struct Element {
 
 impl Element {
     fn index(&self, names: &[&str]) -> Option<usize> {
-        self.properties.iter().position(|p| p.list_count.is_none() && names.contains(&p.name.as_str()))
+        self.properties
+            .iter()
+            .position(|p| p.list_count.is_none() && names.contains(&p.name.as_str()))
     }
 }
 
@@ -92,6 +98,8 @@ struct Header {
     body: usize,
     /// Number of header lines, so that ascii body lines can be numbered.
     lines: usize,
+    /// A `comment camera X Y Z` line's position.
+    viewpoint: Option<Vec3>,
 }
 
 fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
@@ -100,6 +108,7 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
     let mut line_no = 0;
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
+    let mut viewpoint = None;
     loop {
         let Some(end) = data[pos..].iter().position(|&b| b == b'\n') else {
             return Err(err(line_no + 1, "header has no end_header line".into()));
@@ -119,23 +128,52 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
             continue;
         }
         match words.first().copied() {
+            Some("comment") if words.get(1) == Some(&"camera") => {
+                let v: Vec<f32> = words[2..]
+                    .iter()
+                    .filter_map(|w| w.parse::<f32>().ok())
+                    .collect();
+                if words.len() != 5 || v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
+                    return Err(err(
+                        line_no,
+                        format!("expected 'comment camera X Y Z', found '{line}'"),
+                    ));
+                }
+                viewpoint = Some(Vec3::new(v[0], v[1], v[2]));
+            }
             None | Some("comment") | Some("obj_info") => {}
             Some("format") => {
                 encoding = Some(match words.get(1).copied() {
                     Some("ascii") => Encoding::Ascii,
                     Some("binary_little_endian") => Encoding::BinaryLe,
                     Some("binary_big_endian") => Encoding::BinaryBe,
-                    other => return Err(err(line_no, format!("unknown format {:?}", other.unwrap_or("")))),
+                    other => {
+                        return Err(err(
+                            line_no,
+                            format!("unknown format {:?}", other.unwrap_or("")),
+                        ))
+                    }
                 })
             }
             Some("element") => {
-                let (Some(name), Some(count), None) = (words.get(1), words.get(2), words.get(3)) else {
-                    return Err(err(line_no, format!("expected 'element NAME COUNT', found '{line}'")));
+                let (Some(name), Some(count), None) = (words.get(1), words.get(2), words.get(3))
+                else {
+                    return Err(err(
+                        line_no,
+                        format!("expected 'element NAME COUNT', found '{line}'"),
+                    ));
                 };
-                let count = count
-                    .parse()
-                    .map_err(|_| err(line_no, format!("element count '{count}' is not a whole number")))?;
-                elements.push(Element { name: name.to_string(), count, properties: Vec::new() });
+                let count = count.parse().map_err(|_| {
+                    err(
+                        line_no,
+                        format!("element count '{count}' is not a whole number"),
+                    )
+                })?;
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    properties: Vec::new(),
+                });
             }
             Some("property") => {
                 let Some(element) = elements.last_mut() else {
@@ -143,18 +181,33 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
                 };
                 let scalar = |w: Option<&&str>| {
                     let w = w.copied().unwrap_or("");
-                    Scalar::parse(w).ok_or_else(|| err(line_no, format!("unknown property type '{w}'")))
+                    Scalar::parse(w)
+                        .ok_or_else(|| err(line_no, format!("unknown property type '{w}'")))
                 };
                 let property = if words.get(1) == Some(&"list") {
                     let (Some(name), None) = (words.get(4), words.get(5)) else {
-                        return Err(err(line_no, format!("expected 'property list COUNT TYPE NAME', found '{line}'")));
+                        return Err(err(
+                            line_no,
+                            format!("expected 'property list COUNT TYPE NAME', found '{line}'"),
+                        ));
                     };
-                    Property { name: name.to_string(), list_count: Some(scalar(words.get(2))?), value: scalar(words.get(3))? }
+                    Property {
+                        name: name.to_string(),
+                        list_count: Some(scalar(words.get(2))?),
+                        value: scalar(words.get(3))?,
+                    }
                 } else {
                     let (Some(name), None) = (words.get(2), words.get(3)) else {
-                        return Err(err(line_no, format!("expected 'property TYPE NAME', found '{line}'")));
+                        return Err(err(
+                            line_no,
+                            format!("expected 'property TYPE NAME', found '{line}'"),
+                        ));
                     };
-                    Property { name: name.to_string(), list_count: None, value: scalar(words.get(1))? }
+                    Property {
+                        name: name.to_string(),
+                        list_count: None,
+                        value: scalar(words.get(1))?,
+                    }
                 };
                 element.properties.push(property);
             }
@@ -163,7 +216,13 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
         }
     }
     let encoding = encoding.ok_or_else(|| err(line_no, "header has no format line".into()))?;
-    Ok(Header { encoding, elements, body: pos, lines: line_no })
+    Ok(Header {
+        encoding,
+        elements,
+        body: pos,
+        lines: line_no,
+        viewpoint,
+    })
 }
 
 /// Reads a PLY file's `vertex` element (x, y, z, optional nx, ny, nz) and its `face` element.
@@ -176,45 +235,73 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
         .ok_or_else(|| Error::parse(path, "header", "no 'element vertex'"))?;
     let xyz = ["x", "y", "z"].map(|n| vertex.index(&[n]));
     let [Some(ix), Some(iy), Some(iz)] = xyz else {
-        return Err(Error::parse(path, "header", "element vertex lacks a property x, y or z"));
+        return Err(Error::parse(
+            path,
+            "header",
+            "element vertex lacks a property x, y or z",
+        ));
     };
-    let normal_idx = [["nx", "normal_x"], ["ny", "normal_y"], ["nz", "normal_z"]].map(|n| vertex.index(&n));
+    let normal_idx =
+        [["nx", "normal_x"], ["ny", "normal_y"], ["nz", "normal_z"]].map(|n| vertex.index(&n));
     let has_normals = normal_idx.iter().all(Option::is_some);
-    let color_idx = [["red", "diffuse_red"], ["green", "diffuse_green"], ["blue", "diffuse_blue"]].map(|n| vertex.index(&n));
+    let color_idx = [
+        ["red", "diffuse_red"],
+        ["green", "diffuse_green"],
+        ["blue", "diffuse_blue"],
+    ]
+    .map(|n| vertex.index(&n));
     let has_colors = color_idx.iter().all(Option::is_some);
-    let mut cloud = RawCloud::default();
-    let mut sink = |element: &Element, row: usize, values: &[f64], lists: &[Vec<f64>]| -> Result<()> {
-        if element.name == "vertex" {
-            cloud.positions.push(Vec3::new(values[ix] as f32, values[iy] as f32, values[iz] as f32));
-            if has_normals {
-                let n = normal_idx.map(|i| values[i.expect("checked")] as f32);
-                cloud.normals.get_or_insert_with(Vec::new).push(Vec3::from(n));
-            }
-            if has_colors {
-                let c = color_idx.map(|i| values[i.expect("checked")].clamp(0.0, 255.0) as u8);
-                cloud.colors.get_or_insert_with(Vec::new).push(c);
-            }
-        } else if element.name == "face" {
-            let Some(list) = lists.first() else {
-                return Err(Error::parse(path, format!("face {row}"), "element face has no list property"));
-            };
-            let mut idx = Vec::with_capacity(list.len());
-            for &v in list {
-                if v < 0.0 || v.fract() != 0.0 || v >= vertex.count as f64 {
+    let mut cloud = RawCloud {
+        viewpoint: header.viewpoint,
+        ..Default::default()
+    };
+    let mut sink =
+        |element: &Element, row: usize, values: &[f64], lists: &[Vec<f64>]| -> Result<()> {
+            if element.name == "vertex" {
+                cloud.positions.push(Vec3::new(
+                    values[ix] as f32,
+                    values[iy] as f32,
+                    values[iz] as f32,
+                ));
+                if has_normals {
+                    let n = normal_idx.map(|i| values[i.expect("checked")] as f32);
+                    cloud
+                        .normals
+                        .get_or_insert_with(Vec::new)
+                        .push(Vec3::from(n));
+                }
+                if has_colors {
+                    let c = color_idx.map(|i| values[i.expect("checked")].clamp(0.0, 255.0) as u8);
+                    cloud.colors.get_or_insert_with(Vec::new).push(c);
+                }
+            } else if element.name == "face" {
+                let Some(list) = lists.first() else {
                     return Err(Error::parse(
                         path,
                         format!("face {row}"),
-                        format!("vertex index {v} out of range (the file has {} vertices)", vertex.count),
+                        "element face has no list property",
                     ));
+                };
+                let mut idx = Vec::with_capacity(list.len());
+                for &v in list {
+                    if v < 0.0 || v.fract() != 0.0 || v >= vertex.count as f64 {
+                        return Err(Error::parse(
+                            path,
+                            format!("face {row}"),
+                            format!(
+                                "vertex index {v} out of range (the file has {} vertices)",
+                                vertex.count
+                            ),
+                        ));
+                    }
+                    idx.push(v as u32);
                 }
-                idx.push(v as u32);
+                for k in 1..idx.len().saturating_sub(1) {
+                    cloud.faces.push([idx[0], idx[k], idx[k + 1]]);
+                }
             }
-            for k in 1..idx.len().saturating_sub(1) {
-                cloud.faces.push([idx[0], idx[k], idx[k + 1]]);
-            }
-        }
-        Ok(())
-    };
+            Ok(())
+        };
     match header.encoding {
         Encoding::Ascii => read_ascii(path, data, &header, &mut sink)?,
         Encoding::BinaryLe | Encoding::BinaryBe => read_binary(path, data, &header, &mut sink)?,
@@ -227,7 +314,10 @@ type Sink<'a> = dyn FnMut(&Element, usize, &[f64], &[Vec<f64>]) -> Result<()> + 
 fn read_ascii(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Result<()> {
     let text = std::str::from_utf8(&data[header.body..])
         .map_err(|_| Error::parse(path, "body", "ascii PLY body is not text"))?;
-    let mut lines = text.lines().enumerate().map(|(i, l)| (i + header.lines + 1, l.trim()));
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + header.lines + 1, l.trim()));
     let mut values = Vec::new();
     let mut lists: Vec<Vec<f64>> = Vec::new();
     for element in &header.elements {
@@ -240,7 +330,10 @@ fn read_ascii(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Res
                         return Err(Error::parse(
                             path,
                             format!("{} {row}", element.name),
-                            format!("the header declares {} {} rows but the data ends after {row}", element.count, element.name),
+                            format!(
+                                "the header declares {} {} rows but the data ends after {row}",
+                                element.count, element.name
+                            ),
                         ))
                     }
                 }
@@ -248,7 +341,13 @@ fn read_ascii(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Res
             let at = || format!("line {line_no}");
             let mut tokens = line.split_whitespace();
             let mut next = |s: Scalar| -> Result<f64> {
-                let token = tokens.next().ok_or_else(|| Error::parse(path, at(), format!("too few values for element {}", element.name)))?;
+                let token = tokens.next().ok_or_else(|| {
+                    Error::parse(
+                        path,
+                        at(),
+                        format!("too few values for element {}", element.name),
+                    )
+                })?;
                 let bad = || Error::parse(path, at(), format!("non-numeric token '{token}'"));
                 // f32 properties parse as f32 so that a written f32 reads back bit for bit.
                 match s {
@@ -263,7 +362,9 @@ fn read_ascii(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Res
                     None => values.push(next(p.value)?),
                     Some(count) => {
                         let n = next(count)?;
-                        let list = (0..n as usize).map(|_| next(p.value)).collect::<Result<Vec<_>>>()?;
+                        let list = (0..n as usize)
+                            .map(|_| next(p.value))
+                            .collect::<Result<Vec<_>>>()?;
                         values.push(n);
                         lists.push(list);
                     }
@@ -286,7 +387,10 @@ fn read_binary(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Re
                 Error::parse(
                     path,
                     format!("{} {row}", element.name),
-                    format!("truncated binary data: the header declares {} {} rows", element.count, element.name),
+                    format!(
+                        "truncated binary data: the header declares {} {} rows",
+                        element.count, element.name
+                    ),
                 )
             };
             let mut take = |s: Scalar| -> Result<f64> {
@@ -301,7 +405,9 @@ fn read_binary(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Re
                     None => values.push(take(p.value)?),
                     Some(count) => {
                         let n = take(count)?;
-                        let list = (0..n as usize).map(|_| take(p.value)).collect::<Result<Vec<_>>>()?;
+                        let list = (0..n as usize)
+                            .map(|_| take(p.value))
+                            .collect::<Result<Vec<_>>>()?;
                         values.push(n);
                         lists.push(list);
                     }
@@ -313,17 +419,46 @@ fn read_binary(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Re
     Ok(())
 }
 
-/// Writes points with normals (and optional per-vertex colours) as PLY in the given encoding.
-pub fn write(out: &mut Vec<u8>, points: &[Vec3], normals: Option<&[Vec3]>, encoding: Encoding) {
+/// Writes points with normals as PLY in the given encoding; a `viewpoint` is recorded as a
+/// `comment camera X Y Z` line.
+pub fn write(
+    out: &mut Vec<u8>,
+    points: &[Vec3],
+    normals: Option<&[Vec3]>,
+    encoding: Encoding,
+    viewpoint: Option<Vec3>,
+) {
+    write_mesh(out, points, normals, &[], encoding, viewpoint)
+}
+
+/// Writes points with normals, and triangles when `faces` has any, as PLY.
+pub fn write_mesh(
+    out: &mut Vec<u8>,
+    points: &[Vec3],
+    normals: Option<&[Vec3]>,
+    faces: &[[u32; 3]],
+    encoding: Encoding,
+    viewpoint: Option<Vec3>,
+) {
     let format = match encoding {
         Encoding::Ascii => "ascii",
         Encoding::BinaryLe => "binary_little_endian",
         Encoding::BinaryBe => "binary_big_endian",
     };
-    let mut head = format!("ply\nformat {format} 1.0\ncomment written by graspmap\nelement vertex {}\n", points.len());
+    let mut head = format!("ply\nformat {format} 1.0\ncomment written by graspmap\n");
+    if let Some(v) = viewpoint {
+        head += &format!("comment camera {} {} {}\n", v.x, v.y, v.z);
+    }
+    head += &format!("element vertex {}\n", points.len());
     head += "property float x\nproperty float y\nproperty float z\n";
     if normals.is_some() {
         head += "property float nx\nproperty float ny\nproperty float nz\n";
+    }
+    if !faces.is_empty() {
+        head += &format!(
+            "element face {}\nproperty list uchar uint vertex_indices\n",
+            faces.len()
+        );
     }
     head += "end_header\n";
     out.extend_from_slice(head.as_bytes());
@@ -338,8 +473,29 @@ pub fn write(out: &mut Vec<u8>, points: &[Vec3], normals: Option<&[Vec3]>, encod
                 out.extend_from_slice(line.join(" ").as_bytes());
                 out.push(b'\n');
             }
-            Encoding::BinaryLe => row.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
-            Encoding::BinaryBe => row.iter().for_each(|v| out.extend_from_slice(&v.to_be_bytes())),
+            Encoding::BinaryLe => row
+                .iter()
+                .for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+            Encoding::BinaryBe => row
+                .iter()
+                .for_each(|v| out.extend_from_slice(&v.to_be_bytes())),
+        }
+    }
+    for f in faces {
+        match encoding {
+            Encoding::Ascii => {
+                out.extend_from_slice(format!("3 {} {} {}\n", f[0], f[1], f[2]).as_bytes())
+            }
+            Encoding::BinaryLe => {
+                out.push(3);
+                f.iter()
+                    .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+            }
+            Encoding::BinaryBe => {
+                out.push(3);
+                f.iter()
+                    .for_each(|v| out.extend_from_slice(&v.to_be_bytes()));
+            }
         }
     }
 }

@@ -6,7 +6,12 @@ use crate::rng::SplitMix64;
 
 /// `n` points on the mesh surface, area-weighted, each with its face's normal (by winding).
 /// The same mesh, `n` and `seed` always give the same points.
-pub fn sample_surface(positions: &[Vec3], faces: &[[u32; 3]], n: usize, seed: u64) -> (Vec<Vec3>, Vec<Vec3>) {
+pub fn sample_surface(
+    positions: &[Vec3],
+    faces: &[[u32; 3]],
+    n: usize,
+    seed: u64,
+) -> (Vec<Vec3>, Vec<Vec3>) {
     let corners = |f: &[u32; 3]| f.map(|i| positions[i as usize].as_dvec3());
     let mut cdf = Vec::with_capacity(faces.len());
     let mut total = 0.0f64;

@@ -11,17 +11,26 @@ use crate::error::{Error, Result};
 /// Reads an STL file, binary or ascii (told apart by content, not by the word `solid`).
 pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let binary_len = |n: u32| 84 + 50 * n as usize;
-    let is_binary = data.len() >= 84 && binary_len(u32::from_le_bytes(data[80..84].try_into().expect("4 bytes"))) == data.len();
-    let corners = if is_binary { read_binary(data) } else { read_ascii(path, data)? };
+    let is_binary = data.len() >= 84
+        && binary_len(u32::from_le_bytes(
+            data[80..84].try_into().expect("4 bytes"),
+        )) == data.len();
+    let corners = if is_binary {
+        read_binary(data)
+    } else {
+        read_ascii(path, data)?
+    };
     let mut cloud = RawCloud::default();
     let mut index: HashMap<[u32; 3], u32> = HashMap::new();
     for tri in corners.chunks(3) {
         let mut face = [0u32; 3];
         for (k, p) in tri.iter().enumerate() {
-            face[k] = *index.entry(p.to_array().map(f32::to_bits)).or_insert_with(|| {
-                cloud.positions.push(*p);
-                (cloud.positions.len() - 1) as u32
-            });
+            face[k] = *index
+                .entry(p.to_array().map(f32::to_bits))
+                .or_insert_with(|| {
+                    cloud.positions.push(*p);
+                    (cloud.positions.len() - 1) as u32
+                });
         }
         cloud.faces.push(face);
     }
@@ -43,9 +52,19 @@ fn read_binary(data: &[u8]) -> Vec<Vec3> {
 }
 
 fn read_ascii(path: &Path, data: &[u8]) -> Result<Vec<Vec3>> {
-    let text = std::str::from_utf8(data).map_err(|_| Error::parse(path, "file", "neither a binary STL (size does not match its triangle count) nor text"))?;
+    let text = std::str::from_utf8(data).map_err(|_| {
+        Error::parse(
+            path,
+            "file",
+            "neither a binary STL (size does not match its triangle count) nor text",
+        )
+    })?;
     if !text.trim_start().starts_with("solid") {
-        return Err(Error::parse(path, "line 1", "an ascii STL starts with 'solid'"));
+        return Err(Error::parse(
+            path,
+            "line 1",
+            "an ascii STL starts with 'solid'",
+        ));
     }
     let mut corners = Vec::new();
     for (i, line) in text.lines().enumerate() {
@@ -53,14 +72,26 @@ fn read_ascii(path: &Path, data: &[u8]) -> Result<Vec<Vec3>> {
         if words.next() == Some("vertex") {
             let mut v = [0f32; 3];
             for c in &mut v {
-                let t = words.next().ok_or_else(|| Error::parse(path, format!("line {}", i + 1), "vertex needs 3 values"))?;
-                *c = t.parse().map_err(|_| Error::parse(path, format!("line {}", i + 1), format!("non-numeric token '{t}'")))?;
+                let t = words.next().ok_or_else(|| {
+                    Error::parse(path, format!("line {}", i + 1), "vertex needs 3 values")
+                })?;
+                *c = t.parse().map_err(|_| {
+                    Error::parse(
+                        path,
+                        format!("line {}", i + 1),
+                        format!("non-numeric token '{t}'"),
+                    )
+                })?;
             }
             corners.push(Vec3::from(v));
         }
     }
     if corners.len() % 3 != 0 {
-        return Err(Error::parse(path, "facets", "vertex count is not a multiple of 3"));
+        return Err(Error::parse(
+            path,
+            "facets",
+            "vertex count is not a multiple of 3",
+        ));
     }
     Ok(corners)
 }

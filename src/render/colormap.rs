@@ -25,7 +25,11 @@ impl Colormap {
                 let c = match self {
                     Colormap::Viridis => colorous::VIRIDIS.eval_continuous(t),
                     Colormap::Turbo => colorous::TURBO.eval_continuous(t),
-                    Colormap::Gray => colorous::Color { r: (t * 255.0).round() as u8, g: (t * 255.0).round() as u8, b: (t * 255.0).round() as u8 },
+                    Colormap::Gray => colorous::Color {
+                        r: (t * 255.0).round() as u8,
+                        g: (t * 255.0).round() as u8,
+                        b: (t * 255.0).round() as u8,
+                    },
                 };
                 [c.r as f32 / 255.0, c.g as f32 / 255.0, c.b as f32 / 255.0]
             })

@@ -84,7 +84,11 @@ pub fn aggregate(poses: &[PoseSample], shell: i32, how: Aggregate) -> Vec<Direct
         } else {
             continue;
         };
-        groups.entry(key).or_insert((p.direction, Vec::new())).1.push((p.roll, p.value));
+        groups
+            .entry(key)
+            .or_insert((p.direction, Vec::new()))
+            .1
+            .push((p.roll, p.value));
     }
     groups
         .into_iter()
@@ -93,7 +97,9 @@ pub fn aggregate(poses: &[PoseSample], shell: i32, how: Aggregate) -> Vec<Direct
             let best = || any_ok.then(|| rolls.iter().filter_map(|(_, v)| *v).fold(0.0, f32::max));
             let value = match how {
                 Aggregate::Max => best(),
-                Aggregate::Mean => any_ok.then(|| rolls.iter().map(|(_, v)| v.unwrap_or(0.0)).sum::<f32>() / rolls.len() as f32),
+                Aggregate::Mean => any_ok.then(|| {
+                    rolls.iter().map(|(_, v)| v.unwrap_or(0.0)).sum::<f32>() / rolls.len() as f32
+                }),
                 Aggregate::Roll(_) if dir < 0 => best(),
                 Aggregate::Roll(m) => rolls.iter().find(|(r, _)| *r == m).and_then(|(_, v)| *v),
             };
@@ -128,7 +134,8 @@ impl Field {
     pub fn new(values: &[DirectionValue]) -> Self {
         let spacing2 = 4.0 * PI / values.len().max(1) as f32;
         let coords: Vec<[f32; 3]> = values.iter().map(|v| v.direction.to_array()).collect();
-        let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&coords).expect("finite directions");
+        let tree: ImmutableKdTree<f32, 3> =
+            ImmutableKdTree::new_from_slice(&coords).expect("finite directions");
         let k = NonZero::new(NEIGHBOURS.min(values.len()).max(1)).expect("k ≥ 1");
         let mut cells = Vec::with_capacity(FIELD_WIDTH * FIELD_HEIGHT);
         for j in 0..FIELD_HEIGHT {
@@ -136,7 +143,10 @@ impl Field {
             for i in 0..FIELD_WIDTH {
                 let lon = -PI + (i as f32 + 0.5) * 2.0 * PI / FIELD_WIDTH as f32;
                 let d = direction(lon, lat);
-                let near = tree.query(&d.to_array()).nearest_n::<SquaredEuclidean<f32>>(k).execute();
+                let near = tree
+                    .query(&d.to_array())
+                    .nearest_n::<SquaredEuclidean<f32>>(k)
+                    .execute();
                 let (mut sum_w, mut sum_valid, mut sum_v) = (0.0f32, 0.0f32, 0.0f32);
                 for n in &near {
                     let w = (-n.distance / spacing2).exp() + 1e-12;
@@ -147,7 +157,11 @@ impl Field {
                     }
                 }
                 let valid = sum_valid / sum_w;
-                let value = if sum_valid > 0.0 { sum_v / sum_valid } else { 0.0 };
+                let value = if sum_valid > 0.0 {
+                    sum_v / sum_valid
+                } else {
+                    0.0
+                };
                 cells.push([value * valid, valid]);
             }
         }
@@ -167,7 +181,8 @@ impl Field {
         let h = FIELD_HEIGHT as i32;
         let cell = |x: i32, y: i32| self.cells[(y.clamp(0, h - 1) * w + x.rem_euclid(w)) as usize];
         let (xi, yi) = (x0 as i32, y0 as i32);
-        let mix = |a: [f32; 2], b: [f32; 2], t: f32| [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+        let mix =
+            |a: [f32; 2], b: [f32; 2], t: f32| [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
         let top = mix(cell(xi, yi), cell(xi + 1, yi), tx);
         let bottom = mix(cell(xi, yi + 1), cell(xi + 1, yi + 1), tx);
         let [premultiplied, valid] = mix(top, bottom, ty);
@@ -180,19 +195,36 @@ mod tests {
     use super::*;
 
     fn sample(direction: Vec3, dir: i32, roll: i32, value: Option<f32>) -> PoseSample {
-        PoseSample { direction, shell: if dir < 0 { -1 } else { 0 }, dir, roll, value }
+        PoseSample {
+            direction,
+            shell: if dir < 0 { -1 } else { 0 },
+            dir,
+            roll,
+            value,
+        }
     }
 
     #[test]
     fn rolls_aggregate_by_grid_direction_and_file_poses_by_position() {
-        let grid = [sample(Vec3::X, 0, 0, Some(0.2)), sample(Vec3::X, 0, 1, None), sample(Vec3::Y, 1, 0, None), sample(Vec3::Y, 1, 1, None)];
+        let grid = [
+            sample(Vec3::X, 0, 0, Some(0.2)),
+            sample(Vec3::X, 0, 1, None),
+            sample(Vec3::Y, 1, 0, None),
+            sample(Vec3::Y, 1, 1, None),
+        ];
         let max = aggregate(&grid, 0, Aggregate::Max);
         assert_eq!((max[0].value, max[1].value), (Some(0.2), None));
         assert_eq!(aggregate(&grid, 0, Aggregate::Mean)[0].value, Some(0.1));
         assert_eq!(aggregate(&grid, 0, Aggregate::Roll(1))[0].value, None);
-        let file = [sample(Vec3::Z, -1, -1, Some(0.3)), sample(Vec3::Z, -1, -1, Some(0.7)), sample(-Vec3::Z, -1, -1, Some(0.5))];
+        let file = [
+            sample(Vec3::Z, -1, -1, Some(0.3)),
+            sample(Vec3::Z, -1, -1, Some(0.7)),
+            sample(-Vec3::Z, -1, -1, Some(0.5)),
+        ];
         let v = aggregate(&file, 0, Aggregate::Max);
         assert_eq!(v.len(), 2);
-        assert!(v.iter().any(|d| d.direction == Vec3::Z && d.value == Some(0.7)));
+        assert!(v
+            .iter()
+            .any(|d| d.direction == Vec3::Z && d.value == Some(0.7)));
     }
 }

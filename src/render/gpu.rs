@@ -26,7 +26,11 @@ fn storage(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
         count: None,
     }
 }
@@ -37,14 +41,21 @@ impl GpuRenderer {
         let gpu = Gpu::open(filter, adapter)?;
         let device = &gpu.device;
         let (layout, sphere, points) = gpu.checked("building the render pipelines", || {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("render.wgsl"), source: wgpu::ShaderSource::Wgsl(SHADER.into()) });
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("render.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            });
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("render"),
                 entries: &[
                     wgpu::BindGroupLayoutEntry {
                         binding: 0,
                         visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
                         count: None,
                     },
                     storage(1),
@@ -53,13 +64,25 @@ impl GpuRenderer {
                     storage(4),
                 ],
             });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("render"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("render"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
             let pipeline = |vs: &str, fs: &str, compare: wgpu::CompareFunction| {
                 device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                     label: Some(vs),
                     layout: Some(&pipeline_layout),
-                    vertex: wgpu::VertexState { module: &module, entry_point: Some(vs), compilation_options: Default::default(), buffers: &[] },
-                    primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(vs),
+                        compilation_options: Default::default(),
+                        buffers: &[],
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        cull_mode: None,
+                        ..Default::default()
+                    },
                     depth_stencil: Some(wgpu::DepthStencilState {
                         format: DEPTH_FORMAT,
                         depth_write_enabled: Some(true),
@@ -72,7 +95,11 @@ impl GpuRenderer {
                         module: &module,
                         entry_point: Some(fs),
                         compilation_options: Default::default(),
-                        targets: &[Some(wgpu::ColorTargetState { format: COLOR_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: COLOR_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
                     }),
                     multiview_mask: None,
                     cache: None,
@@ -80,11 +107,24 @@ impl GpuRenderer {
             };
             (
                 layout.clone(),
-                pipeline("sphere_vertex", "sphere_fragment", wgpu::CompareFunction::Always),
-                pipeline("point_vertex", "point_fragment", wgpu::CompareFunction::Less),
+                pipeline(
+                    "sphere_vertex",
+                    "sphere_fragment",
+                    wgpu::CompareFunction::Always,
+                ),
+                pipeline(
+                    "point_vertex",
+                    "point_fragment",
+                    wgpu::CompareFunction::Less,
+                ),
             )
         })?;
-        Ok(GpuRenderer { gpu, layout, sphere, points })
+        Ok(GpuRenderer {
+            gpu,
+            layout,
+            sphere,
+            points,
+        })
     }
 
     /// The adapter in use.
@@ -93,12 +133,20 @@ impl GpuRenderer {
     }
 
     /// One view as RGBA bytes, `width × height`, the picture `cpu::draw` draws.
-    pub fn draw(&self, view: &GpuView, field: &Field, lut: &[[f32; 3]], points: &[Vec3], normals: &[Vec3]) -> Result<Vec<u8>> {
+    pub fn draw(
+        &self,
+        view: &GpuView,
+        field: &Field,
+        lut: &[[f32; 3]],
+        points: &[Vec3],
+        normals: &[Vec3],
+    ) -> Result<Vec<u8>> {
         let (w, h) = (view.width as u32, view.height as u32);
         let device = &self.gpu.device;
         let padded = (w * 4).div_ceil(256) * 256;
         let output = self.gpu.checked("rendering", || {
-            let init = |label: &str, contents: &[u8], usage| self.gpu.buffer_init(label, contents, usage);
+            let init =
+                |label: &str, contents: &[u8], usage| self.gpu.buffer_init(label, contents, usage);
             let lut4: Vec<[f32; 4]> = lut.iter().map(|c| [c[0], c[1], c[2], 1.0]).collect();
             let mut p4: Vec<[f32; 4]> = points.iter().map(|p| p.extend(1.0).to_array()).collect();
             let mut n4: Vec<[f32; 4]> = normals.iter().map(|n| n.extend(0.0).to_array()).collect();
@@ -106,31 +154,92 @@ impl GpuRenderer {
                 p4.push([0.0; 4]);
                 n4.push([0.0; 4]);
             }
-            let uniform = init("view", bytemuck::bytes_of(view), wgpu::BufferUsages::UNIFORM);
-            let field_buffer = init("field", bytemuck::cast_slice(&field.cells), wgpu::BufferUsages::STORAGE);
-            let lut_buffer = init("lut", bytemuck::cast_slice(&lut4), wgpu::BufferUsages::STORAGE);
-            let point_buffer = init("points", bytemuck::cast_slice(&p4), wgpu::BufferUsages::STORAGE);
-            let normal_buffer = init("normals", bytemuck::cast_slice(&n4), wgpu::BufferUsages::STORAGE);
+            let uniform = init(
+                "view",
+                bytemuck::bytes_of(view),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let field_buffer = init(
+                "field",
+                bytemuck::cast_slice(&field.cells),
+                wgpu::BufferUsages::STORAGE,
+            );
+            let lut_buffer = init(
+                "lut",
+                bytemuck::cast_slice(&lut4),
+                wgpu::BufferUsages::STORAGE,
+            );
+            let point_buffer = init(
+                "points",
+                bytemuck::cast_slice(&p4),
+                wgpu::BufferUsages::STORAGE,
+            );
+            let normal_buffer = init(
+                "normals",
+                bytemuck::cast_slice(&n4),
+                wgpu::BufferUsages::STORAGE,
+            );
             let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("render"),
                 layout: &self.layout,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: field_buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 2, resource: lut_buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 3, resource: point_buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 4, resource: normal_buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: uniform.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: field_buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: lut_buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: point_buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: normal_buffer.as_entire_binding(),
+                    },
                 ],
             });
-            let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 };
-            let texture = |format, usage| {
-                device.create_texture(&wgpu::TextureDescriptor { label: None, size, mip_level_count: 1, sample_count: 1, dimension: wgpu::TextureDimension::D2, format, usage, view_formats: &[] })
+            let size = wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
             };
-            let color = texture(COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+            let texture = |format, usage| {
+                device.create_texture(&wgpu::TextureDescriptor {
+                    label: None,
+                    size,
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+            };
+            let color = texture(
+                COLOR_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            );
             let depth = texture(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
-            let (color_view, depth_view) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
-            let output = device.create_buffer(&wgpu::BufferDescriptor { label: Some("picture"), size: (padded * h) as u64, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
-            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("render") });
+            let (color_view, depth_view) = (
+                color.create_view(&Default::default()),
+                depth.create_view(&Default::default()),
+            );
+            let output = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("picture"),
+                size: (padded * h) as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("render"),
+            });
             {
                 let bg = view.background;
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -139,11 +248,22 @@ impl GpuRenderer {
                         view: &color_view,
                         depth_slice: None,
                         resolve_target: None,
-                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: 1.0 }), store: wgpu::StoreOp::Store },
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color {
+                                r: bg[0] as f64,
+                                g: bg[1] as f64,
+                                b: bg[2] as f64,
+                                a: 1.0,
+                            }),
+                            store: wgpu::StoreOp::Store,
+                        },
                     })],
                     depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                         view: &depth_view,
-                        depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
                         stencil_ops: None,
                     }),
                     timestamp_writes: None,
@@ -159,14 +279,29 @@ impl GpuRenderer {
                 }
             }
             encoder.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo { texture: &color, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                wgpu::TexelCopyBufferInfo { buffer: &output, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) } },
+                wgpu::TexelCopyTextureInfo {
+                    texture: &color,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &output,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(padded),
+                        rows_per_image: Some(h),
+                    },
+                },
                 size,
             );
             self.gpu.queue.submit([encoder.finish()]);
             output
         })?;
         let bytes = self.gpu.read_back(&output, (padded * h) as u64)?;
-        Ok(bytes.chunks(padded as usize).flat_map(|row| row[..(w * 4) as usize].to_vec()).collect())
+        Ok(bytes
+            .chunks(padded as usize)
+            .flat_map(|row| row[..(w * 4) as usize].to_vec())
+            .collect())
     }
 }

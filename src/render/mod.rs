@@ -117,7 +117,12 @@ impl Picture {
         use image::ImageEncoder;
         let mut bytes = Vec::new();
         image::codecs::png::PngEncoder::new(&mut bytes)
-            .write_image(&self.rgba, self.width as u32, self.height as u32, image::ExtendedColorType::Rgba8)
+            .write_image(
+                &self.rgba,
+                self.width as u32,
+                self.height as u32,
+                image::ExtendedColorType::Rgba8,
+            )
             .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
         crate::map::write_atomic(path, &bytes)
     }
@@ -131,8 +136,20 @@ pub fn layout(w: usize, h: usize, n: usize) -> (Vec<Rect>, Rect) {
     let area_w = w.saturating_sub(BAR_AREA_W).max(n);
     let view_w = area_w / n.max(1);
     let view_h = h.saturating_sub(TITLE_H).max(1);
-    let views = (0..n).map(|k| Rect { x: k * view_w, y: TITLE_H, w: view_w, h: view_h }).collect();
-    let bar = Rect { x: area_w + 16, y: TITLE_H + 40, w: 26, h: view_h.saturating_sub(80).max(2) };
+    let views = (0..n)
+        .map(|k| Rect {
+            x: k * view_w,
+            y: TITLE_H,
+            w: view_w,
+            h: view_h,
+        })
+        .collect();
+    let bar = Rect {
+        x: area_w + 16,
+        y: TITLE_H + 40,
+        w: 26,
+        h: view_h.saturating_sub(80).max(2),
+    };
     (views, bar)
 }
 
@@ -145,7 +162,10 @@ enum Engine {
 fn engine(backend: Backend, adapter: Option<&str>) -> Result<Engine> {
     Ok(match backend {
         Backend::Cpu => Engine::Cpu,
-        Backend::Gpu => Engine::Gpu(Box::new(gpu::GpuRenderer::new(AdapterFilter::Any, adapter)?)),
+        Backend::Gpu => Engine::Gpu(Box::new(gpu::GpuRenderer::new(
+            AdapterFilter::Any,
+            adapter,
+        )?)),
         Backend::Auto => match gpu::GpuRenderer::new(AdapterFilter::Hardware, adapter) {
             Ok(r) => Engine::Gpu(Box::new(r)),
             Err(_) => Engine::Cpu,
@@ -154,17 +174,31 @@ fn engine(backend: Backend, adapter: Option<&str>) -> Result<Engine> {
 }
 
 /// Draws a picture of `scene`.
-pub fn render(scene: &MapScene, options: &RenderOptions, backend: Backend, adapter: Option<&str>) -> Result<Picture> {
+pub fn render(
+    scene: &MapScene,
+    options: &RenderOptions,
+    backend: Backend,
+    adapter: Option<&str>,
+) -> Result<Picture> {
     let (w, h) = (options.size.0 as usize, options.size.1 as usize);
     if w < 200 || h < 150 || w > 16384 || h > 16384 {
-        return Err(Error::invalid("--size", format!("{w}×{h} is outside 200×150 … 16384×16384")));
+        return Err(Error::invalid(
+            "--size",
+            format!("{w}×{h} is outside 200×150 … 16384×16384"),
+        ));
     }
     let field = Field::new(&scene.values);
     let lut = options.colormap.table();
-    let n = if options.projection == Projection::Sphere { options.views.len().max(1) } else { 1 };
+    let n = if options.projection == Projection::Sphere {
+        options.views.len().max(1)
+    } else {
+        1
+    };
     let (views, bar) = layout(w, h, n);
     let bg = options.background.map(to_byte);
-    let mut rgba: Vec<u8> = std::iter::repeat_n([bg[0], bg[1], bg[2], 255], w * h).flatten().collect();
+    let mut rgba: Vec<u8> = std::iter::repeat_n([bg[0], bg[1], bg[2], 255], w * h)
+        .flatten()
+        .collect();
     let mut engine_name = "cpu".to_string();
     match options.projection {
         Projection::Sphere => {
@@ -175,7 +209,17 @@ pub fn render(scene: &MapScene, options: &RenderOptions, backend: Backend, adapt
             for (rect, &(az, el)) in views.iter().zip(&options.views) {
                 let pixels_per_m = rect.h as f32 / (2.0 * scene.radius * 1.12);
                 let splat = (scene.splat_radius() * pixels_per_m).clamp(1.0, 6.0);
-                let cam = GpuView::new(scene.com, scene.radius, az, el, rect.w as u32, rect.h as u32, options.cut, splat, options.background);
+                let cam = GpuView::new(
+                    scene.com,
+                    scene.radius,
+                    az,
+                    el,
+                    rect.w as u32,
+                    rect.h as u32,
+                    options.cut,
+                    splat,
+                    options.background,
+                );
                 let pixels = match &eng {
                     Engine::Cpu => cpu::draw(&cam, &field, &lut, &scene.points, &scene.normals),
                     Engine::Gpu(r) => r.draw(&cam, &field, &lut, &scene.points, &scene.normals)?,
@@ -185,13 +229,27 @@ pub fn render(scene: &MapScene, options: &RenderOptions, backend: Backend, adapt
         }
         Projection::Equirect | Projection::Mollweide => {
             let rect = views[0];
-            let pixels = panel(&field, &lut, rect.w, rect.h, options.projection, options.background);
+            let pixels = panel(
+                &field,
+                &lut,
+                rect.w,
+                rect.h,
+                options.projection,
+                options.background,
+            );
             blit(&mut rgba, w, &rect, &pixels);
         }
     }
     draw_bar(&mut rgba, w, &bar, &lut, &options.measure);
     text::draw_text(&mut rgba, w, 10, 8, &options.title, 2, [20, 20, 20]);
-    Ok(Picture { rgba, width: w, height: h, views, bar, engine: engine_name })
+    Ok(Picture {
+        rgba,
+        width: w,
+        height: h,
+        views,
+        bar,
+        engine: engine_name,
+    })
 }
 
 fn blit(rgba: &mut [u8], width: usize, rect: &Rect, pixels: &[u8]) {
@@ -215,7 +273,15 @@ fn draw_bar(rgba: &mut [u8], width: usize, bar: &Rect, lut: &[[f32; 3]], measure
     text::draw_text(rgba, width, label_x, bar.y, "1", 2, ink);
     text::draw_text(rgba, width, label_x, bar.y + bar.h / 2 - 7, "0.5", 2, ink);
     text::draw_text(rgba, width, label_x, bar.y + bar.h - 14, "0", 2, ink);
-    text::draw_text(rgba, width, bar.x.saturating_sub(6), bar.y.saturating_sub(26), measure, 2, ink);
+    text::draw_text(
+        rgba,
+        width,
+        bar.x.saturating_sub(6),
+        bar.y.saturating_sub(26),
+        measure,
+        2,
+        ink,
+    );
 }
 
 /// The colour of the field at a direction, unlit (grey where no pose is ok).
@@ -228,7 +294,13 @@ pub fn flat_color(field: &Field, lut: &[[f32; 3]], d: Vec3) -> [u8; 3] {
 
 /// The longitude and latitude shown at pixel centre `(x, y)` of a `w × h` panel, or `None`
 /// outside the projection (Mollweide's ellipse).
-pub fn panel_lonlat(projection: Projection, x: usize, y: usize, w: usize, h: usize) -> Option<(f32, f32)> {
+pub fn panel_lonlat(
+    projection: Projection,
+    x: usize,
+    y: usize,
+    w: usize,
+    h: usize,
+) -> Option<(f32, f32)> {
     let u = (x as f32 + 0.5) / w as f32;
     let v = (y as f32 + 0.5) / h as f32;
     match projection {
@@ -238,14 +310,24 @@ pub fn panel_lonlat(projection: Projection, x: usize, y: usize, w: usize, h: usi
             let my = (1.0 - v * 2.0) * s2;
             let theta = (my / s2).clamp(-1.0, 1.0).asin();
             let lon = PI * mx / (2.0 * s2 * theta.cos());
-            let lat = ((2.0 * theta + (2.0 * theta).sin()) / PI).clamp(-1.0, 1.0).asin();
-            (lon.abs() <= PI && (mx / (2.0 * s2)).powi(2) + (my / s2).powi(2) <= 1.0).then_some((lon, lat))
+            let lat = ((2.0 * theta + (2.0 * theta).sin()) / PI)
+                .clamp(-1.0, 1.0)
+                .asin();
+            (lon.abs() <= PI && (mx / (2.0 * s2)).powi(2) + (my / s2).powi(2) <= 1.0)
+                .then_some((lon, lat))
         }
         _ => Some((-PI + u * 2.0 * PI, PI / 2.0 - v * PI)),
     }
 }
 
-fn panel(field: &Field, lut: &[[f32; 3]], w: usize, h: usize, projection: Projection, background: [f32; 3]) -> Vec<u8> {
+fn panel(
+    field: &Field,
+    lut: &[[f32; 3]],
+    w: usize,
+    h: usize,
+    projection: Projection,
+    background: [f32; 3],
+) -> Vec<u8> {
     let bg = background.map(to_byte);
     let mut out = Vec::with_capacity(w * h * 4);
     for y in 0..h {
@@ -261,18 +343,56 @@ fn panel(field: &Field, lut: &[[f32; 3]], w: usize, h: usize, projection: Projec
 }
 
 /// Two maps side by side as equirectangular panels with one colour bar (for `compare`).
-pub fn side_by_side(a: &[field::DirectionValue], b: &[field::DirectionValue], labels: [&str; 2], measure: &str, colormap: Colormap) -> Picture {
+pub fn side_by_side(
+    a: &[field::DirectionValue],
+    b: &[field::DirectionValue],
+    labels: [&str; 2],
+    measure: &str,
+    colormap: Colormap,
+) -> Picture {
     let (w, h) = (1280usize, 480usize);
     let lut = colormap.table();
-    let mut rgba: Vec<u8> = std::iter::repeat_n([255u8, 255, 255, 255], w * h).flatten().collect();
+    let mut rgba: Vec<u8> = std::iter::repeat_n([255u8, 255, 255, 255], w * h)
+        .flatten()
+        .collect();
     let (views, bar) = layout(w, h, 2);
     for ((rect, values), label) in views.iter().zip([a, b]).zip(labels) {
-        let inner = Rect { x: rect.x + 8, y: rect.y + 24, w: rect.w - 16, h: ((rect.w - 16) / 2).min(rect.h - 30) };
-        let pixels = panel(&Field::new(values), &lut, inner.w, inner.h, Projection::Equirect, [1.0; 3]);
+        let inner = Rect {
+            x: rect.x + 8,
+            y: rect.y + 24,
+            w: rect.w - 16,
+            h: ((rect.w - 16) / 2).min(rect.h - 30),
+        };
+        let pixels = panel(
+            &Field::new(values),
+            &lut,
+            inner.w,
+            inner.h,
+            Projection::Equirect,
+            [1.0; 3],
+        );
         blit(&mut rgba, w, &inner, &pixels);
         text::draw_text(&mut rgba, w, inner.x, rect.y + 2, label, 2, [20, 20, 20]);
     }
     draw_bar(&mut rgba, w, &bar, &lut, measure);
-    text::draw_text(&mut rgba, w, 10, 8, &format!("{} - equirectangular, longitude across, latitude up", measure.to_uppercase()), 2, [20, 20, 20]);
-    Picture { rgba, width: w, height: h, views, bar, engine: "cpu".into() }
+    text::draw_text(
+        &mut rgba,
+        w,
+        10,
+        8,
+        &format!(
+            "{} - equirectangular, longitude across, latitude up",
+            measure.to_uppercase()
+        ),
+        2,
+        [20, 20, 20],
+    );
+    Picture {
+        rgba,
+        width: w,
+        height: h,
+        views,
+        bar,
+        engine: "cpu".into(),
+    }
 }

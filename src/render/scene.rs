@@ -30,15 +30,29 @@ pub struct MapScene {
 
 /// The reader of a measure by its `map.csv` name.
 pub fn measure_reader(name: &str) -> Result<fn(&PoseResult) -> f32> {
-    MEASURES.iter().find(|(n, _)| *n == name).map(|(_, f)| *f).ok_or_else(|| {
-        let names: Vec<&str> = MEASURES.iter().map(|(n, _)| *n).collect();
-        Error::invalid("--measure", format!("unknown measure '{name}' (one of {})", names.join(", ")))
-    })
+    MEASURES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, f)| *f)
+        .ok_or_else(|| {
+            let names: Vec<&str> = MEASURES.iter().map(|(n, _)| *n).collect();
+            Error::invalid(
+                "--measure",
+                format!("unknown measure '{name}' (one of {})", names.join(", ")),
+            )
+        })
 }
 
 impl MapScene {
     /// The scene of a map in memory, for `measure` on shell `shell`.
-    pub fn from_map(map: &GraspMap, points: &[Vec3], normals: &[Vec3], measure: &str, how: Aggregate, shell: i32) -> Result<Self> {
+    pub fn from_map(
+        map: &GraspMap,
+        points: &[Vec3],
+        normals: &[Vec3],
+        measure: &str,
+        how: Aggregate,
+        shell: i32,
+    ) -> Result<Self> {
         let get = measure_reader(measure)?;
         let com = Vec3::from(map.info.com);
         let samples: Vec<PoseSample> = map
@@ -63,12 +77,27 @@ impl MapScene {
             .filter(|(_, g)| g.shell == shell || g.shell < 0)
             .map(|(p, _)| p.origin.distance(com))
             .collect();
-        Self::new(&samples, shell, how, com, radii, points, normals, map.info.sampling.rolls.unwrap_or(1))
+        Self::new(
+            &samples,
+            shell,
+            how,
+            com,
+            radii,
+            points,
+            normals,
+            map.info.sampling.rolls.unwrap_or(1),
+        )
     }
 
     /// The scene of a map folder (`map.csv`, `map.json`); the object is read from the cloud
     /// file `map.json` names unless `cloud` is given.
-    pub fn from_dir(dir: &Path, cloud: Option<&Path>, measure: &str, how: Aggregate, shell: i32) -> Result<Self> {
+    pub fn from_dir(
+        dir: &Path,
+        cloud: Option<&Path>,
+        measure: &str,
+        how: Aggregate,
+        shell: i32,
+    ) -> Result<Self> {
         measure_reader(measure)?;
         let table = MapTable::read(dir)?;
         let com = table.com()?;
@@ -82,32 +111,76 @@ impl MapScene {
                 radii.push(origin.distance(com));
             }
             let value = (table.status[i] == Status::Ok).then_some(v);
-            samples.push(PoseSample { direction: (origin - com).normalize_or(Vec3::Z), shell: s, dir: d, roll: r, value });
+            samples.push(PoseSample {
+                direction: (origin - com).normalize_or(Vec3::Z),
+                shell: s,
+                dir: d,
+                roll: r,
+                value,
+            });
         }
         let json_path = table.path.with_file_name("map.json");
         let cloud_path = match cloud {
             Some(p) => p.to_path_buf(),
-            None => table.json["cloud"].as_str().map(Into::into).ok_or_else(|| Error::parse(&json_path, "key cloud", "missing"))?,
+            None => table.json["cloud"]
+                .as_str()
+                .map(Into::into)
+                .ok_or_else(|| Error::parse(&json_path, "key cloud", "missing"))?,
         };
-        let units = if table.json["units"] == "mm" { Units::Mm } else { Units::M };
+        let units = if table.json["units"] == "mm" {
+            Units::Mm
+        } else {
+            Units::M
+        };
         let rolls = table.json["sampling"]["rolls"].as_u64().unwrap_or(1) as usize;
-        let c = cloud::load(&cloud_path, &LoadOptions { units, ..Default::default() })?;
-        Self::new(&samples, shell, how, com, radii, &c.points, &c.normals, rolls)
+        let c = cloud::load(
+            &cloud_path,
+            &LoadOptions {
+                units,
+                ..Default::default()
+            },
+        )?;
+        Self::new(
+            &samples, shell, how, com, radii, &c.points, &c.normals, rolls,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn new(samples: &[PoseSample], shell: i32, how: Aggregate, com: Vec3, radii: Vec<f32>, points: &[Vec3], normals: &[Vec3], rolls: usize) -> Result<Self> {
+    fn new(
+        samples: &[PoseSample],
+        shell: i32,
+        how: Aggregate,
+        com: Vec3,
+        radii: Vec<f32>,
+        points: &[Vec3],
+        normals: &[Vec3],
+        rolls: usize,
+    ) -> Result<Self> {
         let values = aggregate(samples, shell, how);
         if values.is_empty() || radii.is_empty() {
-            return Err(Error::invalid("--shell", format!("the map has no poses on shell {shell}")));
+            return Err(Error::invalid(
+                "--shell",
+                format!("the map has no poses on shell {shell}"),
+            ));
         }
         let radius = radii.iter().sum::<f32>() / radii.len() as f32;
-        Ok(MapScene { values, com, radius, points: points.to_vec(), normals: normals.to_vec(), rolls })
+        Ok(MapScene {
+            values,
+            com,
+            radius,
+            points: points.to_vec(),
+            normals: normals.to_vec(),
+            rolls,
+        })
     }
 
     /// A point splat's radius in metres: about the points' spacing on the object.
     pub fn splat_radius(&self) -> f32 {
-        let r = self.points.iter().map(|p| p.distance(self.com)).fold(0.0f32, f32::max);
+        let r = self
+            .points
+            .iter()
+            .map(|p| p.distance(self.com))
+            .fold(0.0f32, f32::max);
         0.9 * (4.0 * std::f32::consts::PI * r * r / self.points.len().max(1) as f32).sqrt()
     }
 }

@@ -46,7 +46,17 @@ impl GpuView {
     /// to the right and +z up; azimuth turns the camera towards +x) framing a sphere of
     /// `radius` about `center` in a `width × height` view.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(center: Vec3, radius: f32, az: f32, el: f32, width: u32, height: u32, cut: bool, splat_px: f32, background: [f32; 3]) -> Self {
+    pub fn new(
+        center: Vec3,
+        radius: f32,
+        az: f32,
+        el: f32,
+        width: u32,
+        height: u32,
+        cut: bool,
+        splat_px: f32,
+        background: [f32; 3],
+    ) -> Self {
         let (az, el) = (az.to_radians(), el.clamp(-89.9, 89.9).to_radians());
         let eye = Vec3::new(az.sin() * el.cos(), -az.cos() * el.cos(), el.sin());
         let view = -eye;
@@ -79,7 +89,8 @@ impl GpuView {
     pub fn sphere_hit(&self, px: f32, py: f32) -> Option<(Vec3, Vec3, f32)> {
         let x = (px / self.width) * 2.0 - 1.0;
         let y = 1.0 - (py / self.height) * 2.0;
-        let lateral = Vec3::from(self.right) * (x * self.half_width) + Vec3::from(self.up) * (y * self.half_height);
+        let lateral = Vec3::from(self.right) * (x * self.half_width)
+            + Vec3::from(self.up) * (y * self.half_height);
         let d2 = lateral.length_squared();
         let r2 = self.radius * self.radius;
         if d2 > r2 {
@@ -109,7 +120,11 @@ impl GpuView {
         let offset = p - Vec3::from(self.center);
         let x = offset.dot(Vec3::from(self.right)) / self.half_width;
         let y = offset.dot(Vec3::from(self.up)) / self.half_height;
-        ((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height, self.depth(offset))
+        (
+            (x + 1.0) * 0.5 * self.width,
+            (1.0 - y) * 0.5 * self.height,
+            self.depth(offset),
+        )
     }
 
     /// Lit colour of the sphere with surface colour `base` and camera-facing normal `n`.

@@ -7,6 +7,7 @@ use glam::Vec3;
 
 use super::cpu::Regions;
 use super::scene::{Scene, BLOCK};
+use super::views::{Camera, FAR, MAX_CAMERAS};
 use super::{PoseResult, ScoreParams, Status};
 use crate::error::{Error, Result};
 use crate::gpu::{AdapterFilter, AdapterSummary, Gpu};
@@ -43,6 +44,14 @@ pub struct GpuParams {
     pub peduncle: [f32; 3],
     /// Poses in the current batch.
     pub pose_count: u32,
+    /// Cameras in the scene (0: the cloud is complete).
+    pub camera_count: u32,
+    /// Occlusion margin ε.
+    pub margin: f32,
+    /// 1 for `--occlusion strict`.
+    pub strict: u32,
+    /// Padding to 80 bytes.
+    pub _pad: u32,
 }
 
 /// One dispatch's range of blocks. WGSL twin: `Chunk`.
@@ -105,8 +114,8 @@ pub struct GpuState {
     pub count1: u32,
     /// Sum of flipped patch+ normals.
     pub sum_n1: [f32; 3],
-    /// Padding.
-    pub _pad0: u32,
+    /// 1 when the pose reaches unseen space.
+    pub occluded: u32,
     /// Sum of patch− positions.
     pub sum_p2: [f32; 3],
     /// Points in patch−.
@@ -123,7 +132,7 @@ pub struct GpuState {
 pub struct GpuResult {
     /// "+" contact.
     pub p1: [f32; 3],
-    /// 0 ok, 1 collision, 2 empty, 3 degenerate.
+    /// 0 ok, 1 collision, 2 empty, 3 degenerate, 4 occluded.
     pub status: u32,
     /// "+" normal.
     pub n1: [f32; 3],
@@ -167,10 +176,14 @@ impl GpuResult {
             0 => Status::Ok,
             1 => Status::Collision,
             3 => Status::Degenerate,
+            4 => Status::Occluded,
             _ => Status::Empty,
         };
         if status != Status::Ok {
-            return PoseResult { status, ..Default::default() };
+            return PoseResult {
+                status,
+                ..Default::default()
+            };
         }
         PoseResult {
             status,
@@ -222,6 +235,7 @@ struct SceneBuffers {
     params_buffer: wgpu::Buffer,
     group0: wgpu::BindGroup,
     chunks: Vec<wgpu::BindGroup>,
+    views: wgpu::BindGroup,
 }
 
 /// A GPU scorer that keeps its device, pipelines and pose buffers between calls.
@@ -229,7 +243,9 @@ pub struct GpuScorer {
     gpu: Gpu,
     layout1: wgpu::BindGroupLayout,
     layout0: wgpu::BindGroupLayout,
+    layout2: wgpu::BindGroupLayout,
     extremes: wgpu::ComputePipeline,
+    occlusion: wgpu::ComputePipeline,
     patches: wgpu::ComputePipeline,
     finish: wgpu::ComputePipeline,
     chunk_blocks: u32,
@@ -244,7 +260,11 @@ fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
         count: None,
     }
 }
@@ -253,8 +273,26 @@ fn uniform(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
         count: None,
+    }
+}
+
+/// Runs `pipeline` over `n` poses once per chunk of blocks.
+fn dispatch_chunks(
+    pass: &mut wgpu::ComputePass,
+    pipeline: &wgpu::ComputePipeline,
+    chunks: &[wgpu::BindGroup],
+    n: u32,
+) {
+    pass.set_pipeline(pipeline);
+    for chunk in chunks {
+        pass.set_bind_group(1, chunk, &[]);
+        pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
     }
 }
 
@@ -266,57 +304,123 @@ impl GpuScorer {
 
     /// Like [`GpuScorer::new`] with chosen chunk and batch sizes (both clamped to the
     /// device's limits); small sizes exercise the chunking in tests.
-    pub fn with_sizes(filter: AdapterFilter, adapter: Option<&str>, chunk_blocks: u32, batch: u32) -> Result<Self> {
+    pub fn with_sizes(
+        filter: AdapterFilter,
+        adapter: Option<&str>,
+        chunk_blocks: u32,
+        batch: u32,
+    ) -> Result<Self> {
         let gpu = Gpu::open(filter, adapter)?;
         let limits = &gpu.limits;
         let point_bytes = (BLOCK * 16) as u64;
-        let binding_limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let binding_limit = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         let chunk_blocks = chunk_blocks.clamp(1, (binding_limit / point_bytes).max(1) as u32);
         let result_bytes = std::mem::size_of::<GpuResult>() as u64;
-        let batch = batch.clamp(1, limits.max_compute_workgroups_per_dimension.saturating_mul(64)).min((binding_limit / result_bytes) as u32);
+        let batch = batch
+            .clamp(
+                1,
+                limits
+                    .max_compute_workgroups_per_dimension
+                    .saturating_mul(64),
+            )
+            .min((binding_limit / result_bytes) as u32);
         let device = &gpu.device;
-        let (layout0, layout1, extremes, patches, finish) = gpu.checked("building the scorer pipelines", || {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("score.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-            });
-            let layout0 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("score: run"),
-                entries: &[uniform(0), storage(1, true), storage(2, true), storage(3, false), storage(4, false)],
-            });
-            let layout1 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("score: chunk"),
-                entries: &[uniform(0), storage(1, true), storage(2, true)],
-            });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("score"),
-                bind_group_layouts: &[Some(&layout0), Some(&layout1)],
-                immediate_size: 0,
-            });
-            let pipeline = |entry: &str| {
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
-            };
-            (layout0.clone(), layout1.clone(), pipeline("extremes"), pipeline("patches"), pipeline("finish"))
-        })?;
+        let (layout0, layout1, layout2, extremes, occlusion, patches, finish) =
+            gpu.checked("building the scorer pipelines", || {
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("score.wgsl"),
+                    source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+                });
+                let layout0 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("score: run"),
+                    entries: &[
+                        uniform(0),
+                        storage(1, true),
+                        storage(2, true),
+                        storage(3, false),
+                        storage(4, false),
+                    ],
+                });
+                let layout1 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("score: chunk"),
+                    entries: &[uniform(0), storage(1, true), storage(2, true)],
+                });
+                let layout2 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("score: views"),
+                    entries: &[uniform(0), storage(1, true)],
+                });
+                let pipeline_layout =
+                    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some("score"),
+                        bind_group_layouts: &[Some(&layout0), Some(&layout1), Some(&layout2)],
+                        immediate_size: 0,
+                    });
+                let pipeline = |entry: &str| {
+                    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(entry),
+                        layout: Some(&pipeline_layout),
+                        module: &module,
+                        entry_point: Some(entry),
+                        compilation_options: Default::default(),
+                        cache: None,
+                    })
+                };
+                (
+                    layout0.clone(),
+                    layout1.clone(),
+                    layout2.clone(),
+                    pipeline("extremes"),
+                    pipeline("occlusion"),
+                    pipeline("patches"),
+                    pipeline("finish"),
+                )
+            })?;
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
         };
         let (poses, states, results) = gpu.checked("allocating pose buffers", || {
             let st = wgpu::BufferUsages::STORAGE;
             (
-                buffer("poses", batch as u64 * std::mem::size_of::<GpuPose>() as u64, st | wgpu::BufferUsages::COPY_DST),
-                buffer("states", batch as u64 * std::mem::size_of::<GpuState>() as u64, st),
-                buffer("results", batch as u64 * result_bytes, st | wgpu::BufferUsages::COPY_SRC),
+                buffer(
+                    "poses",
+                    batch as u64 * std::mem::size_of::<GpuPose>() as u64,
+                    st | wgpu::BufferUsages::COPY_DST,
+                ),
+                buffer(
+                    "states",
+                    batch as u64 * std::mem::size_of::<GpuState>() as u64,
+                    st,
+                ),
+                buffer(
+                    "results",
+                    batch as u64 * result_bytes,
+                    st | wgpu::BufferUsages::COPY_SRC,
+                ),
             )
         })?;
-        Ok(GpuScorer { gpu, layout0, layout1, extremes, patches, finish, chunk_blocks, batch, poses, states, results, scene: None })
+        Ok(GpuScorer {
+            gpu,
+            layout0,
+            layout1,
+            layout2,
+            extremes,
+            occlusion,
+            patches,
+            finish,
+            chunk_blocks,
+            batch,
+            poses,
+            states,
+            results,
+            scene: None,
+        })
     }
 
     /// The adapter in use.
@@ -341,29 +445,90 @@ impl GpuScorer {
             half_feature: params.largest_feature / 2.0,
             peduncle: params.peduncle.to_array(),
             pose_count: 0,
+            camera_count: scene.views.cameras.len() as u32,
+            margin: scene.views.margin,
+            strict: scene.views.strict as u32,
+            _pad: 0,
         };
-        let all: Vec<(&super::scene::Block, u32)> =
-            scene.object.iter().map(|b| (b, 0)).chain(scene.obstacles.iter().map(|b| (b, 1))).collect();
+        let views = &scene.views;
+        if views.cameras.len() > MAX_CAMERAS {
+            return Err(Error::Gpu(format!(
+                "at most {MAX_CAMERAS} cameras, got {}",
+                views.cameras.len()
+            )));
+        }
+        let limits = &self.gpu.limits;
+        let image_bytes = (views.images.len() * 4) as u64;
+        if image_bytes
+            > limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size)
+        {
+            return Err(Error::Gpu(format!(
+                "the cameras' depth images take {image_bytes} bytes, more than this adapter binds at once ({}); choose a larger --camera-pixel",
+                limits.max_storage_buffer_binding_size
+            )));
+        }
+        let all: Vec<(&super::scene::Block, u32)> = scene
+            .object
+            .iter()
+            .map(|b| (b, 0))
+            .chain(scene.obstacles.iter().map(|b| (b, 1)))
+            .collect();
         let blocks: Vec<GpuBlock> = all
             .iter()
-            .map(|(b, kind)| GpuBlock { center: b.center.to_array(), radius: b.radius, len: b.len, kind: *kind, _pad: [0; 2] })
+            .map(|(b, kind)| GpuBlock {
+                center: b.center.to_array(),
+                radius: b.radius,
+                len: b.len,
+                kind: *kind,
+                _pad: [0; 2],
+            })
             .collect();
         let device = &self.gpu.device;
         let scene_buffers = self.gpu.checked("uploading the cloud", || {
-            let init = |label: &str, contents: &[u8], usage| self.gpu.buffer_init(label, contents, usage);
-            let params_buffer = init("params", bytemuck::bytes_of(&gpu_params), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+            let init =
+                |label: &str, contents: &[u8], usage| self.gpu.buffer_init(label, contents, usage);
+            let params_buffer = init(
+                "params",
+                bytemuck::bytes_of(&gpu_params),
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            );
             // A scene without blocks still needs a non-empty binding.
-            let block_bytes: Vec<GpuBlock> = if blocks.is_empty() { vec![GpuBlock::default()] } else { blocks.clone() };
-            let blocks_buffer = init("blocks", bytemuck::cast_slice(&block_bytes), wgpu::BufferUsages::STORAGE);
+            let block_bytes: Vec<GpuBlock> = if blocks.is_empty() {
+                vec![GpuBlock::default()]
+            } else {
+                blocks.clone()
+            };
+            let blocks_buffer = init(
+                "blocks",
+                bytemuck::cast_slice(&block_bytes),
+                wgpu::BufferUsages::STORAGE,
+            );
             let group0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("score: run"),
                 layout: &self.layout0,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: params_buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: blocks_buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 2, resource: self.poses.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 3, resource: self.states.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 4, resource: self.results.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: params_buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: blocks_buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: self.poses.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: self.states.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: self.results.as_entire_binding(),
+                    },
                 ],
             });
             let mut chunks = Vec::new();
@@ -382,22 +547,85 @@ impl GpuScorer {
                         }
                     }
                 }
-                let chunk = GpuChunk { block_begin: begin as u32, block_end: end as u32, first: (begin == 0) as u32, _pad: 0 };
-                let chunk_buffer = init("chunk", bytemuck::bytes_of(&chunk), wgpu::BufferUsages::UNIFORM);
-                let points_buffer = init("points", bytemuck::cast_slice(&points), wgpu::BufferUsages::STORAGE);
-                let normals_buffer = init("normals", bytemuck::cast_slice(&normals), wgpu::BufferUsages::STORAGE);
+                let chunk = GpuChunk {
+                    block_begin: begin as u32,
+                    block_end: end as u32,
+                    first: (begin == 0) as u32,
+                    _pad: 0,
+                };
+                let chunk_buffer = init(
+                    "chunk",
+                    bytemuck::bytes_of(&chunk),
+                    wgpu::BufferUsages::UNIFORM,
+                );
+                let points_buffer = init(
+                    "points",
+                    bytemuck::cast_slice(&points),
+                    wgpu::BufferUsages::STORAGE,
+                );
+                let normals_buffer = init(
+                    "normals",
+                    bytemuck::cast_slice(&normals),
+                    wgpu::BufferUsages::STORAGE,
+                );
                 chunks.push(device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("score: chunk"),
                     layout: &self.layout1,
                     entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: chunk_buffer.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: points_buffer.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 2, resource: normals_buffer.as_entire_binding() },
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: chunk_buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: points_buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: normals_buffer.as_entire_binding(),
+                        },
                     ],
                 }));
                 begin = end.max(begin + 1);
             }
-            SceneBuffers { params: gpu_params, params_buffer, group0, chunks }
+            let mut cameras = [Camera::default(); MAX_CAMERAS];
+            cameras[..views.cameras.len()].copy_from_slice(&views.cameras);
+            let cameras_buffer = init(
+                "cameras",
+                bytemuck::cast_slice(&cameras),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let images: &[f32] = if views.images.is_empty() {
+                &[FAR]
+            } else {
+                &views.images
+            };
+            let images_buffer = init(
+                "depth images",
+                bytemuck::cast_slice(images),
+                wgpu::BufferUsages::STORAGE,
+            );
+            let views = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("score: views"),
+                layout: &self.layout2,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: cameras_buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: images_buffer.as_entire_binding(),
+                    },
+                ],
+            });
+            SceneBuffers {
+                params: gpu_params,
+                params_buffer,
+                group0,
+                chunks,
+                views,
+            }
         })?;
         self.scene = Some(scene_buffers);
         Ok(())
@@ -407,7 +635,11 @@ impl GpuScorer {
     /// of poses done. Poses are dispatched in an order where neighbouring invocations have
     /// similar frames (so they skip the same blocks and stay coherent), and the results are
     /// returned in the input order.
-    pub fn score(&mut self, poses: &[Pose], progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PoseResult>> {
+    pub fn score(
+        &mut self,
+        poses: &[Pose],
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PoseResult>> {
         let mut order: Vec<u32> = (0..poses.len() as u32).collect();
         order.sort_by_cached_key(|&i| frame_key(&poses[i as usize]));
         let sorted: Vec<Pose> = order.iter().map(|&i| poses[i as usize]).collect();
@@ -419,8 +651,15 @@ impl GpuScorer {
         Ok(out)
     }
 
-    fn score_in_order(&mut self, poses: &[Pose], progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PoseResult>> {
-        let scene = self.scene.as_mut().ok_or_else(|| Error::Gpu("no scene uploaded (call set_scene first)".into()))?;
+    fn score_in_order(
+        &mut self,
+        poses: &[Pose],
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PoseResult>> {
+        let scene = self
+            .scene
+            .as_mut()
+            .ok_or_else(|| Error::Gpu("no scene uploaded (call set_scene first)".into()))?;
         let mut out = Vec::with_capacity(poses.len());
         for batch in poses.chunks(self.batch as usize) {
             let n = batch.len() as u32;
@@ -429,32 +668,52 @@ impl GpuScorer {
                 .map(|p| {
                     let f = p.frame();
                     let o = f.origin;
-                    GpuPose { c: f.c.extend(f.c.dot(o)).to_array(), b: f.b.extend(f.b.dot(o)).to_array(), a: f.a.extend(f.a.dot(o)).to_array() }
+                    GpuPose {
+                        c: f.c.extend(f.c.dot(o)).to_array(),
+                        b: f.b.extend(f.b.dot(o)).to_array(),
+                        a: f.a.extend(f.a.dot(o)).to_array(),
+                    }
                 })
                 .collect();
             scene.params.pose_count = n;
             let gpu = &self.gpu;
             gpu.checked("scoring a batch of poses", || {
-                gpu.queue.write_buffer(&scene.params_buffer, 0, bytemuck::bytes_of(&scene.params));
-                gpu.queue.write_buffer(&self.poses, 0, bytemuck::cast_slice(&frames));
-                let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("score") });
+                gpu.queue
+                    .write_buffer(&scene.params_buffer, 0, bytemuck::bytes_of(&scene.params));
+                gpu.queue
+                    .write_buffer(&self.poses, 0, bytemuck::cast_slice(&frames));
+                let mut encoder =
+                    gpu.device
+                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("score"),
+                        });
                 {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("score"), timestamp_writes: None });
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("score"),
+                        timestamp_writes: None,
+                    });
                     pass.set_bind_group(0, &scene.group0, &[]);
-                    for pipeline in [&self.extremes, &self.patches] {
-                        pass.set_pipeline(pipeline);
-                        for chunk in &scene.chunks {
-                            pass.set_bind_group(1, chunk, &[]);
-                            pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
-                        }
+                    pass.set_bind_group(2, &scene.views, &[]);
+                    dispatch_chunks(&mut pass, &self.extremes, &scene.chunks, n);
+                    if scene.params.camera_count > 0 {
+                        pass.set_pipeline(&self.occlusion);
+                        pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
                     }
+                    dispatch_chunks(&mut pass, &self.patches, &scene.chunks, n);
                     pass.set_pipeline(&self.finish);
                     pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
                 }
                 gpu.queue.submit([encoder.finish()]);
             })?;
-            let bytes = gpu.read_back(&self.results, n as u64 * std::mem::size_of::<GpuResult>() as u64)?;
-            out.extend(bytemuck::cast_slice::<u8, GpuResult>(&bytes).iter().map(|r| r.to_result()));
+            let bytes = gpu.read_back(
+                &self.results,
+                n as u64 * std::mem::size_of::<GpuResult>() as u64,
+            )?;
+            out.extend(
+                bytemuck::cast_slice::<u8, GpuResult>(&bytes)
+                    .iter()
+                    .map(|r| r.to_result()),
+            );
             progress(out.len());
         }
         Ok(out)

@@ -13,13 +13,25 @@ pub const MU_MIN_CAP: f32 = 1e6;
 pub fn line_angle(u: Vec3, n: Vec3) -> (f32, f32) {
     let along = u.dot(n).abs();
     let across = u.cross(n).length();
-    let tangent = if along * MU_MIN_CAP > across { across / along } else { MU_MIN_CAP };
+    let tangent = if along * MU_MIN_CAP > across {
+        across / along
+    } else {
+        MU_MIN_CAP
+    };
     (across.atan2(along), tangent)
 }
 
 /// The measures of the contacts `p_i, n_i` ("+") and `p_j, n_j` ("−") of a pose whose
 /// gripper y axis is `b`; `width = x_max − x_min`.
-pub fn measures(params: &ScoreParams, b: Vec3, width: f32, p_i: Vec3, n_i: Vec3, p_j: Vec3, n_j: Vec3) -> PoseResult {
+pub fn measures(
+    params: &ScoreParams,
+    b: Vec3,
+    width: f32,
+    p_i: Vec3,
+    n_i: Vec3,
+    p_j: Vec3,
+    n_j: Vec3,
+) -> PoseResult {
     let line = p_j - p_i;
     let dist = line.length();
     let u = line / dist;
@@ -27,16 +39,40 @@ pub fn measures(params: &ScoreParams, b: Vec3, width: f32, p_i: Vec3, n_i: Vec3,
     let (theta1, tan1) = line_angle(u, n_i);
     let (theta2, tan2) = line_angle(u, n_j);
     let theta = theta1.max(theta2);
-    let fca = if theta < friction { (friction - theta) / friction } else { 0.0 };
+    let fca = if theta < friction {
+        (friction - theta) / friction
+    } else {
+        0.0
+    };
     let sd = (params.com - p_i).cross(params.com - p_j).length() / dist;
     let half_w = params.gripper.finger_width / 2.0;
-    let sdw = if sd <= half_w { (half_w - sd) / half_w } else { 0.0 };
+    let sdw = if sd <= half_w {
+        (half_w - sd) / half_w
+    } else {
+        0.0
+    };
     let half_l = params.largest_feature / 2.0;
-    let sdl = if sd <= half_l { (half_l - sd) / half_l } else { 0.0 };
+    let sdl = if sd <= half_l {
+        (half_l - sd) / half_l
+    } else {
+        0.0
+    };
     let pao = b.dot(params.peduncle).abs().min(1.0);
-    let q_fs = if fca > 0.0 && sdl > 0.0 { 0.5 * fca + 0.5 * sdl } else { 0.0 };
-    let q_fsp = if sdw > 0.0 && fca > 0.0 && pao > 0.0 { (sdw + fca + pao) / 3.0 } else { 0.0 };
-    let q_fw = if fca > 0.0 && sdw > 0.0 { 0.5 * fca + 0.5 * sdw } else { 0.0 };
+    let q_fs = if fca > 0.0 && sdl > 0.0 {
+        0.5 * fca + 0.5 * sdl
+    } else {
+        0.0
+    };
+    let q_fsp = if sdw > 0.0 && fca > 0.0 && pao > 0.0 {
+        (sdw + fca + pao) / 3.0
+    } else {
+        0.0
+    };
+    let q_fw = if fca > 0.0 && sdw > 0.0 {
+        0.5 * fca + 0.5 * sdw
+    } else {
+        0.0
+    };
     PoseResult {
         status: Status::Ok,
         width,

@@ -4,6 +4,7 @@ pub mod cpu;
 pub mod gpu;
 pub mod measures;
 pub mod scene;
+pub mod views;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -11,6 +12,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 pub use scene::Scene;
+pub use views::Views;
 
 use crate::error::{Error, Result};
 use crate::gripper::Gripper;
@@ -30,11 +32,20 @@ pub enum Status {
     Degenerate,
     /// The wrist lies outside the reach cone (`--reach-cone`); not scored.
     Unreachable,
+    /// A finger or the palm reaches space no camera saw (SPEC §10).
+    Occluded,
 }
 
 impl Status {
     /// Every status, in the order summaries list them.
-    pub const ALL: [Status; 5] = [Status::Ok, Status::Collision, Status::Empty, Status::Degenerate, Status::Unreachable];
+    pub const ALL: [Status; 6] = [
+        Status::Ok,
+        Status::Collision,
+        Status::Empty,
+        Status::Degenerate,
+        Status::Unreachable,
+        Status::Occluded,
+    ];
 
     /// The name written in `map.csv`.
     pub fn name(self) -> &'static str {
@@ -44,6 +55,7 @@ impl Status {
             Status::Empty => "empty",
             Status::Degenerate => "degenerate",
             Status::Unreachable => "unreachable",
+            Status::Occluded => "occluded",
         }
     }
 
@@ -115,13 +127,22 @@ impl ScoreParams {
     /// Checks μ, δ, L and the peduncle axis; the gripper is checked where it is read.
     pub fn validate(&self) -> Result<()> {
         if !(self.mu.is_finite() && self.mu > 0.0) {
-            return Err(Error::invalid("--mu", format!("must be a finite number > 0, got {}", self.mu)));
+            return Err(Error::invalid(
+                "--mu",
+                format!("must be a finite number > 0, got {}", self.mu),
+            ));
         }
         if !(self.contact_depth.is_finite() && self.contact_depth >= 0.0) {
-            return Err(Error::invalid("--contact-depth", format!("must be a finite length ≥ 0, got {}", self.contact_depth)));
+            return Err(Error::invalid(
+                "--contact-depth",
+                format!("must be a finite length ≥ 0, got {}", self.contact_depth),
+            ));
         }
         if !(self.largest_feature.is_finite() && self.largest_feature > 0.0) {
-            return Err(Error::invalid("--largest-feature", format!("must be a finite length > 0, got {}", self.largest_feature)));
+            return Err(Error::invalid(
+                "--largest-feature",
+                format!("must be a finite length > 0, got {}", self.largest_feature),
+            ));
         }
         if !self.com.is_finite() {
             return Err(Error::invalid("--com", "must be finite"));
@@ -129,7 +150,9 @@ impl ScoreParams {
         if (self.peduncle.length() - 1.0).abs() >= 1e-4 || !self.peduncle.is_finite() {
             return Err(Error::invalid("--peduncle", "must be a unit vector"));
         }
-        self.gripper.validate().map_err(|(key, m)| Error::invalid(format!("gripper {key}"), m))
+        self.gripper
+            .validate()
+            .map_err(|(key, m)| Error::invalid(format!("gripper {key}"), m))
     }
 }
 
@@ -158,20 +181,32 @@ pub struct Engine {
 
 /// Scores `poses` on the CPU, in parallel; `progress` is called with the number of poses done.
 /// The results do not depend on the thread count.
-pub fn score_cpu(scene: &Scene, params: &ScoreParams, poses: &[Pose], progress: &(dyn Fn(usize) + Sync)) -> Vec<PoseResult> {
+pub fn score_cpu(
+    scene: &Scene,
+    params: &ScoreParams,
+    poses: &[Pose],
+    progress: &(dyn Fn(usize) + Sync),
+) -> Vec<PoseResult> {
     let done = AtomicUsize::new(0);
     let mut results = vec![PoseResult::default(); poses.len()];
-    results.par_chunks_mut(256).zip(poses.par_chunks(256)).for_each(|(out, chunk)| {
-        for (r, pose) in out.iter_mut().zip(chunk) {
-            *r = cpu::score_pose(scene, params, &pose.frame());
-        }
-        progress(done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len());
-    });
+    results
+        .par_chunks_mut(256)
+        .zip(poses.par_chunks(256))
+        .for_each(|(out, chunk)| {
+            for (r, pose) in out.iter_mut().zip(chunk) {
+                *r = cpu::score_pose(scene, params, &pose.frame());
+            }
+            progress(done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len());
+        });
     results
 }
 
 fn cpu_engine(notice: String) -> Engine {
-    Engine { backend: "cpu", adapter: format!("{} threads", rayon::current_num_threads()), notice }
+    Engine {
+        backend: "cpu",
+        adapter: format!("{} threads", rayon::current_num_threads()),
+        notice,
+    }
 }
 
 /// Scores `poses` with the chosen backend. `adapter` picks a GPU adapter by a part of its
@@ -187,7 +222,12 @@ pub fn score(
 ) -> Result<(Vec<PoseResult>, Engine)> {
     params.validate()?;
     let filter = match backend {
-        Backend::Cpu => return Ok((score_cpu(scene, params, poses, progress), cpu_engine("scoring on the CPU".into()))),
+        Backend::Cpu => {
+            return Ok((
+                score_cpu(scene, params, poses, progress),
+                cpu_engine("scoring on the CPU".into()),
+            ))
+        }
         Backend::Auto => crate::gpu::AdapterFilter::Hardware,
         Backend::Gpu => crate::gpu::AdapterFilter::Any,
     };
@@ -195,13 +235,23 @@ pub fn score(
         Ok(s) => s,
         Err(e) if backend == Backend::Auto => {
             let notice = format!("auto: {e}; scoring on the CPU");
-            return Ok((score_cpu(scene, params, poses, progress), cpu_engine(notice)));
+            return Ok((
+                score_cpu(scene, params, poses, progress),
+                cpu_engine(notice),
+            ));
         }
         Err(e) => return Err(e),
     };
     scorer.set_scene(scene, params)?;
     let results = scorer.score(poses, progress)?;
     let a = scorer.adapter();
-    let engine = Engine { backend: "gpu", adapter: a.name.clone(), notice: format!("scoring on the GPU: {} ({}, {})", a.name, a.backend, a.device_type) };
+    let engine = Engine {
+        backend: "gpu",
+        adapter: a.name.clone(),
+        notice: format!(
+            "scoring on the GPU: {} ({}, {})",
+            a.name, a.backend, a.device_type
+        ),
+    };
     Ok((results, engine))
 }

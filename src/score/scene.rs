@@ -3,6 +3,8 @@
 
 use glam::Vec3;
 
+use super::views::Views;
+
 /// Points per block at most (`BLOCK` in `shaders/score.wgsl` too). 32 culls more tightly
 /// than 64 on the CPU (1.57 s against 1.74 s for the YCB apple map).
 pub const BLOCK: usize = 32;
@@ -36,6 +38,8 @@ pub struct Scene {
     pub object: Vec<Block>,
     /// Blocks of obstacle points (indices continue after the object's).
     pub obstacles: Vec<Block>,
+    /// What the cameras saw (SPEC §10); no cameras: the cloud is complete.
+    pub views: Views,
 }
 
 impl Scene {
@@ -74,10 +78,22 @@ impl Scene {
             .into_iter()
             .map(|(start, len)| {
                 let run = &order[start..start + len];
-                let (lo, hi) = crate::cloud::bounds(&run.iter().map(|&i| points[i as usize]).collect::<Vec<_>>());
+                let (lo, hi) = crate::cloud::bounds(
+                    &run.iter().map(|&i| points[i as usize]).collect::<Vec<_>>(),
+                );
                 let center = (lo + hi) * 0.5;
-                let radius = run.iter().map(|&i| points[i as usize].distance(center)).fold(0.0, f32::max) * (1.0 + 1e-5) + 1e-7;
-                Block { center, radius, start: base + start as u32, len: len as u32 }
+                let radius = run
+                    .iter()
+                    .map(|&i| points[i as usize].distance(center))
+                    .fold(0.0, f32::max)
+                    * (1.0 + 1e-5)
+                    + 1e-7;
+                Block {
+                    center,
+                    radius,
+                    start: base + start as u32,
+                    len: len as u32,
+                }
             })
             .collect()
     }
@@ -91,12 +107,19 @@ fn split(points: &[Vec3], order: &mut [u32], offset: usize, out: &mut Vec<(usize
         }
         return;
     }
-    let (lo, hi) = crate::cloud::bounds(&order.iter().map(|&i| points[i as usize]).collect::<Vec<_>>());
+    let (lo, hi) = crate::cloud::bounds(
+        &order
+            .iter()
+            .map(|&i| points[i as usize])
+            .collect::<Vec<_>>(),
+    );
     let axis = (hi - lo).max_position();
     // Blocks of exactly BLOCK points where possible: split at a multiple of BLOCK.
     let mid = (order.len() / 2).div_ceil(BLOCK) * BLOCK;
     let mid = mid.min(order.len() - 1).max(1);
-    order.select_nth_unstable_by(mid, |&a, &b| points[a as usize][axis].total_cmp(&points[b as usize][axis]));
+    order.select_nth_unstable_by(mid, |&a, &b| {
+        points[a as usize][axis].total_cmp(&points[b as usize][axis])
+    });
     let (left, right) = order.split_at_mut(mid);
     split(points, left, offset, out);
     split(points, right, offset + mid, out);

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use glam::{Mat3, Vec3};
 
-use crate::map_table::MapTable;
 use crate::error::{Error, Result};
+use crate::map_table::MapTable;
 use crate::score::Status;
 
 /// Two kept grasps must differ by more than this angle, or lie farther apart than the
@@ -30,11 +30,16 @@ pub fn best(table: &MapTable, options: &BestOptions) -> Result<Vec<usize>> {
     if options.top == 0 {
         return Err(Error::invalid("--top", "needs at least 1"));
     }
-    if options.min_distance.is_some_and(|d| !(d.is_finite() && d >= 0.0)) {
+    if options
+        .min_distance
+        .is_some_and(|d| !(d.is_finite() && d >= 0.0))
+    {
         return Err(Error::invalid("--min-distance", "must be a length ≥ 0"));
     }
     let score = table.column(&options.measure)?;
-    let mut order: Vec<usize> = (0..table.len()).filter(|&i| table.status[i] == Status::Ok).collect();
+    let mut order: Vec<usize> = (0..table.len())
+        .filter(|&i| table.status[i] == Status::Ok)
+        .collect();
     order.sort_by(|&a, &b| score[b].total_cmp(&score[a]).then(a.cmp(&b)));
     let cos_half = (SUPPRESSION_ANGLE_DEG.to_radians() / 2.0).cos();
     let mut kept: Vec<usize> = Vec::new();
@@ -57,8 +62,15 @@ pub fn best(table: &MapTable, options: &BestOptions) -> Result<Vec<usize>> {
 
 /// Gripper dimensions `best` needs from `map.json`: finger length and width.
 fn finger_dims(map_dir: &Path) -> (f32, f32) {
-    let json = std::fs::read_to_string(map_dir.join("map.json")).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-    let get = |k: &str, d: f32| json.as_ref().and_then(|j| j["gripper"][k].as_f64()).map(|v| v as f32).unwrap_or(d);
+    let json = std::fs::read_to_string(map_dir.join("map.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    let get = |k: &str, d: f32| {
+        json.as_ref()
+            .and_then(|j| j["gripper"][k].as_f64())
+            .map(|v| v as f32)
+            .unwrap_or(d)
+    };
     (get("finger_length", 0.06), get("finger_width", 0.02))
 }
 
@@ -67,10 +79,22 @@ pub const GRASPNET_DEPTH: f32 = 0.02;
 
 /// Writes `best.csv`, `best.json`, `best_graspnet.npy` (K × 17) and `best_poses.npy`
 /// (K × 4 × 4) for the chosen rows into `out`.
-pub fn write_best(table: &MapTable, rows: &[usize], options: &BestOptions, map_dir: &Path, out: &Path, object_id: f32) -> Result<()> {
+pub fn write_best(
+    table: &MapTable,
+    rows: &[usize],
+    options: &BestOptions,
+    map_dir: &Path,
+    out: &Path,
+    object_id: f32,
+) -> Result<()> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let figures = ["width", "fca", "sd", "sdw", "sdl", "pao", "q_fs", "q_fsp", "q_fw", "mu_min"];
-    let measures: Vec<(&str, &[f32])> = figures.iter().filter_map(|m| table.column(m).ok().map(|c| (*m, c))).collect();
+    let figures = [
+        "width", "fca", "sd", "sdw", "sdl", "pao", "q_fs", "q_fsp", "q_fw", "mu_min",
+    ];
+    let measures: Vec<(&str, &[f32])> = figures
+        .iter()
+        .filter_map(|m| table.column(m).ok().map(|c| (*m, c)))
+        .collect();
     let score = table.column(&options.measure)?;
     let (finger_length, finger_width) = finger_dims(map_dir);
     let mut csv = String::from("rank,pose,px,py,pz,qx,qy,qz,qw,ax,ay,az,cx,cy,cz,score");
@@ -79,12 +103,19 @@ pub fn write_best(table: &MapTable, rows: &[usize], options: &BestOptions, map_d
     }
     csv.push('\n');
     let mut json = Vec::new();
-    let (mut graspnet, mut matrices) = (Vec::with_capacity(rows.len() * 17), Vec::with_capacity(rows.len() * 16));
+    let (mut graspnet, mut matrices) = (
+        Vec::with_capacity(rows.len() * 17),
+        Vec::with_capacity(rows.len() * 16),
+    );
     for (rank, &i) in rows.iter().enumerate() {
         let pose = &table.poses[i];
         let f = pose.frame();
         let (o, q) = (pose.origin, pose.rotation);
-        let _ = write!(csv, "{rank},{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", o.x, o.y, o.z, q.x, q.y, q.z, q.w, f.a.x, f.a.y, f.a.z, f.c.x, f.c.y, f.c.z, score[i]);
+        let _ = write!(
+            csv,
+            "{rank},{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            o.x, o.y, o.z, q.x, q.y, q.z, q.w, f.a.x, f.a.y, f.a.z, f.c.x, f.c.y, f.c.z, score[i]
+        );
         let mut entry = serde_json::json!({
             "rank": rank, "pose": i, "score": score[i],
             "position": o.to_array(), "quaternion_xyzw": [q.x, q.y, q.z, q.w],
@@ -96,7 +127,11 @@ pub fn write_best(table: &MapTable, rows: &[usize], options: &BestOptions, map_d
         }
         csv.push('\n');
         json.push(entry);
-        let width = measures.iter().find(|(m, _)| *m == "width").map(|(_, c)| c[i]).unwrap_or(0.0);
+        let width = measures
+            .iter()
+            .find(|(m, _)| *m == "width")
+            .map(|(_, c)| c[i])
+            .unwrap_or(0.0);
         // graspnet: x = approach, y = closing, z = x × y; translation GRASPNET_DEPTH short of the fingertips.
         let r = Mat3::from_cols(f.a, f.c, f.a.cross(f.c));
         let t: Vec3 = o + f.a * (finger_length - GRASPNET_DEPTH);
@@ -115,7 +150,10 @@ pub fn write_best(table: &MapTable, rows: &[usize], options: &BestOptions, map_d
     }
     crate::map::write_atomic(&out.join("best.csv"), csv.as_bytes())?;
     let doc = serde_json::json!({"measure": options.measure, "top": options.top, "min_distance": options.min_distance, "grasps": json});
-    crate::map::write_atomic(&out.join("best.json"), serde_json::to_string_pretty(&doc).expect("json").as_bytes())?;
+    crate::map::write_atomic(
+        &out.join("best.json"),
+        serde_json::to_string_pretty(&doc).expect("json").as_bytes(),
+    )?;
     super::npy::write_f32(&out.join("best_graspnet.npy"), &[rows.len(), 17], &graspnet)?;
     super::npy::write_f32(&out.join("best_poses.npy"), &[rows.len(), 4, 4], &matrices)
 }

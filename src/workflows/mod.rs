@@ -15,7 +15,11 @@ pub fn correlated(a: &[f32], b: &[f32], tolerance: f32) -> f64 {
     if a.is_empty() {
         return 0.0;
     }
-    let agree = a.iter().zip(b).filter(|(x, y)| (**x - **y).abs() <= tolerance + 1e-6).count();
+    let agree = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| (**x - **y).abs() <= tolerance + 1e-6)
+        .count();
     100.0 * agree as f64 / a.len() as f64
 }
 
@@ -25,7 +29,10 @@ pub fn pearson(a: &[f32], b: &[f32]) -> f64 {
     if n < 2.0 {
         return 0.0;
     }
-    let (ma, mb) = (a.iter().map(|&v| v as f64).sum::<f64>() / n, b.iter().map(|&v| v as f64).sum::<f64>() / n);
+    let (ma, mb) = (
+        a.iter().map(|&v| v as f64).sum::<f64>() / n,
+        b.iter().map(|&v| v as f64).sum::<f64>() / n,
+    );
     let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
     for (x, y) in a.iter().zip(b) {
         let (dx, dy) = (*x as f64 - ma, *y as f64 - mb);
@@ -45,7 +52,10 @@ mod tests {
 
     #[test]
     fn ties_at_the_tolerance_agree() {
-        assert_eq!(correlated(&[0.8, 0.5, 0.0], &[0.7, 0.61, 0.1], 0.1), 200.0 / 3.0);
+        assert_eq!(
+            correlated(&[0.8, 0.5, 0.0], &[0.7, 0.61, 0.1], 0.1),
+            200.0 / 3.0
+        );
     }
 
     #[test]

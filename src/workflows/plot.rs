@@ -14,7 +14,11 @@ struct Canvas {
 
 impl Canvas {
     fn new(w: usize, h: usize) -> Self {
-        Canvas { rgba: vec![255; w * h * 4], w, h }
+        Canvas {
+            rgba: vec![255; w * h * 4],
+            w,
+            h,
+        }
     }
 
     fn set(&mut self, x: i64, y: i64, c: [u8; 3]) {
@@ -37,7 +41,19 @@ impl Canvas {
     }
 
     fn picture(self) -> Picture {
-        Picture { rgba: self.rgba, width: self.w, height: self.h, views: vec![], bar: crate::render::Rect { x: 0, y: 0, w: 0, h: 0 }, engine: "cpu".into() }
+        Picture {
+            rgba: self.rgba,
+            width: self.w,
+            height: self.h,
+            views: vec![],
+            bar: crate::render::Rect {
+                x: 0,
+                y: 0,
+                w: 0,
+                h: 0,
+            },
+            engine: "cpu".into(),
+        }
     }
 }
 
@@ -47,7 +63,12 @@ pub fn scatter(points: &[(f32, f32)], tolerance: f32, x_label: &str, title: &str
     let (w, h) = (640usize, 560usize);
     let (left, top, size) = (70i64, 50i64, 440i64);
     let mut c = Canvas::new(w, h);
-    let to_px = |x: f32, y: f32| (left + (x.clamp(0.0, 1.0) * size as f32) as i64, top + size - (y.clamp(0.0, 1.0) * size as f32) as i64);
+    let to_px = |x: f32, y: f32| {
+        (
+            left + (x.clamp(0.0, 1.0) * size as f32) as i64,
+            top + size - (y.clamp(0.0, 1.0) * size as f32) as i64,
+        )
+    };
     for i in 0..=size {
         let x = i as f32 / size as f32;
         let (px, _) = to_px(x, 0.0);
@@ -61,15 +82,31 @@ pub fn scatter(points: &[(f32, f32)], tolerance: f32, x_label: &str, title: &str
         let (px, py) = to_px(t, t);
         c.rect(px, top + size, px, top + size + 5, INK);
         c.rect(left - 5, py, left, py, INK);
-        let label = if t == 0.5 { "0.5".to_string() } else { format!("{t:.0}") };
-        c.text((px as usize).saturating_sub(text_width(&label, 2) / 2), (top + size + 10) as usize, &label);
-        c.text((left as usize).saturating_sub(12 + text_width(&label, 2)), (py as usize).saturating_sub(7), &label);
+        let label = if t == 0.5 {
+            "0.5".to_string()
+        } else {
+            format!("{t:.0}")
+        };
+        c.text(
+            (px as usize).saturating_sub(text_width(&label, 2) / 2),
+            (top + size + 10) as usize,
+            &label,
+        );
+        c.text(
+            (left as usize).saturating_sub(12 + text_width(&label, 2)),
+            (py as usize).saturating_sub(7),
+            &label,
+        );
     }
     for &(x, y) in points {
         let (px, py) = to_px(x, y);
         c.rect(px - 3, py - 3, px + 3, py + 3, [200, 60, 30]);
     }
-    c.text(left as usize + size as usize / 2 - text_width(x_label, 2) / 2, (top + size + 34) as usize, x_label);
+    c.text(
+        left as usize + size as usize / 2 - text_width(x_label, 2) / 2,
+        (top + size + 34) as usize,
+        x_label,
+    );
     c.text(6, 8, title);
     c.text(left as usize + 8, top as usize + 8, "Q_PHYS");
     c.picture()
@@ -88,8 +125,16 @@ pub fn bars(items: &[(String, f32)], y_label: &str, title: &str) -> Picture {
     for t in [0.0f32, 0.5, 1.0] {
         let py = top + plot_h - (t * plot_h as f32) as i64;
         c.rect(left - 5, py, left, py, INK);
-        let label = if t == 0.5 { "0.5".to_string() } else { format!("{t:.0}") };
-        c.text((left as usize).saturating_sub(10 + text_width(&label, 2)), (py as usize).saturating_sub(7), &label);
+        let label = if t == 0.5 {
+            "0.5".to_string()
+        } else {
+            format!("{t:.0}")
+        };
+        c.text(
+            (left as usize).saturating_sub(10 + text_width(&label, 2)),
+            (py as usize).saturating_sub(7),
+            &label,
+        );
     }
     for (k, (label, v)) in items.iter().enumerate() {
         let x0 = left + 20 + k as i64 * (bar_w + 30);
@@ -98,7 +143,11 @@ pub fn bars(items: &[(String, f32)], y_label: &str, title: &str) -> Picture {
         let value = format!("{v:.2}");
         c.text(x0 as usize + 4, (y0 as usize).saturating_sub(18), &value);
         for (line, part) in label.split('=').enumerate() {
-            c.text(x0 as usize, (top + plot_h + 10 + 18 * line as i64) as usize, part);
+            c.text(
+                x0 as usize,
+                (top + plot_h + 10 + 18 * line as i64) as usize,
+                part,
+            );
         }
     }
     c.text(6, 8, title);

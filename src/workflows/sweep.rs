@@ -23,8 +23,13 @@ impl Vary {
         let bad = || format!("'{s}' is not KEY=FROM:TO:STEPS");
         let (key, range) = s.split_once('=').ok_or_else(bad)?;
         let parts: Vec<&str> = range.split(':').collect();
-        let [from, to, steps] = parts.as_slice() else { return Err(bad()) };
-        let (from, to): (f32, f32) = (from.parse().map_err(|_| bad())?, to.parse().map_err(|_| bad())?);
+        let [from, to, steps] = parts.as_slice() else {
+            return Err(bad());
+        };
+        let (from, to): (f32, f32) = (
+            from.parse().map_err(|_| bad())?,
+            to.parse().map_err(|_| bad())?,
+        );
         let steps: usize = steps.parse().map_err(|_| bad())?;
         if steps == 0 || !from.is_finite() || !to.is_finite() {
             return Err(bad());
@@ -35,11 +40,18 @@ impl Vary {
         // Rounded to micrometres, so that 0.05:0.12:8 gives 0.06 and not 0.060000002.
         let values = (0..steps)
             .map(|i| {
-                let v = if steps == 1 { from as f64 } else { from as f64 + (to as f64 - from as f64) * i as f64 / (steps - 1) as f64 };
+                let v = if steps == 1 {
+                    from as f64
+                } else {
+                    from as f64 + (to as f64 - from as f64) * i as f64 / (steps - 1) as f64
+                };
                 ((v * 1e6).round() / 1e6) as f32
             })
             .collect();
-        Ok(Vary { key: key.to_string(), values })
+        Ok(Vary {
+            key: key.to_string(),
+            values,
+        })
     }
 }
 
@@ -53,10 +65,16 @@ pub fn with_key(base: &Gripper, key: &str, value: f32) -> Result<Gripper> {
         "finger_length" => &mut g.finger_length,
         "palm_depth" => &mut g.palm_depth,
         "palm_width" => &mut g.palm_width,
-        _ => return Err(Error::invalid("--vary", format!("unknown gripper key '{key}'"))),
+        _ => {
+            return Err(Error::invalid(
+                "--vary",
+                format!("unknown gripper key '{key}'"),
+            ))
+        }
     };
     *slot = value;
-    g.validate().map_err(|(k, m)| Error::invalid(format!("--vary {k}"), m))?;
+    g.validate()
+        .map_err(|(k, m)| Error::invalid(format!("--vary {k}"), m))?;
     Ok(g)
 }
 
@@ -67,7 +85,11 @@ pub fn variants(base: &Gripper, vary: &[Vary]) -> Result<Vec<(String, Gripper)>>
         let mut next = Vec::new();
         for (label, g) in &out {
             for &value in &v.values {
-                let l = if label.is_empty() { format!("{}={value}", v.key) } else { format!("{label},{}={value}", v.key) };
+                let l = if label.is_empty() {
+                    format!("{}={value}", v.key)
+                } else {
+                    format!("{label},{}={value}", v.key)
+                };
                 next.push((l, with_key(g, &v.key, value)?));
             }
         }
@@ -96,15 +118,30 @@ pub struct VariantSummary {
 }
 
 /// Summarises one variant's map.
-pub fn summarise(variant: &str, gripper: &Gripper, map: &GraspMap, measure: &str, threshold: f32) -> Result<VariantSummary> {
+pub fn summarise(
+    variant: &str,
+    gripper: &Gripper,
+    map: &GraspMap,
+    measure: &str,
+    threshold: f32,
+) -> Result<VariantSummary> {
     let get = measure_reader(measure)?;
-    let ok: Vec<f32> = map.results.iter().filter(|r| r.status == Status::Ok).map(get).collect();
+    let ok: Vec<f32> = map
+        .results
+        .iter()
+        .filter(|r| r.status == Status::Ok)
+        .map(get)
+        .collect();
     let above = ok.iter().filter(|v| **v > threshold).count();
     Ok(VariantSummary {
         variant: variant.into(),
         gripper: *gripper,
         graspable_fraction: above as f64 / map.results.len().max(1) as f64,
-        mean: if ok.is_empty() { 0.0 } else { ok.iter().map(|&v| v as f64).sum::<f64>() / ok.len() as f64 },
+        mean: if ok.is_empty() {
+            0.0
+        } else {
+            ok.iter().map(|&v| v as f64).sum::<f64>() / ok.len() as f64
+        },
         max: ok.iter().fold(0.0f32, |m, v| m.max(*v)) as f64,
         ok: ok.len(),
         poses: map.results.len(),
@@ -116,8 +153,19 @@ pub fn tables(rows: &[VariantSummary], measure: &str, threshold: f32) -> (String
     let mut csv = format!("variant,graspable_fraction,mean_{measure},max_{measure},ok,poses\n");
     let mut md = format!("| variant | graspable ({measure} > {threshold}) | mean {measure} (ok poses) | max {measure} | ok / poses |\n|---|---|---|---|---|\n");
     for r in rows {
-        csv += &format!("\"{}\",{},{},{},{},{}\n", r.variant, r.graspable_fraction, r.mean, r.max, r.ok, r.poses);
-        md += &format!("| {} | {:.1} % | {:.3} | {:.3} | {} / {} |\n", r.variant, 100.0 * r.graspable_fraction, r.mean, r.max, r.ok, r.poses);
+        csv += &format!(
+            "\"{}\",{},{},{},{},{}\n",
+            r.variant, r.graspable_fraction, r.mean, r.max, r.ok, r.poses
+        );
+        md += &format!(
+            "| {} | {:.1} % | {:.3} | {:.3} | {} / {} |\n",
+            r.variant,
+            100.0 * r.graspable_fraction,
+            r.mean,
+            r.max,
+            r.ok,
+            r.poses
+        );
     }
     (csv, md)
 }

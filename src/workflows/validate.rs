@@ -44,7 +44,17 @@ pub const GRADE_COLUMNS: [&str; 4] = ["q_b", "q_s", "q_dmg", "q_est"];
 pub fn read_trials(path: &Path) -> Result<(PoseSet, Vec<Grades>, Vec<String>)> {
     let (poses, warnings) = read_poses_csv(path)?;
     let col = |name: &str| {
-        poses.extra_header.iter().position(|h| h == name).ok_or_else(|| Error::parse(path, "header", format!("missing column {name} (needs {})", GRADE_COLUMNS.join(","))))
+        poses
+            .extra_header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| {
+                Error::parse(
+                    path,
+                    "header",
+                    format!("missing column {name} (needs {})", GRADE_COLUMNS.join(",")),
+                )
+            })
     };
     let idx = [col("q_b")?, col("q_s")?, col("q_dmg")?, col("q_est")?];
     let mut grades = Vec::with_capacity(poses.poses.len());
@@ -54,11 +64,29 @@ pub fn read_trials(path: &Path) -> Result<(PoseSet, Vec<Grades>, Vec<String>)> {
         for (k, &c) in idx.iter().enumerate() {
             let t = row[c].trim();
             let range = if k < 2 { 0..=1 } else { 1..=5 };
-            g[k] = t.parse::<u8>().ok().filter(|v| range.contains(v)).ok_or_else(|| {
-                Error::parse(path, at.clone(), format!("{} must be a whole number in {}..{}, got '{t}'", GRADE_COLUMNS[k], range.start(), range.end()))
-            })?;
+            g[k] = t
+                .parse::<u8>()
+                .ok()
+                .filter(|v| range.contains(v))
+                .ok_or_else(|| {
+                    Error::parse(
+                        path,
+                        at.clone(),
+                        format!(
+                            "{} must be a whole number in {}..{}, got '{t}'",
+                            GRADE_COLUMNS[k],
+                            range.start(),
+                            range.end()
+                        ),
+                    )
+                })?;
         }
-        grades.push(Grades { q_b: g[0], q_s: g[1], q_dmg: g[2], q_est: g[3] });
+        grades.push(Grades {
+            q_b: g[0],
+            q_s: g[1],
+            q_dmg: g[2],
+            q_est: g[3],
+        });
     }
     Ok((poses, grades, warnings))
 }
@@ -77,12 +105,29 @@ pub struct Validation {
 }
 
 /// Scores every trial pose and computes Eq. 6 for `measure` and, beside it, FCA, Q_FS, Q_FSP.
-pub fn validate(prepared: &Prepared, poses: PoseSet, grades: &[Grades], measure: &str, tolerance: f32, trials_file: &Path) -> Result<(GraspMap, Validation)> {
+pub fn validate(
+    prepared: &Prepared,
+    poses: PoseSet,
+    grades: &[Grades],
+    measure: &str,
+    tolerance: f32,
+    trials_file: &Path,
+) -> Result<(GraspMap, Validation)> {
     measure_reader(measure)?;
     if !(tolerance.is_finite() && tolerance >= 0.0) {
-        return Err(Error::invalid("--tolerance", format!("must be ≥ 0, got {tolerance}")));
+        return Err(Error::invalid(
+            "--tolerance",
+            format!("must be ≥ 0, got {tolerance}"),
+        ));
     }
-    let sampling = SamplingInfo { kind: "trials".into(), directions: None, direction_count: None, rolls: None, radii: None, poses_file: Some(trials_file.into()) };
+    let sampling = SamplingInfo {
+        kind: "trials".into(),
+        directions: None,
+        direction_count: None,
+        rolls: None,
+        radii: None,
+        poses_file: Some(trials_file.into()),
+    };
     let map = prepared.score(poses, sampling, &|_| {})?;
     let q_phys: Vec<f32> = grades.iter().map(Grades::q_phys).collect();
     let mut correlated = BTreeMap::new();
@@ -91,22 +136,54 @@ pub fn validate(prepared: &Prepared, poses: PoseSet, grades: &[Grades], measure:
         let q: Vec<f32> = map.results.iter().map(get).collect();
         correlated.insert(name.to_string(), super::correlated(&q_phys, &q, tolerance));
     }
-    let validation = Validation { measure: measure.into(), tolerance, trials: grades.len(), correlated };
+    let validation = Validation {
+        measure: measure.into(),
+        tolerance,
+        trials: grades.len(),
+        correlated,
+    };
     Ok((map, validation))
 }
 
 /// `trials.csv`: each trial with its grades, `q_phys`, status, measures and agreement.
 pub fn trials_csv(map: &GraspMap, grades: &[Grades], validation: &Validation) -> Result<String> {
     let get = measure_reader(&validation.measure)?;
-    let mut out = format!("trial,px,py,pz,qx,qy,qz,qw,q_b,q_s,q_dmg,q_est,q_phys,status,fca,q_fs,q_fsp,{},agree\n", validation.measure);
-    for (i, ((pose, r), g)) in map.poses.poses.iter().zip(&map.results).zip(grades).enumerate() {
+    let mut out = format!(
+        "trial,px,py,pz,qx,qy,qz,qw,q_b,q_s,q_dmg,q_est,q_phys,status,fca,q_fs,q_fsp,{},agree\n",
+        validation.measure
+    );
+    for (i, ((pose, r), g)) in map
+        .poses
+        .poses
+        .iter()
+        .zip(&map.results)
+        .zip(grades)
+        .enumerate()
+    {
         let (o, q) = (pose.origin, pose.rotation);
         let value = get(r);
         let agree = (g.q_phys() - value).abs() <= validation.tolerance + 1e-6;
         let _ = writeln!(
             out,
             "{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            o.x, o.y, o.z, q.x, q.y, q.z, q.w, g.q_b, g.q_s, g.q_dmg, g.q_est, g.q_phys(), r.status.name(), r.fca, r.q_fs, r.q_fsp, value, agree as u8
+            o.x,
+            o.y,
+            o.z,
+            q.x,
+            q.y,
+            q.z,
+            q.w,
+            g.q_b,
+            g.q_s,
+            g.q_dmg,
+            g.q_est,
+            g.q_phys(),
+            r.status.name(),
+            r.fca,
+            r.q_fs,
+            r.q_fsp,
+            value,
+            agree as u8
         );
     }
     Ok(out)

@@ -10,14 +10,22 @@ use graspmap::{Gripper, ScoreParams};
 /// A real YCB scan from `../shared/data/ycb`, or `None` (with a loud message) when it is
 /// absent; under CI (`CI=true`) absence is a failure.
 pub fn ycb(name: &str) -> Option<PathBuf> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ycb").join(name);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/ycb")
+        .join(name);
     if path.exists() {
         return Some(path);
     }
     if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("{} is missing, and CI=true requires the real data", path.display());
+        panic!(
+            "{} is missing, and CI=true requires the real data",
+            path.display()
+        );
     }
-    eprintln!("SKIP: {} not found; the real-data test is skipped", path.display());
+    eprintln!(
+        "SKIP: {} not found; the real-data test is skipped",
+        path.display()
+    );
     None
 }
 

@@ -1,0 +1,102 @@
+//! `graspmap scan`: a simulated depth camera's single view of a mesh or a cloud.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use glam::Vec3;
+use graspmap::cloud::scan::{scan_mesh, scan_points, DepthNoise, ScanCamera};
+use graspmap::cloud::{CloudFormat, LoadOptions, Units};
+
+/// Arguments of `graspmap scan`.
+#[derive(Debug, Args)]
+pub struct ScanArgs {
+    /// The object: a mesh (.ply with faces, .obj, .stl) is rendered by its triangles, a cloud by its points as small discs.
+    pub input: PathBuf,
+    /// The input's length unit (the output is in metres).
+    #[arg(long, value_enum, default_value = "m")]
+    pub units: Units,
+    /// The camera centre X,Y,Z in metres.
+    #[arg(long, value_name = "X,Y,Z", value_parser = super::parse_vec3, allow_hyphen_values = true)]
+    pub camera: Vec3,
+    /// The point the camera looks at [default: the object's centre of mass].
+    #[arg(long, value_name = "X,Y,Z", value_parser = super::parse_vec3, allow_hyphen_values = true)]
+    pub look_at: Option<Vec3>,
+    /// Image size W,H in pixels.
+    #[arg(long, value_name = "W,H", default_value = "640,480", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Horizontal field of view in degrees (58: a RealSense D435).
+    #[arg(long, value_name = "DEG", default_value_t = 58.0)]
+    pub fov: f32,
+    /// Depth noise along each ray: a standard deviation in metres, or kinect (σ(z) = 0.0012 + 0.0019 (z − 0.4)², Nguyen et al. 2012).
+    #[arg(long, value_name = "SIGMA|kinect", default_value = "0", value_parser = DepthNoise::parse)]
+    pub noise: DepthNoise,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The single view to write: .ply (camera in a comment line) or .pcd (camera in VIEWPOINT).
+    #[arg(long, value_name = "FILE.ply|FILE.pcd")]
+    pub out: PathBuf,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    match s
+        .split_once(',')
+        .map(|(a, b)| (a.trim().parse::<u32>(), b.trim().parse::<u32>()))
+    {
+        Some((Ok(w), Ok(h))) if w > 0 && h > 0 => Ok((w, h)),
+        _ => Err(format!("'{s}' is not W,H (two whole numbers > 0)")),
+    }
+}
+
+/// Runs `graspmap scan`.
+pub fn run(args: ScanArgs, quiet: bool) -> anyhow::Result<()> {
+    let format = CloudFormat::from_path(&args.out)?;
+    anyhow::ensure!(
+        !matches!(format, CloudFormat::Xyz),
+        "invalid --out: write .ply or .pcd, which record the camera"
+    );
+    let cloud = graspmap::cloud::load(
+        &args.input,
+        &LoadOptions {
+            units: args.units,
+            ..Default::default()
+        },
+    )?;
+    let mut camera = ScanCamera::new(args.camera, args.look_at.unwrap_or(cloud.com));
+    camera.size = args.size;
+    camera.fov_deg = args.fov;
+    camera.noise = args.noise;
+    camera.seed = args.seed;
+    let raw = graspmap::cloud::read_raw(&args.input)?;
+    let scale = if args.units == Units::Mm { 0.001 } else { 1.0 };
+    let (points, normals) = if raw.faces.is_empty() {
+        scan_points(
+            &cloud.points,
+            &cloud.normals,
+            graspmap::cloud::median_spacing(&cloud.points),
+            &camera,
+        )?
+    } else {
+        let vertices: Vec<Vec3> = raw.positions.iter().map(|p| *p * scale).collect();
+        scan_mesh(&vertices, &raw.faces, &camera)?
+    };
+    anyhow::ensure!(
+        !points.is_empty(),
+        "the camera at {} sees nothing of {}",
+        args.camera,
+        args.input.display()
+    );
+    let bytes = graspmap::cloud::encode_view(&points, Some(&normals), format, Some(args.camera));
+    graspmap::map::write_atomic(&args.out, &bytes)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    if !quiet {
+        println!(
+            "wrote {} points seen from {} to {}",
+            points.len(),
+            args.camera,
+            args.out.display()
+        );
+    }
+    Ok(())
+}

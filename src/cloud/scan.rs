@@ -1,0 +1,288 @@
+//! A simulated depth camera (`graspmap scan`): a pinhole camera renders a mesh (a z-buffer
+//! of its triangles) or a cloud (each point splatted as a small disc) and returns one point
+//! per pixel that sees the object, with the surface normal turned towards the camera, and
+//! optional depth noise along the ray.
+
+use glam::Vec3;
+
+use crate::error::{Error, Result};
+use crate::rng::SplitMix64;
+
+/// Depth noise along each ray.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum DepthNoise {
+    /// Exact depths.
+    #[default]
+    None,
+    /// A Gaussian of this standard deviation (metres).
+    Sigma(f32),
+    /// The Kinect's axial model of Nguyen et al. (2012): `σ(z) = 0.0012 + 0.0019 (z − 0.4)²` m.
+    Kinect,
+}
+
+impl DepthNoise {
+    /// Parses `SIGMA` (metres) or `kinect`.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        if s.eq_ignore_ascii_case("kinect") {
+            return Ok(DepthNoise::Kinect);
+        }
+        match s.trim().parse::<f32>() {
+            Ok(v) if v.is_finite() && v == 0.0 => Ok(DepthNoise::None),
+            Ok(v) if v.is_finite() && v > 0.0 => Ok(DepthNoise::Sigma(v)),
+            _ => Err(format!(
+                "'{s}' is neither a standard deviation ≥ 0 in metres nor 'kinect'"
+            )),
+        }
+    }
+
+    /// The standard deviation at axial depth `z`.
+    pub fn sigma(self, z: f32) -> f32 {
+        match self {
+            DepthNoise::None => 0.0,
+            DepthNoise::Sigma(s) => s,
+            DepthNoise::Kinect => 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4),
+        }
+    }
+}
+
+/// The camera of a scan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScanCamera {
+    /// The camera centre.
+    pub position: Vec3,
+    /// The point the optical axis passes through.
+    pub look_at: Vec3,
+    /// Image width and height in pixels.
+    pub size: (u32, u32),
+    /// Horizontal field of view in degrees.
+    pub fov_deg: f32,
+    /// Depth noise.
+    pub noise: DepthNoise,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl ScanCamera {
+    /// A RealSense-D435-like camera (640 × 480 pixels, 58° horizontal field of view, no
+    /// noise) at `position` looking at `look_at`.
+    pub fn new(position: Vec3, look_at: Vec3) -> Self {
+        ScanCamera {
+            position,
+            look_at,
+            size: (640, 480),
+            fov_deg: 58.0,
+            noise: DepthNoise::None,
+            seed: 0,
+        }
+    }
+}
+
+/// The image axes of a camera at `position` looking at `target`: `w` towards the target,
+/// `e1 = normalize(w × z)` (or `w × x` when the axis is within 2.6° of ±z), `e2 = w × e1`.
+pub fn camera_axes(position: Vec3, target: Vec3) -> Option<(Vec3, Vec3, Vec3)> {
+    let w = (target - position).try_normalize()?;
+    let up = if w.dot(Vec3::Z).abs() > 0.999 {
+        Vec3::X
+    } else {
+        Vec3::Z
+    };
+    let e1 = w.cross(up).normalize();
+    Some((w, e1, w.cross(e1)))
+}
+
+/// The pinhole model: axes, focal length in pixels, and the ray of each pixel.
+struct Pinhole {
+    camera: ScanCamera,
+    w: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+    focal: f32,
+}
+
+impl Pinhole {
+    fn new(camera: &ScanCamera) -> Result<Self> {
+        let (w, h) = camera.size;
+        if w == 0 || h == 0 || w > 16384 || h > 16384 {
+            return Err(Error::invalid(
+                "--size",
+                format!("needs 1 to 16384 pixels each way, got {w},{h}"),
+            ));
+        }
+        if !(camera.fov_deg > 0.0 && camera.fov_deg < 179.0) {
+            return Err(Error::invalid(
+                "--fov",
+                format!("needs an angle in (0, 179) degrees, got {}", camera.fov_deg),
+            ));
+        }
+        if !camera.position.is_finite() || !camera.look_at.is_finite() {
+            return Err(Error::invalid("--camera", "must be finite"));
+        }
+        let (ax, e1, e2) = camera_axes(camera.position, camera.look_at).ok_or_else(|| {
+            Error::invalid("--look-at", "the camera sits on the point it looks at")
+        })?;
+        let focal = 0.5 * w as f32 / (0.5 * camera.fov_deg.to_radians()).tan();
+        Ok(Pinhole {
+            camera: *camera,
+            w: ax,
+            e1,
+            e2,
+            focal,
+        })
+    }
+
+    /// Unit ray of pixel `(i, j)`.
+    fn ray(&self, i: u32, j: u32) -> Vec3 {
+        let (w, h) = self.camera.size;
+        let x = (i as f32 + 0.5 - 0.5 * w as f32) / self.focal;
+        let y = (j as f32 + 0.5 - 0.5 * h as f32) / self.focal;
+        (self.w + x * self.e1 + y * self.e2).normalize()
+    }
+
+    /// Continuous pixel coordinates of `p`, or `None` behind the camera.
+    fn pixel(&self, p: Vec3) -> Option<(f32, f32)> {
+        let d = p - self.camera.position;
+        let z = d.dot(self.w);
+        let (w, h) = self.camera.size;
+        (z > 1e-6).then(|| {
+            (
+                d.dot(self.e1) / z * self.focal + 0.5 * w as f32,
+                d.dot(self.e2) / z * self.focal + 0.5 * h as f32,
+            )
+        })
+    }
+
+    /// Pixels whose centres may fall in the box `[lo, hi]` of continuous coordinates.
+    fn span(&self, lo: (f32, f32), hi: (f32, f32)) -> Option<(u32, u32, u32, u32)> {
+        let (w, h) = self.camera.size;
+        let i0 = (lo.0 - 0.5).ceil().max(0.0);
+        let j0 = (lo.1 - 0.5).ceil().max(0.0);
+        let i1 = (hi.0 - 0.5).floor().min(w as f32 - 1.0);
+        let j1 = (hi.1 - 0.5).floor().min(h as f32 - 1.0);
+        (i0 <= i1 && j0 <= j1).then_some((i0 as u32, i1 as u32, j0 as u32, j1 as u32))
+    }
+
+    /// One point per hit pixel, with the hit's normal turned towards the camera and noise added.
+    fn finish(&self, depth: &[f32], normal: &[Vec3]) -> (Vec<Vec3>, Vec<Vec3>) {
+        let mut rng = SplitMix64::new(self.camera.seed);
+        let (mut points, mut normals) = (Vec::new(), Vec::new());
+        let width = self.camera.size.0;
+        for (k, (&t, &n)) in depth.iter().zip(normal).enumerate() {
+            if !t.is_finite() {
+                continue;
+            }
+            let ray = self.ray(k as u32 % width, k as u32 / width);
+            let sigma = self.camera.noise.sigma(t * ray.dot(self.w));
+            let t = if sigma > 0.0 {
+                t + sigma * rng.next_gaussian() as f32
+            } else {
+                t
+            };
+            points.push(self.camera.position + t * ray);
+            normals.push(if n.dot(ray) > 0.0 { -n } else { n });
+        }
+        (points, normals)
+    }
+}
+
+/// Scans a triangle mesh: every pixel's ray meets the nearest triangle (a z-buffer), and the
+/// pixel's point is that exact intersection with the face's normal. Triangles reaching
+/// behind the camera are left out.
+pub fn scan_mesh(
+    vertices: &[Vec3],
+    faces: &[[u32; 3]],
+    camera: &ScanCamera,
+) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
+    let pin = Pinhole::new(camera)?;
+    let (w, h) = camera.size;
+    let mut depth = vec![f32::INFINITY; (w * h) as usize];
+    let mut normal = vec![Vec3::ZERO; (w * h) as usize];
+    for f in faces {
+        let [a, b, c] = f.map(|i| vertices[i as usize]);
+        let (Some(pa), Some(pb), Some(pc)) = (pin.pixel(a), pin.pixel(b), pin.pixel(c)) else {
+            continue;
+        };
+        let lo = (pa.0.min(pb.0).min(pc.0), pa.1.min(pb.1).min(pc.1));
+        let hi = (pa.0.max(pb.0).max(pc.0), pa.1.max(pb.1).max(pc.1));
+        let Some((i0, i1, j0, j1)) = pin.span(lo, hi) else {
+            continue;
+        };
+        let face_normal = (b - a).cross(c - a).normalize_or_zero();
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let ray = pin.ray(i, j);
+                if let Some(t) = ray_triangle(camera.position, ray, a, b, c) {
+                    let k = (j * w + i) as usize;
+                    if t < depth[k] {
+                        depth[k] = t;
+                        normal[k] = face_normal;
+                    }
+                }
+            }
+        }
+    }
+    Ok(pin.finish(&depth, &normal))
+}
+
+/// Scans a point cloud: each point is a disc in its tangent plane, `spacing` in radius; a
+/// pixel's point is where its ray meets the nearest disc.
+pub fn scan_points(
+    points: &[Vec3],
+    normals: &[Vec3],
+    spacing: f32,
+    camera: &ScanCamera,
+) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
+    let pin = Pinhole::new(camera)?;
+    let (w, h) = camera.size;
+    let mut depth = vec![f32::INFINITY; (w * h) as usize];
+    let mut normal = vec![Vec3::ZERO; (w * h) as usize];
+    for (&p, &n) in points.iter().zip(normals) {
+        let Some((u, v)) = pin.pixel(p) else { continue };
+        let reach = spacing * pin.focal / (p - camera.position).dot(pin.w) + 1.0;
+        let Some((i0, i1, j0, j1)) = pin.span((u - reach, v - reach), (u + reach, v + reach))
+        else {
+            continue;
+        };
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let ray = pin.ray(i, j);
+                let along = ray.dot(n);
+                let t = if along.abs() > 0.1 {
+                    (p - camera.position).dot(n) / along
+                } else {
+                    (p - camera.position).dot(ray)
+                };
+                if t > 0.0 && (camera.position + t * ray).distance(p) <= spacing {
+                    let k = (j * w + i) as usize;
+                    if t < depth[k] {
+                        depth[k] = t;
+                        normal[k] = n;
+                    }
+                }
+            }
+        }
+    }
+    Ok(pin.finish(&depth, &normal))
+}
+
+/// Möller–Trumbore: the distance along the unit ray `d` from `o` to triangle `abc`.
+fn ray_triangle(o: Vec3, d: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Option<f32> {
+    let (e1, e2) = (b - a, c - a);
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-20 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - a;
+    let u = s.dot(p) * inv;
+    if !(-1e-6..=1.0 + 1e-6).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < -1e-6 || u + v > 1.0 + 1e-6 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t > 0.0).then_some(t)
+}
