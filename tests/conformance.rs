@@ -151,7 +151,8 @@ fn check(
                 .all(|(a, b)| (*a - *b).abs().max_element() <= 1e-4);
         if !same {
             assert!(
-                near_boundary(scene, params, &poses[i], 1e-6),
+                near_boundary(scene, params, &poses[i], 1e-6)
+                    || near_occlusion_boundary(scene, params, &poses[i]),
                 "{name}: pose {i} differs away from any boundary:\n got {g:?}\n cpu {c:?}"
             );
             boundary += 1;
@@ -169,6 +170,23 @@ fn check(
         );
     }
     counts
+}
+
+/// Whether the pose's occlusion flips when the margin moves by 10 µm: f32 rounding of the
+/// depth comparison may then decide it either way.
+fn near_occlusion_boundary(scene: &Scene, params: &ScoreParams, pose: &Pose) -> bool {
+    if scene.views.cameras.is_empty() {
+        return false;
+    }
+    let statuses: Vec<Status> = [-1e-5f32, 1e-5]
+        .iter()
+        .map(|d| {
+            let mut s = scene.clone();
+            s.views.margin = (s.views.margin + d).max(0.0);
+            cpu::score_pose(&s, params, &pose.frame()).status
+        })
+        .collect();
+    statuses[0] != statuses[1]
 }
 
 fn grid(scene_com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose> {
@@ -342,6 +360,50 @@ fn obstacles<B: Backend>(b: &mut B) {
     );
 }
 
+/// Single views of the generated apple scanned from one camera, two cameras, and strict.
+fn single_view<B: Backend>(b: &mut B) {
+    use graspmap::cloud::generate::mesh;
+    use graspmap::cloud::scan::{scan_mesh, ScanCamera};
+    let (vertices, faces) = mesh(Shape::Apple);
+    let cams = [Vec3::new(0.6, 0.0, 0.1), Vec3::new(-0.3, -0.5, -0.2)];
+    let mut points = Vec::new();
+    let mut normals = Vec::new();
+    for &cam in &cams {
+        let (p, n) = scan_mesh(&vertices, &faces, &ScanCamera::new(cam, Vec3::ZERO)).unwrap();
+        points.extend(p);
+        normals.extend(n);
+    }
+    let params = common::params(0.08, 0.001);
+    let spacing = graspmap::cloud::median_spacing(&points);
+    for (cameras, strict) in [(&cams[..1], false), (&cams[..], false), (&cams[..], true)] {
+        let mut scene = Scene::new(&points, &normals, &[]);
+        let alphas: Vec<f32> = cameras
+            .iter()
+            .map(|&c| graspmap::score::views::default_pixel(&points, spacing, c))
+            .collect();
+        scene.views =
+            graspmap::score::Views::build(&points, cameras, &alphas, Vec3::ZERO, 0.002, strict)
+                .unwrap();
+        let poses = grid(Vec3::ZERO, 0.045, 1024, 4);
+        let name = format!("single view, {} camera(s), strict {strict}", cameras.len());
+        let counts = check(
+            &name,
+            &scene,
+            &params,
+            &poses,
+            &b.score(&scene, &params, &poses),
+        );
+        let occluded = Status::ALL
+            .iter()
+            .position(|s| *s == Status::Occluded)
+            .unwrap();
+        assert!(
+            counts[0] > 50 && counts[occluded] > 100,
+            "{name}: ok and occluded both common: {counts:?}"
+        );
+    }
+}
+
 macro_rules! conformance {
     ($($module:ident: $backend:ident),*) => {$(
         mod $module {
@@ -363,6 +425,8 @@ macro_rules! conformance {
             fn all_collision_and_all_empty_maps() { run(all_collision_and_all_empty) }
             #[test]
             fn obstacles_collide_from_below() { run(obstacles) }
+            #[test]
+            fn single_views_occlude() { run(single_view) }
         }
     )*};
 }
