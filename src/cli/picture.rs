@@ -135,3 +135,12 @@ pub fn object_name(path: &Path) -> String {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "object".into())
 }
+
+/// A title name that counts the occluded poses of a single-view map, when there are any.
+pub fn with_occluded(name: String, occluded: u64) -> String {
+    if occluded == 0 {
+        name
+    } else {
+        format!("{name}, {occluded} occluded")
+    }
+}
