@@ -31,6 +31,15 @@ fn apple_map(c: &mut Criterion) {
     group.bench_function("ycb_apple_20k_points_65536_poses_cpu", |b| {
         b.iter(|| prepared.map(&sampling, &|_| {}).expect("scores"));
     });
+    // The same map with one camera 0.6 m away (SPEC §10): the issue-8 target is within 1.5×.
+    let mut single = inputs.clone();
+    single.cameras = vec![graspmap::pipeline::CameraSource::At(
+        prepared.cloud.com + glam::Vec3::new(0.6, 0.0, 0.1),
+    )];
+    let single = graspmap::prepare(&single).expect("the apple loads");
+    group.bench_function("ycb_apple_20k_points_65536_poses_cpu_one_camera", |b| {
+        b.iter(|| single.map(&sampling, &|_| {}).expect("scores"));
+    });
     let poses = sampling
         .poses(prepared.params.com, prepared.params.peduncle)
         .poses;
