@@ -488,30 +488,90 @@ fn single_view_flags_scan_and_map_json() {
     let s = |p: &str| d.join(p).to_string_lossy().into_owned();
     ok(&["gen", "apple", "--mesh", "--out", &s("apple.ply")]);
     // A camera on the −x side: negative coordinates are values, not flags.
-    let out = ok(&["scan", &s("apple.ply"), "--camera", "-0.5,0.1,0.2", "--noise", "kinect", "--out", &s("view.pcd")]);
+    let out = ok(&[
+        "scan",
+        &s("apple.ply"),
+        "--camera",
+        "-0.5,0.1,0.2",
+        "--noise",
+        "kinect",
+        "--out",
+        &s("view.pcd"),
+    ]);
     assert!(out.contains("points seen from"), "{out}");
-    ok(&["map", &s("view.pcd"), "--camera", "file", "--directions", "256", "--rolls", "4", "--backend", "cpu", "--no-render", "--out", &s("m")]);
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("m/map.json")).unwrap()).unwrap();
+    ok(&[
+        "map",
+        &s("view.pcd"),
+        "--camera",
+        "file",
+        "--directions",
+        "256",
+        "--rolls",
+        "4",
+        "--backend",
+        "cpu",
+        "--no-render",
+        "--out",
+        &s("m"),
+    ]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("m/map.json")).unwrap()).unwrap();
     assert_eq!(json["cameras"][0][0].as_f64().unwrap() as f32, -0.5);
     assert!(json["camera_pixel"][0].as_f64().unwrap() > 0.0);
     assert_eq!(json["occlusion_margin"].as_f64().unwrap() as f32, 0.002);
     let occluded = json["summary"]["counts"]["occluded"].as_u64().unwrap();
     let csv = std::fs::read_to_string(d.join("m/map.csv")).unwrap();
-    assert!(occluded > 0 && csv.lines().filter(|l| l.contains(",occluded,")).count() as u64 == occluded);
+    assert!(
+        occluded > 0 && csv.lines().filter(|l| l.contains(",occluded,")).count() as u64 == occluded
+    );
     // `best` never picks an occluded pose.
     ok(&["best", &s("m"), "--top", "5", "--out", &s("best")]);
     // The same camera given by hand, strict, a chosen pixel and margin.
     ok(&[
-        "score", &s("view.pcd"), "--poses", &s("m/map.csv"), "--camera", "-0.5,0.1,0.2", "--occlusion", "strict", "--camera-pixel", "0.003",
-        "--occlusion-margin", "0.003", "--backend", "cpu", "--out", &s("s"),
+        "score",
+        &s("view.pcd"),
+        "--poses",
+        &s("m/map.csv"),
+        "--camera",
+        "-0.5,0.1,0.2",
+        "--occlusion",
+        "strict",
+        "--camera-pixel",
+        "0.003",
+        "--occlusion-margin",
+        "0.003",
+        "--backend",
+        "cpu",
+        "--out",
+        &s("s"),
     ]);
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("s/map.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("s/map.json")).unwrap()).unwrap();
     assert_eq!(json["occlusion"], "strict");
     assert_eq!(json["camera_pixel"][0].as_f64().unwrap() as f32, 0.003);
     assert!(json["summary"]["counts"]["occluded"].as_u64().unwrap() >= occluded);
     // Mirror completion needs a camera; a file without one cannot give it.
-    fails(&["map", &s("view.pcd"), "--complete", "mirror", "--out", &s("x")], &d.join("x"), &["--camera"]);
+    fails(
+        &[
+            "map",
+            &s("view.pcd"),
+            "--complete",
+            "mirror",
+            "--out",
+            &s("x"),
+        ],
+        &d.join("x"),
+        &["--camera"],
+    );
     ok(&["gen", "sphere", "--out", &s("plain.xyz")]);
-    fails(&["map", &s("plain.xyz"), "--camera", "file", "--out", &s("y")], &d.join("y"), &["plain.xyz", "camera"]);
-    fails(&["map", &s("view.pcd"), "--camera", "1,2", "--out", &s("z")], &d.join("z"), &["--camera"]);
+    fails(
+        &["map", &s("plain.xyz"), "--camera", "file", "--out", &s("y")],
+        &d.join("y"),
+        &["plain.xyz", "camera"],
+    );
+    fails(
+        &["map", &s("view.pcd"), "--camera", "1,2", "--out", &s("z")],
+        &d.join("z"),
+        &["--camera"],
+    );
 }

@@ -434,13 +434,7 @@ fn depth_noise_has_the_requested_sigma() {
         let n = errors.len() as f64;
         let mean = errors.iter().sum::<f64>() / n;
         let sd = (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / n).sqrt();
-        let expected = if noise == DepthNoise::Kinect {
-            // σ(z) varies slightly over the image with the axial depth z.
-            // A face-on plate: every point's axial depth is 0.595 m.
-            0.0012 + 0.0019 * (0.595f64 - 0.4).powi(2)
-        } else {
-            sigma as f64
-        };
+        let expected = sigma;
         assert!(
             points.len() > 200_000 && mean.abs() < 3e-5 && (sd / expected - 1.0).abs() < 0.02,
             "{noise:?}: mean {mean}, σ {sd} vs {expected}"

@@ -81,34 +81,88 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
     use graspmap::cloud::scan::{scan_mesh, ScanCamera};
     let camera = glam::Vec3::new(0.6, 0.0, 0.1);
     let (vertices, faces) = graspmap::cloud::generate::mesh(Shape::Apple);
-    let (points, normals) = scan_mesh(&vertices, &faces, &ScanCamera::new(camera, glam::Vec3::ZERO))?;
+    let (points, normals) = scan_mesh(
+        &vertices,
+        &faces,
+        &ScanCamera::new(camera, glam::Vec3::ZERO),
+    )?;
     let view_path = args.out.join("apple_view.pcd");
-    let bytes = graspmap::cloud::encode_view(&points, Some(&normals), graspmap::cloud::CloudFormat::Pcd { binary: true }, Some(camera));
+    let bytes = graspmap::cloud::encode_view(
+        &points,
+        Some(&normals),
+        graspmap::cloud::CloudFormat::Pcd { binary: true },
+        Some(camera),
+    );
     graspmap::map::write_atomic(&view_path, &bytes)?;
     let mut whole = Inputs::new(args.out.join("apple.ply"));
     whole.backend = args.backend;
     let whole = graspmap::prepare(&whole)?;
-    for (name, cameras) in [("apple_view_without_camera", vec![]), ("apple_view_with_camera", vec![graspmap::pipeline::CameraSource::File])] {
+    for (name, cameras) in [
+        ("apple_view_without_camera", vec![]),
+        (
+            "apple_view_with_camera",
+            vec![graspmap::pipeline::CameraSource::File],
+        ),
+    ] {
         let mut inputs = Inputs::new(&view_path);
         inputs.backend = args.backend;
         inputs.cameras = cameras;
         let prepared = graspmap::prepare(&inputs)?;
-        let sampling = Sampling { directions: Directions::Fibonacci(args.directions), radii: vec![prepared.default_radius()], rolls: args.rolls };
+        let sampling = Sampling {
+            directions: Directions::Fibonacci(args.directions),
+            radii: vec![prepared.default_radius()],
+            rolls: args.rolls,
+        };
         let bar = super::progress_bar(sampling.count(), 1e9, quiet, name);
         let mut map = prepared.map(&sampling, &|done| bar.set_position(done as u64))?;
         bar.finish_and_clear();
         let dir = args.out.join(name);
         map.write(&dir)?;
-        let ok: Vec<graspmap::Pose> =
-            map.poses.poses.iter().zip(&map.results).filter(|(_, r)| r.status == graspmap::Status::Ok).map(|(p, _)| *p).collect();
-        let (on_whole, _) = graspmap::score::score(&whole.scene, &whole.params, &ok, args.backend, None, &|_| {})?;
-        let false_ok = on_whole.iter().filter(|r| r.status == graspmap::Status::Collision).count();
-        let occluded = map.results.iter().filter(|r| r.status == graspmap::Status::Occluded).count();
+        let ok: Vec<graspmap::Pose> = map
+            .poses
+            .poses
+            .iter()
+            .zip(&map.results)
+            .filter(|(_, r)| r.status == graspmap::Status::Ok)
+            .map(|(p, _)| *p)
+            .collect();
+        let (on_whole, _) = graspmap::score::score(
+            &whole.scene,
+            &whole.params,
+            &ok,
+            args.backend,
+            None,
+            &|_| {},
+        )?;
+        let false_ok = on_whole
+            .iter()
+            .filter(|r| r.status == graspmap::Status::Collision)
+            .count();
+        let occluded = map
+            .results
+            .iter()
+            .filter(|r| r.status == graspmap::Status::Occluded)
+            .count();
         let c = &prepared.cloud;
-        let scene = graspmap::render::MapScene::from_map(&map, &c.points, &c.normals, "q_fs", graspmap::render::Aggregate::Max, 0)?;
-        let title = if occluded > 0 { format!("apple single view - Q_FS, {occluded} occluded") } else { "apple single view - Q_FS".into() };
-        let options = graspmap::render::RenderOptions { title, ..Default::default() };
-        graspmap::render::render(&scene, &options, args.backend, None)?.save_png(&dir.join("map.png"))?;
+        let scene = graspmap::render::MapScene::from_map(
+            &map,
+            &c.points,
+            &c.normals,
+            "q_fs",
+            graspmap::render::Aggregate::Max,
+            0,
+        )?;
+        let title = if occluded > 0 {
+            format!("apple single view - Q_FS, {occluded} occluded")
+        } else {
+            "apple single view - Q_FS".into()
+        };
+        let options = graspmap::render::RenderOptions {
+            title,
+            ..Default::default()
+        };
+        graspmap::render::render(&scene, &options, args.backend, None)?
+            .save_png(&dir.join("map.png"))?;
         if !quiet {
             println!("{name}: {}", super::summary_line(&map));
             println!(

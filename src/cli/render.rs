@@ -43,7 +43,9 @@ pub fn run(args: RenderArgs, quiet: bool) -> anyhow::Result<()> {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(args.map_dir.join("map.json"))?)?;
     let name = picture::with_occluded(
-        picture::object_name(std::path::Path::new(json["cloud"].as_str().unwrap_or("object"))),
+        picture::object_name(std::path::Path::new(
+            json["cloud"].as_str().unwrap_or("object"),
+        )),
         json["summary"]["counts"]["occluded"].as_u64().unwrap_or(0),
     );
     let engine = picture::draw(

@@ -99,6 +99,29 @@ pub fn smallest_eigenvector(m: DMat3) -> DVec3 {
     DVec3::new(v[0][j], v[1][j], v[2][j]).normalize_or(DVec3::Z)
 }
 
+/// The median nearest-neighbour spacing of `points` (over at most 20 000 of them, evenly
+/// strided, so that large clouds stay quick).
+pub fn median_spacing(points: &[Vec3]) -> f32 {
+    use kiddo::{ImmutableKdTree, SquaredEuclidean};
+    let coords: Vec<[f32; 3]> = points.iter().map(|p| p.to_array()).collect();
+    let tree: ImmutableKdTree<f32, 3> =
+        ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
+    let k = std::num::NonZero::new(2).expect("2 > 0");
+    let stride = points.len().div_ceil(20_000).max(1);
+    let mut gaps: Vec<f32> = coords
+        .iter()
+        .step_by(stride)
+        .map(|c| {
+            let nn = tree
+                .query(c)
+                .nearest_n::<SquaredEuclidean<f32>>(k)
+                .execute();
+            nn.iter().map(|n| n.distance).fold(0.0f32, f32::max).sqrt()
+        })
+        .collect();
+    super::median(&mut gaps)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,27 +156,4 @@ mod tests {
             &normals[..3]
         );
     }
-}
-
-/// The median nearest-neighbour spacing of `points` (over at most 20 000 of them, evenly
-/// strided, so that large clouds stay quick).
-pub fn median_spacing(points: &[Vec3]) -> f32 {
-    use kiddo::{ImmutableKdTree, SquaredEuclidean};
-    let coords: Vec<[f32; 3]> = points.iter().map(|p| p.to_array()).collect();
-    let tree: ImmutableKdTree<f32, 3> =
-        ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
-    let k = std::num::NonZero::new(2).expect("2 > 0");
-    let stride = points.len().div_ceil(20_000).max(1);
-    let mut gaps: Vec<f32> = coords
-        .iter()
-        .step_by(stride)
-        .map(|c| {
-            let nn = tree
-                .query(c)
-                .nearest_n::<SquaredEuclidean<f32>>(k)
-                .execute();
-            nn.iter().map(|n| n.distance).fold(0.0f32, f32::max).sqrt()
-        })
-        .collect();
-    super::median(&mut gaps)
 }
