@@ -35,32 +35,16 @@ pub fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
         let mut inputs = Inputs::new(&cloud_path);
         inputs.backend = args.backend;
         let prepared = graspmap::prepare(&inputs)?;
-        let sampling = Sampling {
-            directions: Directions::Fibonacci(args.directions),
-            radii: vec![prepared.default_radius()],
-            rolls: args.rolls,
-        };
-        let bar = super::progress_bar(sampling.count(), 1e9, quiet, name);
-        let mut map = prepared.map(&sampling, &|done| bar.set_position(done as u64))?;
-        bar.finish_and_clear();
         let dir = args.out.join(name);
-        map.write(&dir)?;
-        let c = &prepared.cloud;
-        let scene = graspmap::render::MapScene::from_map(
-            &map,
-            &c.points,
-            &c.normals,
-            "q_fs",
-            graspmap::render::Aggregate::Max,
-            0,
+        let map = map_and_draw(
+            &prepared,
+            &args,
+            name,
+            &dir,
+            format!("generated {name} - Q_FS"),
+            name == "apple",
+            quiet,
         )?;
-        let options = graspmap::render::RenderOptions {
-            cut: name == "apple",
-            title: format!("generated {name} - Q_FS"),
-            ..Default::default()
-        };
-        graspmap::render::render(&scene, &options, args.backend, None)?
-            .save_png(&dir.join("map.png"))?;
         if !quiet {
             println!("{name}: {}", super::summary_line(&map));
             println!(
@@ -108,16 +92,16 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
         inputs.backend = args.backend;
         inputs.cameras = cameras;
         let prepared = graspmap::prepare(&inputs)?;
-        let sampling = Sampling {
-            directions: Directions::Fibonacci(args.directions),
-            radii: vec![prepared.default_radius()],
-            rolls: args.rolls,
-        };
-        let bar = super::progress_bar(sampling.count(), 1e9, quiet, name);
-        let mut map = prepared.map(&sampling, &|done| bar.set_position(done as u64))?;
-        bar.finish_and_clear();
         let dir = args.out.join(name);
-        map.write(&dir)?;
+        let map = map_and_draw(
+            &prepared,
+            args,
+            name,
+            &dir,
+            "apple single view - Q_FS".into(),
+            false,
+            quiet,
+        )?;
         let ok: Vec<graspmap::Pose> = map
             .poses
             .poses
@@ -138,31 +122,6 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
             .iter()
             .filter(|r| r.status == graspmap::Status::Collision)
             .count();
-        let occluded = map
-            .results
-            .iter()
-            .filter(|r| r.status == graspmap::Status::Occluded)
-            .count();
-        let c = &prepared.cloud;
-        let scene = graspmap::render::MapScene::from_map(
-            &map,
-            &c.points,
-            &c.normals,
-            "q_fs",
-            graspmap::render::Aggregate::Max,
-            0,
-        )?;
-        let title = if occluded > 0 {
-            format!("apple single view - Q_FS, {occluded} occluded")
-        } else {
-            "apple single view - Q_FS".into()
-        };
-        let options = graspmap::render::RenderOptions {
-            title,
-            ..Default::default()
-        };
-        graspmap::render::render(&scene, &options, args.backend, None)?
-            .save_png(&dir.join("map.png"))?;
         if !quiet {
             println!("{name}: {}", super::summary_line(&map));
             println!(
@@ -174,4 +133,49 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The default map of `prepared` written to `dir`, with its picture (Q_FS, the occluded poses
+/// counted in the title).
+fn map_and_draw(
+    prepared: &graspmap::Prepared,
+    args: &DemoArgs,
+    name: &str,
+    dir: &std::path::Path,
+    title: String,
+    cut: bool,
+    quiet: bool,
+) -> anyhow::Result<graspmap::GraspMap> {
+    let sampling = Sampling {
+        directions: Directions::Fibonacci(args.directions),
+        radii: vec![prepared.default_radius()],
+        rolls: args.rolls,
+    };
+    let bar = super::progress_bar(sampling.count(), 1e9, quiet, name);
+    let mut map = prepared.map(&sampling, &|done| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    map.write(dir)?;
+    let c = &prepared.cloud;
+    let scene = graspmap::render::MapScene::from_map(
+        &map,
+        &c.points,
+        &c.normals,
+        "q_fs",
+        graspmap::render::Aggregate::Max,
+        0,
+    )?;
+    let occluded = map
+        .results
+        .iter()
+        .filter(|r| r.status == graspmap::Status::Occluded)
+        .count();
+    let title = super::picture::with_occluded(title, occluded as u64);
+    let options = graspmap::render::RenderOptions {
+        cut,
+        title,
+        ..Default::default()
+    };
+    graspmap::render::render(&scene, &options, args.backend, None)?
+        .save_png(&dir.join("map.png"))?;
+    Ok(map)
 }

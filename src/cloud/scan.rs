@@ -184,6 +184,32 @@ impl Pinhole {
     }
 }
 
+/// The nearest hit of every pixel so far: its distance and the surface normal there.
+struct ZBuffer {
+    width: u32,
+    depth: Vec<f32>,
+    normal: Vec<Vec3>,
+}
+
+impl ZBuffer {
+    fn new((w, h): (u32, u32)) -> Self {
+        ZBuffer {
+            width: w,
+            depth: vec![f32::INFINITY; (w * h) as usize],
+            normal: vec![Vec3::ZERO; (w * h) as usize],
+        }
+    }
+
+    /// Keeps the hit at distance `t` with normal `n` in pixel `(i, j)` if it is the nearest.
+    fn keep(&mut self, i: u32, j: u32, t: f32, n: Vec3) {
+        let k = (j * self.width + i) as usize;
+        if t < self.depth[k] {
+            self.depth[k] = t;
+            self.normal[k] = n;
+        }
+    }
+}
+
 /// Scans a triangle mesh: every pixel's ray meets the nearest triangle (a z-buffer), and the
 /// pixel's point is that exact intersection with the face's normal. Triangles reaching
 /// behind the camera are left out.
@@ -193,9 +219,7 @@ pub fn scan_mesh(
     camera: &ScanCamera,
 ) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
     let pin = Pinhole::new(camera)?;
-    let (w, h) = camera.size;
-    let mut depth = vec![f32::INFINITY; (w * h) as usize];
-    let mut normal = vec![Vec3::ZERO; (w * h) as usize];
+    let mut z = ZBuffer::new(camera.size);
     for f in faces {
         let [a, b, c] = f.map(|i| vertices[i as usize]);
         let (Some(pa), Some(pb), Some(pc)) = (pin.pixel(a), pin.pixel(b), pin.pixel(c)) else {
@@ -211,16 +235,12 @@ pub fn scan_mesh(
             for i in i0..=i1 {
                 let ray = pin.ray(i, j);
                 if let Some(t) = ray_triangle(camera.position, ray, a, b, c) {
-                    let k = (j * w + i) as usize;
-                    if t < depth[k] {
-                        depth[k] = t;
-                        normal[k] = face_normal;
-                    }
+                    z.keep(i, j, t, face_normal);
                 }
             }
         }
     }
-    Ok(pin.finish(&depth, &normal))
+    Ok(pin.finish(&z.depth, &z.normal))
 }
 
 /// Scans a point cloud: each point is a disc in its tangent plane, `spacing` in radius; a
@@ -232,9 +252,7 @@ pub fn scan_points(
     camera: &ScanCamera,
 ) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
     let pin = Pinhole::new(camera)?;
-    let (w, h) = camera.size;
-    let mut depth = vec![f32::INFINITY; (w * h) as usize];
-    let mut normal = vec![Vec3::ZERO; (w * h) as usize];
+    let mut z = ZBuffer::new(camera.size);
     for (&p, &n) in points.iter().zip(normals) {
         let Some((u, v)) = pin.pixel(p) else { continue };
         let reach = spacing * pin.focal / (p - camera.position).dot(pin.w) + 1.0;
@@ -252,16 +270,12 @@ pub fn scan_points(
                     (p - camera.position).dot(ray)
                 };
                 if t > 0.0 && (camera.position + t * ray).distance(p) <= spacing {
-                    let k = (j * w + i) as usize;
-                    if t < depth[k] {
-                        depth[k] = t;
-                        normal[k] = n;
-                    }
+                    z.keep(i, j, t, n);
                 }
             }
         }
     }
-    Ok(pin.finish(&depth, &normal))
+    Ok(pin.finish(&z.depth, &z.normal))
 }
 
 /// Möller–Trumbore: the distance along the unit ray `d` from `o` to triangle `abc`.
