@@ -1,5 +1,6 @@
 //! The speed targets: the default map (4096 directions × 16 rolls) of the YCB apple
-//! sampled to 20 000 points, scored on the CPU backend and on every wgpu adapter.
+//! sampled to 20 000 points, scored on the CPU backend and on every wgpu adapter, and a
+//! map with pose noise (1024 directions × 8 rolls × 32 samples).
 
 use std::path::PathBuf;
 
@@ -40,25 +41,57 @@ fn apple_map(c: &mut Criterion) {
     group.bench_function("ycb_apple_20k_points_65536_poses_cpu_one_camera", |b| {
         b.iter(|| single.map(&sampling, &|_| {}).expect("scores"));
     });
+    // Robustness to pose error (SPEC §11): 1024 directions × 8 rolls × 32 noise samples of
+    // 5 mm and 3°, the issue-9 target being at least 30 000 pose-samples/s on the CPU.
+    let mut noisy = inputs.clone();
+    noisy.pose_noise = Some(graspmap::score::PoseNoise::new(0.005, 3.0));
+    let noisy = graspmap::prepare(&noisy).expect("the apple loads");
+    let robust_grid = Sampling {
+        directions: Directions::Fibonacci(1024),
+        radii: vec![prepared.default_radius()],
+        rolls: 8,
+    };
+    group.bench_function(
+        "ycb_apple_20k_points_8192_poses_32_noise_samples_cpu",
+        |b| {
+            b.iter(|| noisy.map(&robust_grid, &|_| {}).expect("scores"));
+        },
+    );
     let poses = sampling
+        .poses(prepared.params.com, prepared.params.peduncle)
+        .poses;
+    let robust_poses = robust_grid
         .poses(prepared.params.com, prepared.params.peduncle)
         .poses;
     for adapter in graspmap::gpu::list_adapters() {
         let Ok(mut scorer) = GpuScorer::new(AdapterFilter::Any, Some(&adapter.name)) else {
             continue;
         };
-        let name = format!(
-            "ycb_apple_20k_points_65536_poses_gpu_{}",
-            adapter.name.split_whitespace().next().unwrap_or("adapter")
+        let short = adapter.name.split_whitespace().next().unwrap_or("adapter");
+        group.bench_function(
+            format!("ycb_apple_20k_points_65536_poses_gpu_{short}"),
+            |b| {
+                b.iter(|| {
+                    scorer
+                        .set_scene(&prepared.scene, &prepared.params)
+                        .expect("uploads");
+                    scorer.score(&poses, None, &|_| {}).expect("scores")
+                });
+            },
         );
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                scorer
-                    .set_scene(&prepared.scene, &prepared.params)
-                    .expect("uploads");
-                scorer.score(&poses, &|_| {}).expect("scores")
-            });
-        });
+        group.bench_function(
+            format!("ycb_apple_20k_points_8192_poses_32_noise_samples_gpu_{short}"),
+            |b| {
+                b.iter(|| {
+                    scorer
+                        .set_scene(&prepared.scene, &prepared.params)
+                        .expect("uploads");
+                    scorer
+                        .score(&robust_poses, noisy.noise.as_ref(), &|_| {})
+                        .expect("scores")
+                });
+            },
+        );
     }
     group.finish();
 }

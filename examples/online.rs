@@ -48,9 +48,9 @@ fn main() -> graspmap::Result<()> {
         let results = match scorer.as_mut() {
             Some(s) => {
                 s.set_scene(&scene, &params)?;
-                s.score(&poses, &|_| {})?
+                s.score(&poses, None, &|_| {})?
             }
-            None => score_cpu(&scene, &params, &poses, &|_| {}),
+            None => score_cpu(&scene, &params, &poses, None, &|_| {}),
         };
         let best = results
             .iter()

@@ -1,8 +1,10 @@
 // graspmap's GPU scorer: SPEC §4–5 with one invocation per pose.
 //
-// CPU twin: src/score/cpu.rs (passes) and src/score/measures.rs (measures), with the same
-// names: apply, rotate, sphere_touches, closing, collides, extremes, ray_box_exit,
-// box_unseen, box_occluded, occlusion, patches, finish, line_angle, measures. The cameras'
+// CPU twin: src/score/cpu.rs (passes), src/score/measures.rs (measures) and
+// src/score/robust.rs (the means over noise samples), with the same names: apply, rotate,
+// sphere_touches, closing, collides, extremes, ray_box_exit, box_unseen, box_occluded,
+// occlusion, patches, finish, line_angle, measures, accumulate, robust_mean (score_samples
+// in cpu.rs is reduce's CPU side). The cameras'
 // depth images (SPEC §10) are built on the CPU (src/score/views.rs) and read here as they are. The points arrive in blocks of at most BLOCK points (BLOCK slots each, padded),
 // with bounding spheres; a pose skips every block whose sphere cannot touch the gripper.
 // The blocks are split into chunks (one dispatch each, at most 256 blocks by default) and
@@ -46,7 +48,7 @@ struct Params {
     camera_count: u32,
     margin: f32,
     strict: u32,
-    _pad: u32,
+    samples: u32,
 }
 
 // Rust twin: score::views::Camera.
@@ -126,8 +128,12 @@ struct PoseResult {
     fc: f32,
     mu_min: f32,
     q_fw: f32,
-    _pad0: u32,
-    _pad1: u32,
+    p_ok: f32,
+    p_fc: f32,
+    fca_mean: f32,
+    q_fs_mean: f32,
+    q_fsp_mean: f32,
+    _pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -135,6 +141,7 @@ struct PoseResult {
 @group(0) @binding(2) var<storage, read> poses: array<PoseFrame>;
 @group(0) @binding(3) var<storage, read_write> states: array<State>;
 @group(0) @binding(4) var<storage, read_write> results: array<PoseResult>;
+@group(0) @binding(5) var<storage, read> reach: array<u32>;
 @group(1) @binding(0) var<uniform> chunk: Chunk;
 @group(1) @binding(1) var<storage, read> points: array<vec4<f32>>;
 @group(1) @binding(2) var<storage, read> normals: array<vec4<f32>>;
@@ -537,7 +544,7 @@ fn measures(b: vec3<f32>, width: f32, p_i: vec3<f32>, n_i: vec3<f32>, p_j: vec3<
         q_fw = 0.5 * fca + 0.5 * sdw;
     }
     let fc = select(0.0, 1.0, theta <= friction);
-    return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, max(a1.y, a2.y), q_fw, 0u, 0u);
+    return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, max(a1.y, a2.y), q_fw, 0.0, 0.0, 0.0, 0.0, 0.0, 0u);
 }
 
 // Pass 4: status and measures, one invocation per pose.
@@ -548,7 +555,7 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let st = states[pose];
-    var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u);
+    var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u);
     if (st.hit != 0u) {
         r.status = STATUS_COLLISION;
     } else if (st.occluded != 0u) {
@@ -565,4 +572,77 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     results[pose] = r;
+}
+
+// Rust twin: score::robust::Accumulator. Running counts and means over a pose's samples.
+struct Accumulator {
+    n: u32,
+    ok: u32,
+    fc: u32,
+    fca: f32,
+    q_fs: f32,
+    q_fsp: f32,
+}
+
+// Adds one sample's result; the means run (m += (x - m) / n).
+fn accumulate(acc: Accumulator, r: PoseResult, reachable: bool) -> Accumulator {
+    var a = acc;
+    let ok = reachable && r.status == STATUS_OK;
+    var fca = 0.0;
+    var q_fs = 0.0;
+    var q_fsp = 0.0;
+    if (ok) {
+        a.ok += 1u;
+        if (r.fc == 1.0) {
+            a.fc += 1u;
+        }
+        fca = r.fca;
+        q_fs = r.q_fs;
+        q_fsp = r.q_fsp;
+    }
+    a.n += 1u;
+    let k = f32(a.n);
+    a.fca += (fca - a.fca) / k;
+    a.q_fs += (q_fs - a.q_fs) / k;
+    a.q_fsp += (q_fsp - a.q_fsp) / k;
+    return a;
+}
+
+// Rust twin: score::robust::Robust.
+struct Robust {
+    p_ok: f32,
+    p_fc: f32,
+    fca_mean: f32,
+    q_fs_mean: f32,
+    q_fsp_mean: f32,
+}
+
+// The robust measures of `samples` accumulated samples.
+fn robust_mean(acc: Accumulator, samples: u32) -> Robust {
+    let s = f32(max(samples, 1u));
+    return Robust(f32(acc.ok) / s, f32(acc.fc) / s, acc.fca, acc.q_fs, acc.q_fsp);
+}
+
+// Pass 5 (with pose noise only): SPEC §11's means over each pose's samples, written into the
+// pose's own slot. A batch of P poses holds the poses in slots 0..P, then pose p's samples in
+// slots P + p·S .. P + (p + 1)·S.
+@compute @workgroup_size(64)
+fn reduce(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let pose = gid.x;
+    let samples = params.samples;
+    let nominal = params.pose_count / (samples + 1u);
+    if (pose >= nominal) {
+        return;
+    }
+    var acc = Accumulator(0u, 0u, 0u, 0.0, 0.0, 0.0);
+    for (var j = 0u; j < samples; j++) {
+        let slot = nominal + pose * samples + j;
+        acc = accumulate(acc, results[slot], reach[slot] != 0u);
+    }
+    let m = robust_mean(acc, samples);
+    results[pose].p_ok = m.p_ok;
+    results[pose].p_fc = m.p_fc;
+    results[pose].fca_mean = m.fca_mean;
+    results[pose].q_fs_mean = m.q_fs_mean;
+    results[pose].q_fsp_mean = m.q_fsp_mean;
 }

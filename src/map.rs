@@ -38,6 +38,38 @@ pub const MEASURES: [(&str, Measure); 12] = [
     ("theta_max", |r| r.theta1.max(r.theta2)),
 ];
 
+/// The columns SPEC §11 adds after [`COLUMNS`] when the map has pose noise.
+pub const ROBUST_COLUMNS: [&str; 5] = ["p_ok", "p_fc", "fca_mean", "q_fs_mean", "q_fsp_mean"];
+
+/// The robust measures (SPEC §11), summarised in `map.json` when the map has pose noise.
+pub const ROBUST_MEASURES: [(&str, Measure); 5] = [
+    ("p_ok", |r| r.robust.p_ok),
+    ("p_fc", |r| r.robust.p_fc),
+    ("fca_mean", |r| r.robust.fca_mean),
+    ("q_fs_mean", |r| r.robust.q_fs_mean),
+    ("q_fsp_mean", |r| r.robust.q_fsp_mean),
+];
+
+/// The reader of a measure by its `map.csv` name.
+pub fn measure_reader(name: &str) -> Result<Measure> {
+    MEASURES
+        .iter()
+        .chain(&ROBUST_MEASURES)
+        .find(|(n, _)| *n == name)
+        .map(|(_, f)| *f)
+        .ok_or_else(|| {
+            let names: Vec<&str> = MEASURES
+                .iter()
+                .chain(&ROBUST_MEASURES)
+                .map(|(n, _)| *n)
+                .collect();
+            Error::invalid(
+                "--measure",
+                format!("unknown measure '{name}' (one of {})", names.join(", ")),
+            )
+        })
+}
+
 /// How the poses were made: a grid (`map`) or a file (`score`).
 #[derive(Clone, Debug, Serialize)]
 pub struct SamplingInfo {
@@ -92,6 +124,25 @@ pub struct ViewsInfo {
     pub mirrored_points: usize,
 }
 
+/// What `map.json` records of the pose noise (SPEC §11).
+#[derive(Clone, Debug, Serialize)]
+pub struct NoiseInfo {
+    /// `[T, DEG]`: σ of the wrist translation (metres) and rotation (degrees).
+    pub pose_noise: [f32; 2],
+    /// Samples per pose.
+    pub noise_samples: usize,
+    /// The samples' seed.
+    pub seed: u64,
+    /// How the samples were drawn.
+    pub noise_generator: String,
+}
+
+impl NoiseInfo {
+    /// The generator, as `map.json` names it.
+    pub const GENERATOR: &'static str =
+        "splitmix64(seed); per sample 6 standard normals (Box-Muller): t = T*g[0..3], r = DEG*pi/180*g[3..6], R_j = exp([r]x) R";
+}
+
 /// The inputs and run facts recorded in `map.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct MapInfo {
@@ -136,6 +187,9 @@ pub struct MapInfo {
     /// The cameras, for a single-view map: their keys sit at the top level of `map.json`.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub views: Option<ViewsInfo>,
+    /// The pose noise, when the map has SPEC §11's columns: its keys sit at the top level.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseInfo>,
 }
 
 /// A scored map.
@@ -159,10 +213,30 @@ fn push_floats(line: &mut String, values: &[f32]) {
 }
 
 impl GraspMap {
+    /// The reader of `measure` (a [`MEASURES`] or [`ROBUST_MEASURES`] name); a robust measure
+    /// needs a map scored with pose noise.
+    pub fn measure(&self, measure: &str) -> Result<Measure> {
+        let get = measure_reader(measure)?;
+        if ROBUST_COLUMNS.contains(&measure) && self.info.noise.is_none() {
+            return Err(Error::invalid(
+                "--measure",
+                format!(
+                    "{measure} is a mean over pose-noise samples (SPEC §11): give --pose-noise"
+                ),
+            ));
+        }
+        Ok(get)
+    }
+
     /// `map.csv` as text.
     pub fn to_csv(&self) -> String {
         let mut out = String::with_capacity(self.results.len() * 300);
+        let robust = self.info.noise.is_some();
         out.push_str(&COLUMNS.join(","));
+        if robust {
+            out.push(',');
+            out.push_str(&ROBUST_COLUMNS.join(","));
+        }
         for h in &self.poses.extra_header {
             out.push(',');
             out.push_str(&csv_field(h));
@@ -194,6 +268,13 @@ impl GraspMap {
                 r.q_fs, r.q_fsp, r.fc, r.mu_min, r.q_fw,
             ];
             push_floats(&mut out, &values);
+            if robust {
+                let m = &r.robust;
+                push_floats(
+                    &mut out,
+                    &[m.p_ok, m.p_fc, m.fca_mean, m.q_fs_mean, m.q_fsp_mean],
+                );
+            }
             if let Some(extra) = self.poses.extra.get(i) {
                 for v in extra {
                     out.push(',');
@@ -217,7 +298,12 @@ impl GraspMap {
             .filter(|r| r.status == Status::Ok)
             .collect();
         let (mut mean, mut max) = (BTreeMap::new(), BTreeMap::new());
-        for (name, get) in MEASURES {
+        let robust: &[(&str, Measure)] = if self.info.noise.is_some() {
+            &ROBUST_MEASURES
+        } else {
+            &[]
+        };
+        for &(name, get) in MEASURES.iter().chain(robust) {
             let sum: f64 = ok.iter().map(|r| get(r) as f64).sum();
             mean.insert(
                 name,

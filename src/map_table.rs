@@ -160,7 +160,16 @@ impl MapTable {
             .map(Vec::as_slice)
             .filter(|c| c.len() == self.len())
             .ok_or_else(|| {
-                Error::parse(&self.path, "header", format!("no numeric column '{name}'"))
+                let hint = if crate::map::ROBUST_COLUMNS.contains(&name) {
+                    " (the map was made without --pose-noise)"
+                } else {
+                    ""
+                };
+                Error::parse(
+                    &self.path,
+                    "header",
+                    format!("no numeric column '{name}'{hint}"),
+                )
             })
     }
 }

@@ -8,57 +8,16 @@ use glam::Vec3;
 use crate::cloud::{self, Cloud, LoadOptions};
 use crate::error::{Error, Result};
 use crate::gripper::Gripper;
-use crate::map::{GraspMap, MapInfo, SamplingInfo, Timings, ViewsInfo};
+use crate::map::{GraspMap, MapInfo, NoiseInfo, SamplingInfo, Timings, ViewsInfo};
+pub use crate::poses::ReachCone;
 use crate::poses::{Pose, PoseSet, Sampling};
-use crate::score::{self, Backend, PoseResult, Scene, ScoreParams, Status};
+use crate::score::{self, Backend, Noise, PoseNoise, PoseResult, Scene, ScoreParams, Status};
 
 /// `ε` of SPEC §10 by default: 2 mm.
 pub const DEFAULT_OCCLUSION_MARGIN: f32 = 0.002;
 
 /// Clearance of the default shell: the palm face stays this far outside the object's sphere.
 pub const DEFAULT_CLEARANCE: f32 = 0.005;
-
-/// The wrist positions a robot can reach: a cone about `axis` from the centre of mass.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ReachCone {
-    /// The cone's axis (unit), from the centre of mass towards the robot.
-    pub axis: Vec3,
-    /// Half the opening angle, in radians.
-    pub half_angle: f32,
-}
-
-impl ReachCone {
-    /// Parses `X,Y,Z,DEG`.
-    pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        let v: Vec<f32> = s
-            .split(',')
-            .map(|t| t.trim().parse::<f32>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| format!("'{s}' is not X,Y,Z,DEG"))?;
-        match v.as_slice() {
-            [x, y, z, deg]
-                if v.iter().all(|c| c.is_finite())
-                    && Vec3::new(*x, *y, *z).length() > 1e-6
-                    && *deg > 0.0
-                    && *deg <= 180.0 =>
-            {
-                Ok(ReachCone {
-                    axis: Vec3::new(*x, *y, *z).normalize(),
-                    half_angle: deg.to_radians(),
-                })
-            }
-            _ => Err(format!(
-                "'{s}' needs a non-zero axis X,Y,Z and an angle in (0, 180] degrees"
-            )),
-        }
-    }
-
-    /// Whether a wrist at `origin` about `com` lies inside the cone.
-    pub fn contains(&self, com: Vec3, origin: Vec3) -> bool {
-        let d = origin - com;
-        d.length() < 1e-9 || d.normalize().dot(self.axis).clamp(-1.0, 1.0).acos() <= self.half_angle
-    }
-}
 
 /// Where a camera stood (SPEC §10).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -141,6 +100,9 @@ pub struct Inputs {
     pub strict_occlusion: bool,
     /// Completion of the unseen side.
     pub complete: Completion,
+    /// The wrist's pose error: when set, every pose's noise samples are scored too and
+    /// `map.csv` gains SPEC §11's columns.
+    pub pose_noise: Option<PoseNoise>,
 }
 
 impl Inputs {
@@ -163,6 +125,7 @@ impl Inputs {
             occlusion_margin: DEFAULT_OCCLUSION_MARGIN,
             strict_occlusion: false,
             complete: Completion::None,
+            pose_noise: None,
         }
     }
 }
@@ -186,6 +149,8 @@ pub struct Prepared {
     pub cameras: Vec<Vec3>,
     /// Points added by `--complete mirror` (they are the cloud's last points).
     pub mirrored_points: usize,
+    /// The noise samples of `inputs.pose_noise`, drawn once.
+    pub noise: Option<Noise>,
 }
 
 /// Loads the cloud and the obstacles and checks every parameter.
@@ -201,6 +166,9 @@ pub fn prepare(inputs: &Inputs) -> Result<Prepared> {
         .gripper
         .validate()
         .map_err(|(key, m)| Error::invalid(format!("gripper {key}"), m))?;
+    if let Some(noise) = &inputs.pose_noise {
+        noise.validate()?;
+    }
     let mut cloud = cloud::load(&inputs.cloud, &inputs.load)?;
     let cameras: Vec<Vec3> = inputs
         .cameras
@@ -319,6 +287,7 @@ pub fn prepare(inputs: &Inputs) -> Result<Prepared> {
         load_seconds,
         cameras,
         mirrored_points,
+        noise: inputs.pose_noise.map(|n| Noise::new(&n, inputs.reach_cone)),
     })
 }
 
@@ -453,6 +422,7 @@ impl Prepared {
             &self.scene,
             &self.params,
             &subset,
+            self.noise.as_ref(),
             self.inputs.backend,
             self.inputs.adapter.as_deref(),
             progress,
@@ -495,6 +465,12 @@ impl Prepared {
                 write: 0.0,
             },
             views: self.views_info(),
+            noise: self.inputs.pose_noise.map(|n| NoiseInfo {
+                pose_noise: [n.translation, n.rotation_deg],
+                noise_samples: n.samples,
+                seed: n.seed,
+                noise_generator: NoiseInfo::GENERATOR.into(),
+            }),
         };
         Ok(GraspMap {
             poses,

@@ -440,6 +440,32 @@ fn bench_and_devices_report_every_backend() {
             "GRASPMAP_REQUIRE_GPU=1 but bench found no adapter; devices said: {devices}"
         );
     }
+    // With pose noise, each backend reports the samples it scored per second.
+    let text = ok(&[
+        "bench",
+        cloud.to_str().unwrap(),
+        "--directions",
+        "32",
+        "--rolls",
+        "2",
+        "--runs",
+        "1",
+        "--pose-noise",
+        "0.005,3",
+        "--noise-samples",
+        "4",
+        "--json",
+    ]);
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let noisy = json["rows"].as_array().unwrap();
+    assert_eq!(noisy.len(), rows.len());
+    for r in noisy {
+        assert_eq!(r["noise_samples"], 4);
+        let rate = r["pose_samples_per_s"].as_f64().unwrap();
+        let poses = r["poses_per_s"].as_f64().unwrap();
+        assert!((rate / poses - 4.0).abs() < 1e-9, "{r}");
+        assert!(r["p_ok_mismatches"].as_u64().unwrap() <= 1, "{r}");
+    }
 }
 
 #[test]
@@ -573,5 +599,186 @@ fn single_view_flags_scan_and_map_json() {
         &["map", &s("view.pcd"), "--camera", "1,2", "--out", &s("z")],
         &d.join("z"),
         &["--camera"],
+    );
+}
+
+#[test]
+fn pose_noise_adds_its_columns_and_every_workflow_reads_them() {
+    let dir = common::tempdir();
+    let s = |p: &str| dir.path().join(p).to_str().unwrap().to_string();
+    ok(&["gen", "apple", "--points", "3000", "--out", &s("apple.ply")]);
+    let grid = ["--directions", "64", "--rolls", "4", "--backend", "cpu"];
+    let map = |out: &str, extra: &[&str]| {
+        let mut args: Vec<String> = vec!["map".into(), s("apple.ply")];
+        args.extend(grid.iter().chain(extra).map(|a| a.to_string()));
+        args.extend([
+            "--quiet".into(),
+            "--no-render".into(),
+            "--out".into(),
+            s(out),
+        ]);
+        ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    };
+    map("plain", &[]);
+    map(
+        "noisy",
+        &[
+            "--pose-noise",
+            "0.005,3",
+            "--noise-samples",
+            "16",
+            "--seed",
+            "4",
+        ],
+    );
+    let (plain, noisy) = (
+        rows(&dir.path().join("plain/map.csv")),
+        rows(&dir.path().join("noisy/map.csv")),
+    );
+    // SPEC §11's columns follow the existing ones; the pose's own columns are unchanged.
+    assert_eq!(noisy[0][..plain[0].len()], plain[0][..]);
+    assert_eq!(
+        noisy[0][plain[0].len()..],
+        ["p_ok", "p_fc", "fca_mean", "q_fs_mean", "q_fsp_mean"]
+    );
+    for (a, b) in plain.iter().zip(&noisy).skip(1) {
+        assert_eq!(a[..], b[..a.len()]);
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("noisy/map.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["pose_noise"][0].as_f64().unwrap() as f32, 0.005);
+    assert_eq!(json["pose_noise"][1], 3.0);
+    assert_eq!(json["noise_samples"], 16);
+    assert_eq!(json["seed"], 4);
+    // The summary's means are over ok poses.
+    let ok_rows: Vec<&Vec<String>> = noisy.iter().skip(1).filter(|r| r[17] == "ok").collect();
+    let col = noisy[0].iter().position(|h| h == "p_ok").unwrap();
+    let mean = ok_rows
+        .iter()
+        .map(|r| r[col].parse::<f64>().unwrap())
+        .sum::<f64>()
+        / ok_rows.len() as f64;
+    let summary = json["summary"]["mean"]["p_ok"].as_f64().unwrap();
+    assert!((summary - mean).abs() < 1e-9, "{summary} vs {mean}");
+    assert!(mean > 0.0 && mean < 1.0, "{mean}");
+    assert!(json["summary"]["max"]["q_fs_mean"].is_number());
+    assert!(
+        std::fs::read_to_string(dir.path().join("plain/map.json"))
+            .unwrap()
+            .find("p_ok")
+            .is_none(),
+        "a map without --pose-noise has no robust keys"
+    );
+    // render, best, compare and validate take the new measures.
+    ok(&[
+        "render",
+        &s("noisy"),
+        "--measure",
+        "p_ok",
+        "--backend",
+        "cpu",
+        "--out",
+        &s("p_ok.png"),
+    ]);
+    assert!(dir.path().join("p_ok.png").exists());
+    let best = ok(&[
+        "best",
+        &s("noisy"),
+        "--measure",
+        "q_fs_mean",
+        "--top",
+        "3",
+        "--out",
+        &s("best"),
+    ]);
+    assert!(best.contains("q_fs_mean"), "{best}");
+    let compared = ok(&["compare", &s("noisy"), &s("noisy"), "--measure", "p_ok"]);
+    assert!(compared.contains("100.0 %"), "{compared}");
+    let mut trials = String::from("px,py,pz,qx,qy,qz,qw,q_b,q_s,q_dmg,q_est\n");
+    for r in noisy.iter().skip(1).take(5) {
+        trials += &format!("{},1,1,5,5\n", r[4..11].join(","));
+    }
+    std::fs::write(dir.path().join("trials.csv"), trials).unwrap();
+    let validated = ok(&[
+        "validate",
+        &s("apple.ply"),
+        "--trials",
+        &s("trials.csv"),
+        "--measure",
+        "p_ok",
+        "--pose-noise",
+        "0.005,3",
+        "--backend",
+        "cpu",
+        "--out",
+        &s("val"),
+    ]);
+    assert!(validated.contains("p_ok    "), "{validated}");
+    // A robust measure without pose noise, and bad noise, fail before anything is written.
+    fails(
+        &[
+            "map",
+            &s("apple.ply"),
+            "--directions",
+            "16",
+            "--measure",
+            "p_ok",
+            "--out",
+            &s("bad"),
+        ],
+        &dir.path().join("bad"),
+        &["--pose-noise"],
+    );
+    fails(
+        &[
+            "map",
+            &s("apple.ply"),
+            "--pose-noise",
+            "0.005",
+            "--out",
+            &s("bad"),
+        ],
+        &dir.path().join("bad"),
+        &["T,DEG"],
+    );
+    fails(
+        &[
+            "map",
+            &s("apple.ply"),
+            "--pose-noise",
+            "0.005,-1",
+            "--out",
+            &s("bad"),
+        ],
+        &dir.path().join("bad"),
+        &["--pose-noise", "rotation"],
+    );
+    fails(
+        &[
+            "map",
+            &s("apple.ply"),
+            "--pose-noise",
+            "0.005,1",
+            "--noise-samples",
+            "0",
+            "--out",
+            &s("bad"),
+        ],
+        &dir.path().join("bad"),
+        &["--noise-samples"],
+    );
+    let o = graspmap(&[
+        "map",
+        &s("apple.ply"),
+        "--noise-samples",
+        "8",
+        "--out",
+        &s("bad"),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "--noise-samples alone is a usage error"
     );
 }

@@ -195,8 +195,8 @@ fn results_do_not_depend_on_the_thread_count() {
         .num_threads(1)
         .build()
         .unwrap();
-    let serial = one.install(|| score_cpu(&scene, &params, &poses, &|_| {}));
-    let parallel = score_cpu(&scene, &params, &poses, &|_| {});
+    let serial = one.install(|| score_cpu(&scene, &params, &poses, None, &|_| {}));
+    let parallel = score_cpu(&scene, &params, &poses, None, &|_| {});
     assert_eq!(serial, parallel);
     assert!(serial.iter().filter(|r| r.status == Status::Ok).count() > 100);
 }

@@ -12,6 +12,7 @@ use graspmap::cloud::generate::{generate, Shape};
 use graspmap::gpu::AdapterFilter;
 use graspmap::score::cpu::{self, Regions, Transform};
 use graspmap::score::gpu::GpuScorer;
+use graspmap::score::robust::{Noise, PoseNoise};
 use graspmap::score::{score_cpu, Scene};
 use graspmap::{Directions, Inputs, Pose, PoseResult, Sampling, ScoreParams, Status};
 
@@ -20,7 +21,17 @@ trait Backend {
     fn open() -> Option<Self>
     where
         Self: Sized;
-    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult>;
+    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
+        self.score_noisy(scene, params, poses, None)
+    }
+    /// Scores `poses` and, with `noise`, their samples (SPEC §11).
+    fn score_noisy(
+        &mut self,
+        scene: &Scene,
+        params: &ScoreParams,
+        poses: &[Pose],
+        noise: Option<&Noise>,
+    ) -> Vec<PoseResult>;
 }
 
 struct Cpu;
@@ -29,8 +40,14 @@ impl Backend for Cpu {
     fn open() -> Option<Self> {
         Some(Cpu)
     }
-    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
-        score_cpu(scene, params, poses, &|_| {})
+    fn score_noisy(
+        &mut self,
+        scene: &Scene,
+        params: &ScoreParams,
+        poses: &[Pose],
+        noise: Option<&Noise>,
+    ) -> Vec<PoseResult> {
+        score_cpu(scene, params, poses, noise, &|_| {})
     }
 }
 
@@ -60,9 +77,15 @@ impl Backend for Gpu {
         )
         .map(Gpu)
     }
-    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
+    fn score_noisy(
+        &mut self,
+        scene: &Scene,
+        params: &ScoreParams,
+        poses: &[Pose],
+        noise: Option<&Noise>,
+    ) -> Vec<PoseResult> {
         self.0.set_scene(scene, params).expect("scene uploads");
-        self.0.score(poses, &|_| {}).expect("GPU scores")
+        self.0.score(poses, noise, &|_| {}).expect("GPU scores")
     }
 }
 
@@ -72,9 +95,15 @@ impl Backend for GpuTinyChunks {
     fn open() -> Option<Self> {
         open_gpu(3, 97).map(GpuTinyChunks)
     }
-    fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
+    fn score_noisy(
+        &mut self,
+        scene: &Scene,
+        params: &ScoreParams,
+        poses: &[Pose],
+        noise: Option<&Noise>,
+    ) -> Vec<PoseResult> {
         self.0.set_scene(scene, params).expect("scene uploads");
-        self.0.score(poses, &|_| {}).expect("GPU scores")
+        self.0.score(poses, noise, &|_| {}).expect("GPU scores")
     }
 }
 
@@ -112,7 +141,7 @@ fn check(
     poses: &[Pose],
     got: &[PoseResult],
 ) -> [usize; 6] {
-    let reference = score_cpu(scene, params, poses, &|_| {});
+    let reference = score_cpu(scene, params, poses, None, &|_| {});
     assert_eq!(got.len(), reference.len(), "{name}: result count");
     let mut boundary = 0;
     let mut counts = [0usize; 6];
@@ -345,7 +374,7 @@ fn obstacles<B: Backend>(b: &mut B) {
     }
     // Obstacles only ever add collisions: every other pose scores as without the table.
     let bare = Scene::new(&points, &normals, &[]);
-    let without = score_cpu(&bare, &params, &poses, &|_| {});
+    let without = score_cpu(&bare, &params, &poses, None, &|_| {});
     let mut unchanged = 0;
     for (with, without) in got.iter().zip(&without) {
         if with.status != Status::Collision {
@@ -404,6 +433,141 @@ fn single_view<B: Backend>(b: &mut B) {
     }
 }
 
+/// The backend's robust measures against the CPU twin on the same samples: identical but
+/// where some sample of the pose lies on a boundary (as `check` allows for a pose), and then
+/// rarely; the poses' own results pass `check`.
+fn check_robust(
+    name: &str,
+    scene: &Scene,
+    params: &ScoreParams,
+    poses: &[Pose],
+    noise: &Noise,
+    got: &[PoseResult],
+) -> usize {
+    check(name, scene, params, poses, got);
+    let reference = score_cpu(scene, params, poses, Some(noise), &|_| {});
+    let mut boundary = 0;
+    for (i, (g, c)) in got.iter().zip(&reference).enumerate() {
+        let (a, b) = (g.robust, c.robust);
+        let same = a.p_ok == b.p_ok
+            && a.p_fc == b.p_fc
+            && [
+                (a.fca_mean, b.fca_mean),
+                (a.q_fs_mean, b.q_fs_mean),
+                (a.q_fsp_mean, b.q_fsp_mean),
+            ]
+            .iter()
+            .all(|(x, y)| (x - y).abs() <= 1e-4);
+        if !same {
+            let on_boundary = noise.perturbations.iter().any(|p| {
+                let sample = p.apply(&poses[i]);
+                near_boundary(scene, params, &sample, 1e-6)
+                    || near_occlusion_boundary(scene, params, &sample)
+            });
+            assert!(
+                on_boundary,
+                "{name}: pose {i}'s samples differ away from any boundary:\n got {a:?}\n cpu {b:?}"
+            );
+            boundary += 1;
+        }
+        for v in [a.p_ok, a.p_fc, a.fca_mean, a.q_fs_mean, a.q_fsp_mean] {
+            assert!((0.0..=1.0).contains(&v), "{name}: pose {i}: {a:?}");
+        }
+    }
+    assert!(
+        boundary * 100 <= poses.len().max(100),
+        "{name}: {boundary} poses of {} with boundary samples is not rare",
+        poses.len()
+    );
+    boundary
+}
+
+/// Pose noise (SPEC §11) with a reach cone, obstacles and a camera: the samples agree with
+/// the CPU's, and without noise every pose's means are its own measures, bit for bit.
+fn pose_noise<B: Backend>(b: &mut B) {
+    use graspmap::cloud::generate::mesh;
+    use graspmap::cloud::scan::{scan_mesh, ScanCamera};
+    let (points, normals) = generate(Shape::Apple, 5000, 0.0, 0);
+    let floor = points.iter().map(|p| p.z).fold(f32::INFINITY, f32::min) - 0.004;
+    let table: Vec<Vec3> = (0..40 * 40)
+        .map(|i| {
+            Vec3::new(
+                (i % 40) as f32 * 0.006 - 0.12,
+                (i / 40) as f32 * 0.006 - 0.12,
+                floor,
+            )
+        })
+        .collect();
+    let params = common::params(0.08, 0.001);
+    let cone = graspmap::pipeline::ReachCone::parse("0.3,0,1,70").unwrap();
+    let draw = |t: f32, deg: f32| PoseNoise {
+        translation: t,
+        rotation_deg: deg,
+        samples: 8,
+        seed: 2,
+    };
+    let noisy = Noise::new(&draw(0.004, 3.0), Some(cone));
+    let scene = Scene::new(&points, &normals, &table);
+    let mut poses = grid(Vec3::ZERO, 0.043, 256, 4);
+    poses.extend(grid(Vec3::ZERO, 0.036, 64, 4));
+    let got = b.score_noisy(&scene, &params, &poses, Some(&noisy));
+    check_robust("pose noise", &scene, &params, &poses, &noisy, &got);
+    let p_ok: Vec<f32> = got.iter().map(|r| r.robust.p_ok).collect();
+    assert!(
+        p_ok.contains(&1.0) && p_ok.iter().any(|p| *p > 0.0 && *p < 1.0) && p_ok.contains(&0.0),
+        "sure, uncertain and hopeless poses all occur"
+    );
+    // No noise: the means are the pose's own measures exactly, on this backend too.
+    let still = Noise::new(&draw(0.0, 0.0), None);
+    for (r, n) in b
+        .score_noisy(&scene, &params, &poses, Some(&still))
+        .iter()
+        .zip(b.score(&scene, &params, &poses))
+    {
+        let ok = (r.status == Status::Ok) as u8 as f32;
+        let m = r.robust;
+        assert_eq!(r.status, n.status);
+        assert_eq!(
+            [m.p_ok, m.p_fc, m.fca_mean, m.q_fs_mean, m.q_fsp_mean],
+            [ok, ok * r.fc, r.fca, r.q_fs, r.q_fsp],
+            "{r:?}"
+        );
+    }
+    // More samples per pose than a tiny batch holds: the batch grows to one pose.
+    let many = Noise::new(
+        &PoseNoise {
+            samples: 150,
+            ..draw(0.004, 3.0)
+        },
+        None,
+    );
+    let few = &poses[..40];
+    let got = b.score_noisy(&scene, &params, few, Some(&many));
+    check_robust("150 samples per pose", &scene, &params, few, &many, &got);
+    // One camera: an occluded sample is not ok.
+    let (vertices, faces) = mesh(Shape::Apple);
+    let cam = Vec3::new(0.6, 0.0, 0.1);
+    let (seen, seen_normals) =
+        scan_mesh(&vertices, &faces, &ScanCamera::new(cam, Vec3::ZERO)).unwrap();
+    let mut view = Scene::new(&seen, &seen_normals, &[]);
+    let alpha =
+        graspmap::score::views::default_pixel(&seen, graspmap::cloud::median_spacing(&seen), cam);
+    view.views =
+        graspmap::score::Views::build(&seen, &[cam], &[alpha], Vec3::ZERO, 0.002, false).unwrap();
+    let noisy = Noise::new(&draw(0.004, 3.0), None);
+    let poses = grid(Vec3::ZERO, 0.045, 128, 4);
+    let got = b.score_noisy(&view, &params, &poses, Some(&noisy));
+    check_robust(
+        "pose noise, one camera",
+        &view,
+        &params,
+        &poses,
+        &noisy,
+        &got,
+    );
+    assert!(got.iter().any(|r| r.robust.p_ok > 0.0));
+}
+
 macro_rules! conformance {
     ($($module:ident: $backend:ident),*) => {$(
         mod $module {
@@ -427,6 +591,8 @@ macro_rules! conformance {
             fn obstacles_collide_from_below() { run(obstacles) }
             #[test]
             fn single_views_occlude() { run(single_view) }
+            #[test]
+            fn pose_noise_samples_agree() { run(pose_noise) }
         }
     )*};
 }

@@ -105,7 +105,8 @@ fn gpu_structs_match_their_wgsl_twins() {
             pose_count,
             camera_count,
             margin,
-            strict
+            strict,
+            samples
         ]
     );
     check_layout!(
@@ -142,7 +143,7 @@ fn gpu_structs_match_their_wgsl_twins() {
         "PoseResult",
         [
             p1, status, n1, width, p2, theta1, n2, theta2, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc,
-            mu_min, q_fw
+            mu_min, q_fw, p_ok, p_fc, fca_mean, q_fs_mean, q_fsp_mean
         ]
     );
 }

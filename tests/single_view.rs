@@ -50,7 +50,7 @@ fn on_whole(mesh_path: &Path, poses: &[Pose]) -> Vec<Status> {
     let mut whole = Inputs::new(mesh_path);
     whole.load.sample = Some(20_000);
     let whole = graspmap::prepare(&whole).unwrap();
-    score_cpu(&whole.scene, &whole.params, poses, &|_| {})
+    score_cpu(&whole.scene, &whole.params, poses, None, &|_| {})
         .into_iter()
         .map(|r| r.status)
         .collect()

@@ -20,6 +20,15 @@ pub struct BenchArgs {
     /// Rolls per direction.
     #[arg(long, default_value_t = 16, value_name = "M")]
     pub rolls: usize,
+    /// Also score this pose error per pose, σ of the wrist translation in metres and of its rotation in degrees (SPEC §11).
+    #[arg(long, value_name = "T,DEG", value_parser = graspmap::score::PoseNoise::parse)]
+    pub pose_noise: Option<(f32, f32)>,
+    /// Noise samples per pose, with --pose-noise.
+    #[arg(long, default_value_t = graspmap::score::robust::DEFAULT_NOISE_SAMPLES, value_name = "S")]
+    pub noise_samples: usize,
+    /// Seed of the noise samples.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Timed runs per backend, after one warm-up (the median is reported).
     #[arg(long, default_value_t = 3)]
     pub runs: usize,
@@ -59,7 +68,21 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     };
     sampling.validate()?;
     let poses = sampling.poses(params.com, params.peduncle).poses;
-    let (rows, failures) = graspmap::bench::bench(scene, params, &poses, args.runs)?;
+    let noise = match args.pose_noise {
+        Some((t, deg)) => {
+            let n = graspmap::score::PoseNoise {
+                translation: t,
+                rotation_deg: deg,
+                samples: args.noise_samples,
+                seed: args.seed,
+            };
+            n.validate()?;
+            Some(graspmap::score::Noise::new(&n, None))
+        }
+        None => None,
+    };
+    let (rows, failures) =
+        graspmap::bench::bench(scene, params, &poses, noise.as_ref(), args.runs)?;
     if args.json {
         println!(
             "{}",
@@ -69,36 +92,41 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         );
         return Ok(());
     }
+    let samples = noise.as_ref().map_or(String::new(), |n| {
+        format!(" (and {} noise samples each)", n.samples())
+    });
     println!(
-        "{name}: {} poses × {} points, median of {} runs after a warm-up",
+        "{name}: {} poses{samples} × {} points, median of {} runs after a warm-up",
         poses.len(),
         scene.total_points(),
         args.runs
     );
     println!(
-        "{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10}",
+        "{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>13} {:>10} {:>8} {:>10}",
         "backend",
         "adapter",
         "poses",
         "points",
         "seconds",
         "poses/s",
+        "samples/s",
         "pairs/s",
         "vs cpu",
         "mismatch"
     );
     for r in &rows {
         println!(
-            "{:<7} {:<48} {:>7} {:>7} {:>9.3} {:>11.0} {:>10.3e} {:>7.2}× {:>10}",
+            "{:<7} {:<48} {:>7} {:>7} {:>9.3} {:>11.0} {:>13.0} {:>10.3e} {:>7.2}× {:>10}",
             r.backend,
             r.adapter,
             r.poses,
             r.points,
             r.seconds,
             r.poses_per_s,
+            r.pose_samples_per_s,
             r.pairs_per_s,
             r.time_vs_cpu,
-            r.status_mismatches
+            r.status_mismatches + r.p_ok_mismatches
         );
     }
     for f in failures {

@@ -114,6 +114,7 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
             &whole.scene,
             &whole.params,
             &ok,
+            None,
             args.backend,
             None,
             &|_| {},

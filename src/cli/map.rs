@@ -47,6 +47,15 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
         Some(spec) => Directions::parse(spec)?,
         None => Directions::Fibonacci(args.directions),
     };
+    if !args.no_render {
+        graspmap::map::measure_reader(&args.picture.measure)?;
+        anyhow::ensure!(
+            inputs.pose_noise.is_some()
+                || !graspmap::map::ROBUST_COLUMNS.contains(&args.picture.measure.as_str()),
+            "invalid --measure: {} is a mean over pose-noise samples (SPEC §11): give --pose-noise",
+            args.picture.measure
+        );
+    }
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
     let auto_step = match args.radius.as_deref() {
@@ -77,7 +86,9 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     };
     sampling.validate()?;
     super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
-    let work = sampling.count() as f64 * prepared.scene.total_points() as f64;
+    let work = sampling.count() as f64
+        * prepared.scene.total_points() as f64
+        * super::evaluations_per_pose(&args.score);
     let bar = super::progress_bar(sampling.count(), work, quiet, "scoring");
     let progress = |done: usize| bar.set_position(done as u64);
     let mut map = match auto_step {

@@ -123,7 +123,7 @@ pub struct CloudArgs {
     /// Sample N area-weighted surface points of a mesh instead of using its vertices.
     #[arg(long, value_name = "N")]
     pub sample: Option<usize>,
-    /// Seed of --sample (the same seed gives the same points).
+    /// Seed of --sample and of --pose-noise (the same seed gives the same points and samples).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Where normals come from: auto (the file's when it has them), file, or estimate.
@@ -208,6 +208,12 @@ pub struct ScoringArgs {
     /// Complete the unseen side: none, or mirror (the observed points mirrored through the plane of the centre of mass and the peduncle axis that faces the camera; Bohg et al. 2011).
     #[arg(long, value_enum, default_value = "none")]
     pub complete: CompleteArg,
+    /// Pose error of the robot: σ of the wrist translation in metres and of its rotation in degrees (e.g. 0.005,3). Each pose's --noise-samples perturbations are scored too and map.csv gains p_ok, p_fc, fca_mean, q_fs_mean, q_fsp_mean (SPEC §11).
+    #[arg(long, value_name = "T,DEG", value_parser = graspmap::score::PoseNoise::parse, allow_hyphen_values = true)]
+    pub pose_noise: Option<(f32, f32)>,
+    /// Noise samples per pose, with --pose-noise (the same perturbations for every pose, drawn from --seed).
+    #[arg(long, default_value_t = graspmap::score::robust::DEFAULT_NOISE_SAMPLES, value_name = "S", requires = "pose_noise")]
+    pub noise_samples: usize,
 }
 
 /// `--occlusion`.
@@ -249,7 +255,18 @@ pub fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
         CompleteArg::None => graspmap::pipeline::Completion::None,
         CompleteArg::Mirror => graspmap::pipeline::Completion::Mirror,
     };
+    inputs.pose_noise = s.pose_noise.map(|(t, deg)| graspmap::score::PoseNoise {
+        translation: t,
+        rotation_deg: deg,
+        samples: s.noise_samples,
+        seed: cloud.seed,
+    });
     Ok(inputs)
+}
+
+/// Pose evaluations per pose: 1, plus the noise samples with --pose-noise.
+pub fn evaluations_per_pose(s: &ScoringArgs) -> f64 {
+    1.0 + s.pose_noise.map_or(0.0, |_| s.noise_samples as f64)
 }
 
 /// Prints the cloud's warnings to stderr.

@@ -35,7 +35,7 @@ pub fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
     let n = poses.poses.len();
     let bar = super::progress_bar(
         n,
-        n as f64 * prepared.scene.total_points() as f64,
+        n as f64 * prepared.scene.total_points() as f64 * super::evaluations_per_pose(&args.score),
         quiet,
         "scoring",
     );

@@ -7,9 +7,9 @@ use glam::Vec3;
 use super::field::{aggregate, Aggregate, DirectionValue, PoseSample};
 use crate::cloud::{self, LoadOptions, Units};
 use crate::error::{Error, Result};
-use crate::map::{GraspMap, MEASURES};
+use crate::map::GraspMap;
 use crate::map_table::MapTable;
-use crate::score::{PoseResult, Status};
+use crate::score::Status;
 
 /// A map ready to draw.
 #[derive(Clone, Debug)]
@@ -28,20 +28,7 @@ pub struct MapScene {
     pub rolls: usize,
 }
 
-/// The reader of a measure by its `map.csv` name.
-pub fn measure_reader(name: &str) -> Result<fn(&PoseResult) -> f32> {
-    MEASURES
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, f)| *f)
-        .ok_or_else(|| {
-            let names: Vec<&str> = MEASURES.iter().map(|(n, _)| *n).collect();
-            Error::invalid(
-                "--measure",
-                format!("unknown measure '{name}' (one of {})", names.join(", ")),
-            )
-        })
-}
+pub use crate::map::measure_reader;
 
 impl MapScene {
     /// The scene of a map in memory, for `measure` on shell `shell`.
@@ -53,7 +40,7 @@ impl MapScene {
         how: Aggregate,
         shell: i32,
     ) -> Result<Self> {
-        let get = measure_reader(measure)?;
+        let get = map.measure(measure)?;
         let com = Vec3::from(map.info.com);
         let samples: Vec<PoseSample> = map
             .poses

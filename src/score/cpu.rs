@@ -1,15 +1,17 @@
 //! The CPU twin of `shaders/score.wgsl`: the same passes under the same names —
 //! `extremes` (collisions and the closing region's x range), `occlusion` (finger bodies,
 //! palm and, when strict, the closing sweep against the cameras' depth images), `patches`
-//! (the two contact patches) and `finish` (status and measures).
+//! (the two contact patches) and `finish` (status and measures); `score_samples` is the CPU
+//! side of `reduce` (the means over a pose's noise samples, SPEC §11).
 
 use glam::Vec3;
 
 use super::measures::measures;
+use super::robust::{accumulate, robust_mean, Accumulator, Noise, Robust};
 use super::scene::{Block, Scene};
 use super::views::{Camera, Views, FAR, MIN_AXIS_COSINE, TILE};
 use super::{PoseResult, ScoreParams, Status};
-use crate::poses::Frame;
+use crate::poses::{Frame, Pose};
 
 /// A pose frame prepared for transforming points: `q = (c·p − c·o, b·p − b·o, a·p − a·o)`.
 #[derive(Clone, Copy, Debug)]
@@ -552,4 +554,21 @@ pub fn score_pose(scene: &Scene, params: &ScoreParams, frame: &Frame) -> PoseRes
         patches(scene, &regions, &t, &ex, params.contact_depth)
     };
     finish(params, frame, &ex, occluded, &p)
+}
+
+/// The CPU side of the `reduce` pass: scores every sample of `pose` (a sample outside the
+/// reach cone is not scored and counts 0) and returns their means, without allocating.
+pub fn score_samples(scene: &Scene, params: &ScoreParams, pose: &Pose, noise: &Noise) -> Robust {
+    let mut acc = Accumulator::default();
+    for perturbation in &noise.perturbations {
+        let sample = perturbation.apply(pose);
+        let reachable = noise.reachable(params.com, &sample);
+        let r = if reachable {
+            score_pose(scene, params, &sample.frame())
+        } else {
+            PoseResult::default()
+        };
+        accumulate(&mut acc, &r, reachable);
+    }
+    robust_mean(&acc, noise.samples() as u32)
 }

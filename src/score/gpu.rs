@@ -6,6 +6,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use super::cpu::Regions;
+use super::robust::{Noise, Robust};
 use super::scene::{Scene, BLOCK};
 use super::views::{Camera, FAR, MAX_CAMERAS};
 use super::{PoseResult, ScoreParams, Status};
@@ -50,8 +51,9 @@ pub struct GpuParams {
     pub margin: f32,
     /// 1 for `--occlusion strict`.
     pub strict: u32,
-    /// Padding to 80 bytes.
-    pub _pad: u32,
+    /// Noise samples per pose `S` (0 without pose noise). A batch of `P` poses holds
+    /// `P·(S + 1)` slots: the poses themselves, then each pose's `S` samples in turn.
+    pub samples: u32,
 }
 
 /// One dispatch's range of blocks. WGSL twin: `Chunk`.
@@ -166,8 +168,18 @@ pub struct GpuResult {
     pub mu_min: f32,
     /// q_fw.
     pub q_fw: f32,
-    /// Padding to 112 bytes.
-    pub _pad: [u32; 2],
+    /// p_ok (written by `reduce` into a pose's own slot).
+    pub p_ok: f32,
+    /// p_fc.
+    pub p_fc: f32,
+    /// fca_mean.
+    pub fca_mean: f32,
+    /// q_fs_mean.
+    pub q_fs_mean: f32,
+    /// q_fsp_mean.
+    pub q_fsp_mean: f32,
+    /// Padding to 128 bytes.
+    pub _pad: u32,
 }
 
 impl GpuResult {
@@ -179,9 +191,17 @@ impl GpuResult {
             4 => Status::Occluded,
             _ => Status::Empty,
         };
+        let robust = Robust {
+            p_ok: self.p_ok,
+            p_fc: self.p_fc,
+            fca_mean: self.fca_mean,
+            q_fs_mean: self.q_fs_mean,
+            q_fsp_mean: self.q_fsp_mean,
+        };
         if status != Status::Ok {
             return PoseResult {
                 status,
+                robust,
                 ..Default::default()
             };
         }
@@ -204,6 +224,7 @@ impl GpuResult {
             fc: self.fc,
             mu_min: self.mu_min,
             q_fw: self.q_fw,
+            robust,
         }
     }
 }
@@ -233,9 +254,71 @@ pub const DEFAULT_BATCH_POSES: u32 = 32768;
 struct SceneBuffers {
     params: GpuParams,
     params_buffer: wgpu::Buffer,
+    blocks_buffer: wgpu::Buffer,
     group0: wgpu::BindGroup,
     chunks: Vec<wgpu::BindGroup>,
     views: wgpu::BindGroup,
+}
+
+/// The per-slot buffers of a batch (a slot is a pose or one of its noise samples).
+struct PoseBuffers {
+    capacity: u32,
+    poses: wgpu::Buffer,
+    states: wgpu::Buffer,
+    results: wgpu::Buffer,
+    reach: wgpu::Buffer,
+}
+
+impl PoseBuffers {
+    fn new(gpu: &Gpu, capacity: u32) -> Result<Self> {
+        let buffer = |label: &str, size: usize, usage: wgpu::BufferUsages| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: capacity as u64 * size as u64,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        gpu.checked("allocating pose buffers", || {
+            let st = wgpu::BufferUsages::STORAGE;
+            let dst = wgpu::BufferUsages::COPY_DST;
+            PoseBuffers {
+                capacity,
+                poses: buffer("poses", std::mem::size_of::<GpuPose>(), st | dst),
+                states: buffer("states", std::mem::size_of::<GpuState>(), st),
+                results: buffer(
+                    "results",
+                    std::mem::size_of::<GpuResult>(),
+                    st | wgpu::BufferUsages::COPY_SRC,
+                ),
+                reach: buffer("reach", 4, st | dst),
+            }
+        })
+    }
+}
+
+/// Binding 0 of group 0, over the scene's parameters and blocks and the slot buffers.
+fn bind_run(
+    gpu: &Gpu,
+    layout: &wgpu::BindGroupLayout,
+    params: &wgpu::Buffer,
+    blocks: &wgpu::Buffer,
+    b: &PoseBuffers,
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> =
+        [params, blocks, &b.poses, &b.states, &b.results, &b.reach]
+            .iter()
+            .enumerate()
+            .map(|(i, buffer)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: buffer.as_entire_binding(),
+            })
+            .collect();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("score: run"),
+        layout,
+        entries: &entries,
+    })
 }
 
 /// A GPU scorer that keeps its device, pipelines and pose buffers between calls.
@@ -248,11 +331,10 @@ pub struct GpuScorer {
     occlusion: wgpu::ComputePipeline,
     patches: wgpu::ComputePipeline,
     finish: wgpu::ComputePipeline,
+    reduce: wgpu::ComputePipeline,
     chunk_blocks: u32,
     batch: u32,
-    poses: wgpu::Buffer,
-    states: wgpu::Buffer,
-    results: wgpu::Buffer,
+    buffers: PoseBuffers,
     scene: Option<SceneBuffers>,
 }
 
@@ -327,8 +409,8 @@ impl GpuScorer {
             )
             .min((binding_limit / result_bytes) as u32);
         let device = &gpu.device;
-        let (layout0, layout1, layout2, extremes, occlusion, patches, finish) =
-            gpu.checked("building the scorer pipelines", || {
+        let (layout0, layout1, layout2, extremes, occlusion, patches, finish, reduce) = gpu
+            .checked("building the scorer pipelines", || {
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some("score.wgsl"),
                     source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -341,6 +423,7 @@ impl GpuScorer {
                         storage(2, true),
                         storage(3, false),
                         storage(4, false),
+                        storage(5, true),
                     ],
                 });
                 let layout1 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -375,36 +458,10 @@ impl GpuScorer {
                     pipeline("occlusion"),
                     pipeline("patches"),
                     pipeline("finish"),
+                    pipeline("reduce"),
                 )
             })?;
-        let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        let (poses, states, results) = gpu.checked("allocating pose buffers", || {
-            let st = wgpu::BufferUsages::STORAGE;
-            (
-                buffer(
-                    "poses",
-                    batch as u64 * std::mem::size_of::<GpuPose>() as u64,
-                    st | wgpu::BufferUsages::COPY_DST,
-                ),
-                buffer(
-                    "states",
-                    batch as u64 * std::mem::size_of::<GpuState>() as u64,
-                    st,
-                ),
-                buffer(
-                    "results",
-                    batch as u64 * result_bytes,
-                    st | wgpu::BufferUsages::COPY_SRC,
-                ),
-            )
-        })?;
+        let buffers = PoseBuffers::new(&gpu, batch)?;
         Ok(GpuScorer {
             gpu,
             layout0,
@@ -414,11 +471,10 @@ impl GpuScorer {
             occlusion,
             patches,
             finish,
+            reduce,
             chunk_blocks,
             batch,
-            poses,
-            states,
-            results,
+            buffers,
             scene: None,
         })
     }
@@ -448,7 +504,7 @@ impl GpuScorer {
             camera_count: scene.views.cameras.len() as u32,
             margin: scene.views.margin,
             strict: scene.views.strict as u32,
-            _pad: 0,
+            samples: 0,
         };
         let views = &scene.views;
         if views.cameras.len() > MAX_CAMERAS {
@@ -505,32 +561,13 @@ impl GpuScorer {
                 bytemuck::cast_slice(&block_bytes),
                 wgpu::BufferUsages::STORAGE,
             );
-            let group0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("score: run"),
-                layout: &self.layout0,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: params_buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: blocks_buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: self.poses.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: self.states.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: self.results.as_entire_binding(),
-                    },
-                ],
-            });
+            let group0 = bind_run(
+                &self.gpu,
+                &self.layout0,
+                &params_buffer,
+                &blocks_buffer,
+                &self.buffers,
+            );
             let mut chunks = Vec::new();
             let mut begin = 0usize;
             while begin < all.len() || (all.is_empty() && chunks.is_empty()) {
@@ -622,6 +659,7 @@ impl GpuScorer {
             SceneBuffers {
                 params: gpu_params,
                 params_buffer,
+                blocks_buffer,
                 group0,
                 chunks,
                 views,
@@ -631,19 +669,40 @@ impl GpuScorer {
         Ok(())
     }
 
+    /// Makes room for `slots` slots per batch.
+    fn ensure_capacity(&mut self, slots: u32) -> Result<()> {
+        if slots <= self.buffers.capacity {
+            return Ok(());
+        }
+        self.buffers = PoseBuffers::new(&self.gpu, slots)?;
+        if let Some(scene) = &mut self.scene {
+            scene.group0 = bind_run(
+                &self.gpu,
+                &self.layout0,
+                &scene.params_buffer,
+                &scene.blocks_buffer,
+                &self.buffers,
+            );
+        }
+        Ok(())
+    }
+
     /// Scores `poses` against the current scene, batch by batch; `progress` gets the number
-    /// of poses done. Poses are dispatched in an order where neighbouring invocations have
-    /// similar frames (so they skip the same blocks and stay coherent), and the results are
-    /// returned in the input order.
+    /// of poses done. With `noise`, each pose's samples are scored in the same dispatches as
+    /// extra slots and reduced on the device (`reduce`), so that only the poses' own results
+    /// come back, their [`PoseResult::robust`] filled. Poses are dispatched in an order where
+    /// neighbouring invocations have similar frames (so they skip the same blocks and stay
+    /// coherent), and the results are returned in the input order.
     pub fn score(
         &mut self,
         poses: &[Pose],
+        noise: Option<&Noise>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PoseResult>> {
         let mut order: Vec<u32> = (0..poses.len() as u32).collect();
         order.sort_by_cached_key(|&i| frame_key(&poses[i as usize]));
         let sorted: Vec<Pose> = order.iter().map(|&i| poses[i as usize]).collect();
-        let results = self.score_in_order(&sorted, progress)?;
+        let results = self.score_in_order(&sorted, noise, progress)?;
         let mut out = vec![PoseResult::default(); poses.len()];
         for (&i, r) in order.iter().zip(results) {
             out[i as usize] = r;
@@ -654,34 +713,52 @@ impl GpuScorer {
     fn score_in_order(
         &mut self,
         poses: &[Pose],
+        noise: Option<&Noise>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PoseResult>> {
+        let samples = noise.map_or(0, Noise::samples);
+        let per_batch = (self.batch as usize / (samples + 1)).max(1);
+        self.ensure_capacity((per_batch * (samples + 1)) as u32)?;
         let scene = self
             .scene
             .as_mut()
             .ok_or_else(|| Error::Gpu("no scene uploaded (call set_scene first)".into()))?;
+        let com = Vec3::from(scene.params.com);
+        let frame = |p: &Pose| {
+            let f = p.frame();
+            let o = f.origin;
+            GpuPose {
+                c: f.c.extend(f.c.dot(o)).to_array(),
+                b: f.b.extend(f.b.dot(o)).to_array(),
+                a: f.a.extend(f.a.dot(o)).to_array(),
+            }
+        };
         let mut out = Vec::with_capacity(poses.len());
-        for batch in poses.chunks(self.batch as usize) {
-            let n = batch.len() as u32;
-            let frames: Vec<GpuPose> = batch
-                .iter()
-                .map(|p| {
-                    let f = p.frame();
-                    let o = f.origin;
-                    GpuPose {
-                        c: f.c.extend(f.c.dot(o)).to_array(),
-                        b: f.b.extend(f.b.dot(o)).to_array(),
-                        a: f.a.extend(f.a.dot(o)).to_array(),
+        for batch in poses.chunks(per_batch) {
+            let n = (batch.len() * (samples + 1)) as u32;
+            let mut frames: Vec<GpuPose> = Vec::with_capacity(n as usize);
+            let mut reach = vec![1u32; n as usize];
+            frames.extend(batch.iter().map(frame));
+            if let Some(noise) = noise {
+                for pose in batch {
+                    for perturbation in &noise.perturbations {
+                        let sample = perturbation.apply(pose);
+                        reach[frames.len()] = noise.reachable(com, &sample) as u32;
+                        frames.push(frame(&sample));
                     }
-                })
-                .collect();
+                }
+            }
             scene.params.pose_count = n;
+            scene.params.samples = samples as u32;
             let gpu = &self.gpu;
+            let b = &self.buffers;
             gpu.checked("scoring a batch of poses", || {
                 gpu.queue
                     .write_buffer(&scene.params_buffer, 0, bytemuck::bytes_of(&scene.params));
                 gpu.queue
-                    .write_buffer(&self.poses, 0, bytemuck::cast_slice(&frames));
+                    .write_buffer(&b.poses, 0, bytemuck::cast_slice(&frames));
+                gpu.queue
+                    .write_buffer(&b.reach, 0, bytemuck::cast_slice(&reach));
                 let mut encoder =
                     gpu.device
                         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -702,12 +779,16 @@ impl GpuScorer {
                     dispatch_chunks(&mut pass, &self.patches, &scene.chunks, n);
                     pass.set_pipeline(&self.finish);
                     pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
+                    if samples > 0 {
+                        pass.set_pipeline(&self.reduce);
+                        pass.dispatch_workgroups((batch.len() as u32).div_ceil(64), 1, 1);
+                    }
                 }
                 gpu.queue.submit([encoder.finish()]);
             })?;
             let bytes = gpu.read_back(
-                &self.results,
-                n as u64 * std::mem::size_of::<GpuResult>() as u64,
+                &b.results,
+                batch.len() as u64 * std::mem::size_of::<GpuResult>() as u64,
             )?;
             out.extend(
                 bytemuck::cast_slice::<u8, GpuResult>(&bytes)

@@ -92,5 +92,6 @@ pub fn measures(
         fc: if theta <= friction { 1.0 } else { 0.0 },
         mu_min: tan1.max(tan2),
         q_fw,
+        robust: Default::default(),
     }
 }

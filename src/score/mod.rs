@@ -3,6 +3,7 @@
 pub mod cpu;
 pub mod gpu;
 pub mod measures;
+pub mod robust;
 pub mod scene;
 pub mod views;
 
@@ -11,6 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::Vec3;
 use rayon::prelude::*;
 
+pub use robust::{Noise, PoseNoise, Robust};
 pub use scene::Scene;
 pub use views::Views;
 
@@ -104,6 +106,9 @@ pub struct PoseResult {
     pub mu_min: f32,
     /// `(FCA + SDW) / 2`, cropped: the paper's Fig. 4c map ("FCA and SDW_f").
     pub q_fw: f32,
+    /// SPEC §11's means over the pose's noise samples; zero unless it was scored with
+    /// pose noise.
+    pub robust: Robust,
 }
 
 /// The scoring parameters that are not the points or the poses.
@@ -180,21 +185,30 @@ pub struct Engine {
 }
 
 /// Scores `poses` on the CPU, in parallel; `progress` is called with the number of poses done.
-/// The results do not depend on the thread count.
+/// With `noise`, every pose's samples are scored too and their means fill
+/// [`PoseResult::robust`]. The results do not depend on the thread count.
 pub fn score_cpu(
     scene: &Scene,
     params: &ScoreParams,
     poses: &[Pose],
+    noise: Option<&Noise>,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Vec<PoseResult> {
     let done = AtomicUsize::new(0);
     let mut results = vec![PoseResult::default(); poses.len()];
+    let chunk = match noise {
+        Some(n) => (256 / (n.samples() + 1)).max(1),
+        None => 256,
+    };
     results
-        .par_chunks_mut(256)
-        .zip(poses.par_chunks(256))
+        .par_chunks_mut(chunk)
+        .zip(poses.par_chunks(chunk))
         .for_each(|(out, chunk)| {
             for (r, pose) in out.iter_mut().zip(chunk) {
                 *r = cpu::score_pose(scene, params, &pose.frame());
+                if let Some(noise) = noise {
+                    r.robust = cpu::score_samples(scene, params, pose, noise);
+                }
             }
             progress(done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len());
         });
@@ -209,13 +223,14 @@ fn cpu_engine(notice: String) -> Engine {
     }
 }
 
-/// Scores `poses` with the chosen backend. `adapter` picks a GPU adapter by a part of its
+/// Scores `poses` (and, with `noise`, their samples) with the chosen backend. `adapter` picks a GPU adapter by a part of its
 /// name. `Auto` uses a hardware GPU when there is one and the CPU otherwise (a software
 /// adapter such as lavapipe is slower than the CPU scorer); `Gpu` takes any adapter.
 pub fn score(
     scene: &Scene,
     params: &ScoreParams,
     poses: &[Pose],
+    noise: Option<&Noise>,
     backend: Backend,
     adapter: Option<&str>,
     progress: &(dyn Fn(usize) + Sync),
@@ -224,7 +239,7 @@ pub fn score(
     let filter = match backend {
         Backend::Cpu => {
             return Ok((
-                score_cpu(scene, params, poses, progress),
+                score_cpu(scene, params, poses, noise, progress),
                 cpu_engine("scoring on the CPU".into()),
             ))
         }
@@ -236,14 +251,14 @@ pub fn score(
         Err(e) if backend == Backend::Auto => {
             let notice = format!("auto: {e}; scoring on the CPU");
             return Ok((
-                score_cpu(scene, params, poses, progress),
+                score_cpu(scene, params, poses, noise, progress),
                 cpu_engine(notice),
             ));
         }
         Err(e) => return Err(e),
     };
     scorer.set_scene(scene, params)?;
-    let results = scorer.score(poses, progress)?;
+    let results = scorer.score(poses, noise, progress)?;
     let a = scorer.adapter();
     let engine = Engine {
         backend: "gpu",

@@ -5,7 +5,6 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::gripper::Gripper;
 use crate::map::GraspMap;
-use crate::render::scene::measure_reader;
 use crate::score::Status;
 
 /// One `--vary KEY=FROM:TO:STEPS`.
@@ -125,7 +124,7 @@ pub fn summarise(
     measure: &str,
     threshold: f32,
 ) -> Result<VariantSummary> {
-    let get = measure_reader(measure)?;
+    let get = map.measure(measure)?;
     let ok: Vec<f32> = map
         .results
         .iter()

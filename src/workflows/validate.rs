@@ -129,6 +129,7 @@ pub fn validate(
         poses_file: Some(trials_file.into()),
     };
     let map = prepared.score(poses, sampling, &|_| {})?;
+    map.measure(measure)?;
     let q_phys: Vec<f32> = grades.iter().map(Grades::q_phys).collect();
     let mut correlated = BTreeMap::new();
     for name in [measure, "fca", "q_fs", "q_fsp"] {
