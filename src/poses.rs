@@ -319,6 +319,7 @@ pub fn read_poses_csv(path: &Path) -> Result<(PoseSet, Vec<String>)> {
             !col.contains(i)
                 && !carried.contains(&header[*i].as_str())
                 && !crate::map::COLUMNS.contains(&header[*i].as_str())
+                && !crate::map::ROBUST_COLUMNS.contains(&header[*i].as_str())
         })
         .collect();
     let mut set = PoseSet {

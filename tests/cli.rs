@@ -670,6 +670,30 @@ fn pose_noise_adds_its_columns_and_every_workflow_reads_them() {
             .is_none(),
         "a map without --pose-noise has no robust keys"
     );
+    // `score` on the map's own poses gives the map's rows, robust columns included: every
+    // pose gets the same perturbations.
+    ok(&[
+        "score",
+        &s("apple.ply"),
+        "--poses",
+        &s("noisy/map.csv"),
+        "--pose-noise",
+        "0.005,3",
+        "--noise-samples",
+        "16",
+        "--seed",
+        "4",
+        "--backend",
+        "cpu",
+        "--out",
+        &s("rescored"),
+    ]);
+    let rescored = rows(&dir.path().join("rescored/map.csv"));
+    let width = noisy[0].len();
+    assert_eq!(rescored[0][..width], noisy[0][..]);
+    for (a, b) in noisy.iter().zip(&rescored).skip(1) {
+        assert_eq!(a[4..], b[4..width], "pose {}", a[0]);
+    }
     // render, best, compare and validate take the new measures.
     ok(&[
         "render",

@@ -48,13 +48,7 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
         None => Directions::Fibonacci(args.directions),
     };
     if !args.no_render {
-        graspmap::map::measure_reader(&args.picture.measure)?;
-        anyhow::ensure!(
-            inputs.pose_noise.is_some()
-                || !graspmap::map::ROBUST_COLUMNS.contains(&args.picture.measure.as_str()),
-            "invalid --measure: {} is a mean over pose-noise samples (SPEC §11): give --pose-noise",
-            args.picture.measure
-        );
+        super::check_measure(&args.picture.measure, &inputs)?;
     }
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);

@@ -264,6 +264,17 @@ pub fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
     Ok(inputs)
 }
 
+/// Checks a `--measure` before any work: a known name, and a robust one only with
+/// `--pose-noise`.
+pub fn check_measure(measure: &str, inputs: &Inputs) -> anyhow::Result<()> {
+    graspmap::map::measure_reader(measure)?;
+    anyhow::ensure!(
+        inputs.pose_noise.is_some() || !graspmap::map::ROBUST_COLUMNS.contains(&measure),
+        "invalid --measure: {measure} is a mean over pose-noise samples (SPEC §11): give --pose-noise"
+    );
+    Ok(())
+}
+
 /// Pose evaluations per pose: 1, plus the noise samples with --pose-noise.
 pub fn evaluations_per_pose(s: &ScoringArgs) -> f64 {
     1.0 + s.pose_noise.map_or(0.0, |_| s.noise_samples as f64)
@@ -315,8 +326,11 @@ pub fn summary_line(map: &graspmap::GraspMap) -> String {
         .iter()
         .map(|(s, n)| format!("{} {n}", s.name()))
         .collect();
+    let samples = map.info.noise.as_ref().map_or(String::new(), |n| {
+        format!(" (and {} noise samples each)", n.noise_samples)
+    });
     format!(
-        "{}\nscored {} poses × {} points in {:.2} s on {} ({}): {}",
+        "{}\nscored {} poses{samples} × {} points in {:.2} s on {} ({}): {}",
         map.notice,
         map.results.len(),
         map.info.points + map.info.obstacle_points,

@@ -40,7 +40,7 @@ pub struct SweepArgs {
 /// Runs `graspmap gripper-sweep`.
 pub fn run(args: SweepArgs, quiet: bool) -> anyhow::Result<()> {
     let base_inputs = super::inputs(&args.cloud, &args.score)?;
-    graspmap::render::scene::measure_reader(&args.measure)?;
+    super::check_measure(&args.measure, &base_inputs)?;
     let variants = sweep::variants(&base_inputs.gripper, &args.vary)?;
     let mut prepared = graspmap::prepare(&base_inputs)?;
     super::warn_all(&prepared.cloud.warnings);

@@ -33,6 +33,7 @@ pub struct ValidateArgs {
 /// Runs `graspmap validate`.
 pub fn run(args: ValidateArgs, quiet: bool) -> anyhow::Result<()> {
     let inputs = super::inputs(&args.cloud, &args.score)?;
+    super::check_measure(&args.measure, &inputs)?;
     let (poses, grades, warnings) = validate::read_trials(&args.trials)?;
     super::warn_all(&warnings);
     let prepared = graspmap::prepare(&inputs)?;
