@@ -14,7 +14,7 @@ use graspmap::score::cpu::{self, Regions, Transform};
 use graspmap::score::gpu::GpuScorer;
 use graspmap::score::robust::{Noise, PoseNoise};
 use graspmap::score::{score_cpu, Scene};
-use graspmap::{Directions, Inputs, Pose, PoseResult, Sampling, ScoreParams, Status};
+use graspmap::{Inputs, Pose, PoseResult, ScoreParams, Status};
 
 /// A way to score poses; `None` from `open` means the backend is absent here.
 trait Backend {
@@ -218,15 +218,7 @@ fn near_occlusion_boundary(scene: &Scene, params: &ScoreParams, pose: &Pose) -> 
     statuses[0] != statuses[1]
 }
 
-fn grid(scene_com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose> {
-    Sampling {
-        directions: Directions::Fibonacci(directions),
-        radii: vec![radius],
-        rolls,
-    }
-    .poses(scene_com, Vec3::Z)
-    .poses
-}
+use common::grid;
 
 fn random_unit_quat(rng: &mut u64) -> Quat {
     let mut next = || {
@@ -345,18 +337,8 @@ fn all_collision_and_all_empty<B: Backend>(b: &mut B) {
 }
 
 fn obstacles<B: Backend>(b: &mut B) {
-    let (points, normals) = generate(Shape::Apple, 5000, 0.0, 0);
     // A table 4 mm under the apple's lowest point.
-    let floor = points.iter().map(|p| p.z).fold(f32::INFINITY, f32::min) - 0.004;
-    let table: Vec<Vec3> = (0..60 * 60)
-        .map(|i| {
-            Vec3::new(
-                (i % 60) as f32 * 0.005 - 0.15,
-                (i / 60) as f32 * 0.005 - 0.15,
-                floor,
-            )
-        })
-        .collect();
+    let (points, normals, table) = common::apple_on_table(5000, 60, 0.005);
     let scene = Scene::new(&points, &normals, &table);
     let params = common::params(0.08, 0.001);
     let poses = grid(Vec3::ZERO, 0.043, 512, 4);
@@ -487,17 +469,7 @@ fn check_robust(
 fn pose_noise<B: Backend>(b: &mut B) {
     use graspmap::cloud::generate::mesh;
     use graspmap::cloud::scan::{scan_mesh, ScanCamera};
-    let (points, normals) = generate(Shape::Apple, 5000, 0.0, 0);
-    let floor = points.iter().map(|p| p.z).fold(f32::INFINITY, f32::min) - 0.004;
-    let table: Vec<Vec3> = (0..40 * 40)
-        .map(|i| {
-            Vec3::new(
-                (i % 40) as f32 * 0.006 - 0.12,
-                (i / 40) as f32 * 0.006 - 0.12,
-                floor,
-            )
-        })
-        .collect();
+    let (points, normals, table) = common::apple_on_table(5000, 40, 0.006);
     let params = common::params(0.08, 0.001);
     let cone = graspmap::pipeline::ReachCone::parse("0.3,0,1,70").unwrap();
     let draw = |t: f32, deg: f32| PoseNoise {

@@ -12,16 +12,7 @@ use graspmap::score::robust::{Noise, PoseNoise};
 use graspmap::score::{cpu, score_cpu};
 use graspmap::{Directions, Inputs, Pose, PoseResult, Sampling, Status};
 
-/// `k` poses from a Fibonacci grid about `com`.
-fn grid(com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose> {
-    Sampling {
-        directions: Directions::Fibonacci(directions),
-        radii: vec![radius],
-        rolls,
-    }
-    .poses(com, Vec3::Z)
-    .poses
-}
+use common::grid;
 
 fn noise(t: f32, deg: f32, samples: usize, seed: u64) -> Noise {
     let n = PoseNoise {
@@ -114,32 +105,23 @@ fn a_pose_in_a_wide_stable_region_is_always_ok() {
 fn a_pose_on_a_collision_boundary_is_ok_half_the_time() {
     // The palm's face lies on the top face: every sample that moves the wrist towards the
     // cube puts the top face in the palm (a collision); every other one is ok.
-    let (scene, params, pose) = cube_from_above(0.0);
     let samples = 400;
-    let r = score_cpu(
-        &scene,
-        &params,
-        &[pose],
-        Some(&noise(0.002, 0.0, samples, 7)),
-        &|_| {},
-    )[0];
+    let p_ok = |lift: f32| {
+        let (scene, params, pose) = cube_from_above(lift);
+        let noise = noise(0.002, 0.0, samples, 7);
+        score_cpu(&scene, &params, &[pose], Some(&noise), &|_| {})[0]
+            .robust
+            .p_ok
+    };
+    let on = p_ok(0.0);
     let sigma = (0.25 / samples as f32).sqrt();
     assert!(
-        (r.robust.p_ok - 0.5).abs() <= 4.0 * sigma,
-        "p_ok {} is not 0.5 within 4σ = {}",
-        r.robust.p_ok,
+        (on - 0.5).abs() <= 4.0 * sigma,
+        "p_ok {on} is not 0.5 within 4σ = {}",
         4.0 * sigma
     );
-    // It is not just any pose: 2 mm higher, it is safe.
-    let (scene, params, pose) = cube_from_above(0.012);
-    let safe = score_cpu(
-        &scene,
-        &params,
-        &[pose],
-        Some(&noise(0.002, 0.0, samples, 7)),
-        &|_| {},
-    )[0];
-    assert_eq!(safe.robust.p_ok, 1.0);
+    // It is not just any pose: 12 mm (6σ) higher, it is safe.
+    assert_eq!(p_ok(0.012), 1.0);
 }
 
 /// An independent xorshift64* generator with Box–Muller normals, for the brute force.

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use glam::Vec3;
 use graspmap::score::Scene;
-use graspmap::{Gripper, ScoreParams};
+use graspmap::{Directions, Gripper, Pose, Sampling, ScoreParams};
 
 /// A real YCB scan from `../shared/data/ycb`, or `None` (with a loud message) when it is
 /// absent; under CI (`CI=true`) absence is a failure.
@@ -54,4 +54,34 @@ pub fn scene(points: &[Vec3], normals: &[Vec3]) -> Scene {
 /// A fresh temporary folder.
 pub fn tempdir() -> tempfile::TempDir {
     tempfile::tempdir().expect("temporary folder")
+}
+
+/// The poses of one shell of `directions` Fibonacci directions × `rolls` about `com`.
+pub fn grid(com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose> {
+    Sampling {
+        directions: Directions::Fibonacci(directions),
+        radii: vec![radius],
+        rolls,
+    }
+    .poses(com, Vec3::Z)
+    .poses
+}
+
+/// The generated apple (`n` points) on a square table of `side × side` points every
+/// `spacing` metres, centred under it 4 mm below its lowest point.
+pub fn apple_on_table(n: usize, side: usize, spacing: f32) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
+    use graspmap::cloud::generate::{generate, Shape};
+    let (points, normals) = generate(Shape::Apple, n, 0.0, 0);
+    let floor = points.iter().map(|p| p.z).fold(f32::INFINITY, f32::min) - 0.004;
+    let half = (side as f32 * spacing) / 2.0;
+    let table = (0..side * side)
+        .map(|i| {
+            Vec3::new(
+                (i % side) as f32 * spacing - half,
+                (i / side) as f32 * spacing - half,
+                floor,
+            )
+        })
+        .collect();
+    (points, normals, table)
 }
