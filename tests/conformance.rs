@@ -67,15 +67,12 @@ fn open_gpu(chunk_blocks: u32, batch: u32) -> Option<GpuScorer> {
     )
 }
 
-struct Gpu(GpuScorer);
+/// The WGSL scorer with `CHUNK` blocks per dispatch and batches of `BATCH` slots.
+struct Gpu<const CHUNK: u32, const BATCH: u32>(GpuScorer);
 
-impl Backend for Gpu {
+impl<const CHUNK: u32, const BATCH: u32> Backend for Gpu<CHUNK, BATCH> {
     fn open() -> Option<Self> {
-        open_gpu(
-            graspmap::score::gpu::DEFAULT_CHUNK_BLOCKS,
-            graspmap::score::gpu::DEFAULT_BATCH_POSES,
-        )
-        .map(Gpu)
+        open_gpu(CHUNK, BATCH).map(Gpu)
     }
     fn score_noisy(
         &mut self,
@@ -89,23 +86,13 @@ impl Backend for Gpu {
     }
 }
 
-struct GpuTinyChunks(GpuScorer);
-
-impl Backend for GpuTinyChunks {
-    fn open() -> Option<Self> {
-        open_gpu(3, 97).map(GpuTinyChunks)
-    }
-    fn score_noisy(
-        &mut self,
-        scene: &Scene,
-        params: &ScoreParams,
-        poses: &[Pose],
-        noise: Option<&Noise>,
-    ) -> Vec<PoseResult> {
-        self.0.set_scene(scene, params).expect("scene uploads");
-        self.0.score(poses, noise, &|_| {}).expect("GPU scores")
-    }
-}
+/// Default sizes.
+type GpuDefault = Gpu<
+    { graspmap::score::gpu::DEFAULT_CHUNK_BLOCKS },
+    { graspmap::score::gpu::DEFAULT_BATCH_POSES },
+>;
+/// Tiny chunks and batches: every case also runs through many dispatches and batches.
+type GpuTinyChunks = Gpu<3, 97>;
 
 /// Whether some point of the pose lies within `eps` of a region or patch boundary, where
 /// f32 rounding may legitimately decide a status or a patch either way.
@@ -569,4 +556,4 @@ macro_rules! conformance {
     )*};
 }
 
-conformance!(cpu_backend: Cpu, gpu_backend: Gpu, gpu_tiny_chunks: GpuTinyChunks);
+conformance!(cpu_backend: Cpu, gpu_backend: GpuDefault, gpu_tiny_chunks: GpuTinyChunks);
