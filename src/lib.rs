@@ -33,6 +33,7 @@
 pub mod bench;
 pub mod cloud;
 pub mod error;
+pub mod files;
 pub mod gpu;
 pub mod gripper;
 pub mod map;
@@ -42,6 +43,7 @@ pub mod poses;
 pub mod render;
 mod rng;
 pub mod score;
+pub mod table;
 pub mod workflows;
 
 pub use cloud::Cloud;

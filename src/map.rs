@@ -1,15 +1,15 @@
 //! A scored map: poses, results and the run's metadata; `map.csv` and `map.json` (SPEC §9).
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::gripper::Gripper;
-use crate::poses::PoseSet;
+use crate::poses::{Pose, PoseSet};
 use crate::score::{PoseResult, Status};
+use crate::table::{Column, Table};
 
 /// The columns of `map.csv`, in order: SPEC §9's, then `q_fw`; extra input columns follow.
 pub const COLUMNS: [&str; 43] = [
@@ -21,6 +21,35 @@ pub const COLUMNS: [&str; 43] = [
 
 /// Reads one figure of a result.
 pub type Measure = fn(&PoseResult) -> f32;
+
+/// The result figures of [`COLUMNS`], after `status`, with how to read each.
+pub const RESULT_COLUMNS: [(&str, Measure); 25] = [
+    ("width", |r| r.width),
+    ("p1x", |r| r.p1.x),
+    ("p1y", |r| r.p1.y),
+    ("p1z", |r| r.p1.z),
+    ("n1x", |r| r.n1.x),
+    ("n1y", |r| r.n1.y),
+    ("n1z", |r| r.n1.z),
+    ("p2x", |r| r.p2.x),
+    ("p2y", |r| r.p2.y),
+    ("p2z", |r| r.p2.z),
+    ("n2x", |r| r.n2.x),
+    ("n2y", |r| r.n2.y),
+    ("n2z", |r| r.n2.z),
+    ("theta1", |r| r.theta1),
+    ("theta2", |r| r.theta2),
+    ("fca", |r| r.fca),
+    ("sd", |r| r.sd),
+    ("sdw", |r| r.sdw),
+    ("sdl", |r| r.sdl),
+    ("pao", |r| r.pao),
+    ("q_fs", |r| r.q_fs),
+    ("q_fsp", |r| r.q_fsp),
+    ("fc", |r| r.fc),
+    ("mu_min", |r| r.mu_min),
+    ("q_fw", |r| r.q_fw),
+];
 
 /// The measures summarised in `map.json`, with how to read each from a result.
 pub const MEASURES: [(&str, Measure); 12] = [
@@ -205,13 +234,6 @@ pub struct GraspMap {
     pub notice: String,
 }
 
-fn push_floats(line: &mut String, values: &[f32]) {
-    for v in values {
-        // Display of f32 is the shortest text that reads back as the same f32.
-        let _ = write!(line, ",{v}");
-    }
-}
-
 impl GraspMap {
     /// The reader of `measure` (a [`MEASURES`] or [`ROBUST_MEASURES`] name); a robust measure
     /// needs a map scored with pose noise.
@@ -228,62 +250,86 @@ impl GraspMap {
         Ok(get)
     }
 
+    /// The map's rows as typed columns, in `map.csv`'s order: [`COLUMNS`], then
+    /// [`ROBUST_COLUMNS`] with pose noise, then the extra input columns (text; `radius` of
+    /// `--radius auto` as a figure).
+    pub fn to_table(&self) -> Table {
+        let poses = &self.poses.poses;
+        let index = &self.poses.index;
+        let frames: Vec<crate::poses::Frame> = poses.iter().map(|p| p.frame()).collect();
+        let mut t = Table::default();
+        t.push("pose", Column::Int((0..poses.len() as i64).collect()));
+        t.push(
+            "shell",
+            Column::Int(index.iter().map(|g| g.shell as i64).collect()),
+        );
+        t.push(
+            "dir",
+            Column::Int(index.iter().map(|g| g.dir as i64).collect()),
+        );
+        t.push(
+            "roll",
+            Column::Int(index.iter().map(|g| g.roll as i64).collect()),
+        );
+        let pose_figures: [(&str, fn(&Pose, &crate::poses::Frame) -> f32); 13] = [
+            ("px", |p, _| p.origin.x),
+            ("py", |p, _| p.origin.y),
+            ("pz", |p, _| p.origin.z),
+            ("qx", |p, _| p.rotation.x),
+            ("qy", |p, _| p.rotation.y),
+            ("qz", |p, _| p.rotation.z),
+            ("qw", |p, _| p.rotation.w),
+            ("ax", |_, f| f.a.x),
+            ("ay", |_, f| f.a.y),
+            ("az", |_, f| f.a.z),
+            ("cx", |_, f| f.c.x),
+            ("cy", |_, f| f.c.y),
+            ("cz", |_, f| f.c.z),
+        ];
+        for (name, get) in pose_figures {
+            t.push(
+                name,
+                Column::Float(poses.iter().zip(&frames).map(|(p, f)| get(p, f)).collect()),
+            );
+        }
+        t.push(
+            "status",
+            Column::Text(
+                self.results
+                    .iter()
+                    .map(|r| r.status.name().into())
+                    .collect(),
+            ),
+        );
+        let robust: &[(&str, Measure)] = if self.info.noise.is_some() {
+            &ROBUST_MEASURES
+        } else {
+            &[]
+        };
+        for &(name, get) in RESULT_COLUMNS.iter().chain(robust) {
+            t.push(name, Column::Float(self.results.iter().map(get).collect()));
+        }
+        for (k, name) in self.poses.extra_header.iter().enumerate() {
+            let values: Vec<String> = self
+                .poses
+                .extra
+                .iter()
+                .map(|row| row.get(k).cloned().unwrap_or_default())
+                .collect();
+            let figures: Option<Vec<f32>> = (name == "radius")
+                .then(|| values.iter().map(|v| v.parse().ok()).collect())
+                .flatten();
+            t.push(
+                name.clone(),
+                figures.map_or(Column::Text(values), Column::Float),
+            );
+        }
+        t
+    }
+
     /// `map.csv` as text.
     pub fn to_csv(&self) -> String {
-        let mut out = String::with_capacity(self.results.len() * 300);
-        let robust = self.info.noise.is_some();
-        out.push_str(&COLUMNS.join(","));
-        if robust {
-            out.push(',');
-            out.push_str(&ROBUST_COLUMNS.join(","));
-        }
-        for h in &self.poses.extra_header {
-            out.push(',');
-            out.push_str(&csv_field(h));
-        }
-        out.push('\n');
-        for (i, (pose, r)) in self.poses.poses.iter().zip(&self.results).enumerate() {
-            let g = self.poses.index[i];
-            let f = pose.frame();
-            let q = pose.rotation;
-            let _ = write!(out, "{i},{},{},{}", g.shell, g.dir, g.roll);
-            push_floats(
-                &mut out,
-                &[
-                    pose.origin.x,
-                    pose.origin.y,
-                    pose.origin.z,
-                    q.x,
-                    q.y,
-                    q.z,
-                    q.w,
-                ],
-            );
-            push_floats(&mut out, &[f.a.x, f.a.y, f.a.z, f.c.x, f.c.y, f.c.z]);
-            out.push(',');
-            out.push_str(r.status.name());
-            let values = [
-                r.width, r.p1.x, r.p1.y, r.p1.z, r.n1.x, r.n1.y, r.n1.z, r.p2.x, r.p2.y, r.p2.z,
-                r.n2.x, r.n2.y, r.n2.z, r.theta1, r.theta2, r.fca, r.sd, r.sdw, r.sdl, r.pao,
-                r.q_fs, r.q_fsp, r.fc, r.mu_min, r.q_fw,
-            ];
-            push_floats(&mut out, &values);
-            if robust {
-                let m = &r.robust;
-                push_floats(
-                    &mut out,
-                    &[m.p_ok, m.p_fc, m.fca_mean, m.q_fs_mean, m.q_fsp_mean],
-                );
-            }
-            if let Some(extra) = self.poses.extra.get(i) {
-                for v in extra {
-                    out.push(',');
-                    out.push_str(&csv_field(v));
-                }
-            }
-            out.push('\n');
-        }
-        out
+        self.to_table().to_csv()
     }
 
     /// `map.json` as a JSON value: the inputs, and the keys SPEC §9 names.
@@ -342,26 +388,11 @@ impl GraspMap {
         let json = serde_json::to_string_pretty(&self.to_json()).expect("json serialises");
         write_atomic(&dir.join("map.json"), json.as_bytes())
     }
-}
 
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
+    /// Writes `dir/map.parquet`: [`GraspMap::to_table`]'s typed columns.
+    pub fn write_parquet(&self, dir: &Path) -> Result<()> {
+        self.to_table().write_parquet(&dir.join("map.parquet"))
     }
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder, renamed into place.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-}
+pub use crate::files::write_atomic;

@@ -11,7 +11,7 @@ use crate::gripper::Gripper;
 use crate::map::{GraspMap, MapInfo, NoiseInfo, SamplingInfo, Timings, ViewsInfo};
 pub use crate::poses::ReachCone;
 use crate::poses::{Pose, PoseSet, Sampling};
-use crate::score::{self, Backend, Noise, PoseNoise, PoseResult, Scene, ScoreParams, Status};
+use crate::score::{Backend, Noise, PoseNoise, PoseResult, Scene, ScoreParams, Scorer, Status};
 
 /// `ε` of SPEC §10 by default: 2 mm.
 pub const DEFAULT_OCCLUSION_MARGIN: f32 = 0.002;
@@ -156,6 +156,20 @@ pub struct Prepared {
 /// Loads the cloud and the obstacles and checks every parameter.
 pub fn prepare(inputs: &Inputs) -> Result<Prepared> {
     let start = Instant::now();
+    check_inputs(inputs)?;
+    let cloud = cloud::load(&inputs.cloud, &inputs.load)?;
+    prepare_loaded(inputs, cloud, start)
+}
+
+/// Like [`prepare`] for an object already in memory (`inputs.cloud` then only names it in
+/// messages and in `map.json`); the obstacles are still read from their file.
+pub fn prepare_cloud(inputs: &Inputs, cloud: Cloud) -> Result<Prepared> {
+    let start = Instant::now();
+    check_inputs(inputs)?;
+    prepare_loaded(inputs, cloud, start)
+}
+
+fn check_inputs(inputs: &Inputs) -> Result<()> {
     if inputs.peduncle.length() < 1e-6 || !inputs.peduncle.is_finite() {
         return Err(Error::invalid(
             "--peduncle",
@@ -169,7 +183,10 @@ pub fn prepare(inputs: &Inputs) -> Result<Prepared> {
     if let Some(noise) = &inputs.pose_noise {
         noise.validate()?;
     }
-    let mut cloud = cloud::load(&inputs.cloud, &inputs.load)?;
+    Ok(())
+}
+
+fn prepare_loaded(inputs: &Inputs, mut cloud: Cloud, start: Instant) -> Result<Prepared> {
     let cameras: Vec<Vec3> = inputs
         .cameras
         .iter()
@@ -320,8 +337,25 @@ impl Prepared {
         self.cloud.r_max + DEFAULT_CLEARANCE
     }
 
+    /// The engine `inputs.backend` and `inputs.adapter` choose, for one or many calls of
+    /// the `_with` methods.
+    pub fn scorer(&self) -> Result<Scorer> {
+        Scorer::new(self.inputs.backend, self.inputs.adapter.as_deref())
+    }
+
     /// Scores every pose of `sampling` about the centre of mass.
     pub fn map(&self, sampling: &Sampling, progress: &(dyn Fn(usize) + Sync)) -> Result<GraspMap> {
+        sampling.validate()?;
+        self.map_with(&mut self.scorer()?, sampling, progress)
+    }
+
+    /// [`Prepared::map`] with an engine kept across calls.
+    pub fn map_with(
+        &self,
+        scorer: &mut Scorer,
+        sampling: &Sampling,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<GraspMap> {
         sampling.validate()?;
         let poses = sampling.poses(self.params.com, self.params.peduncle);
         let info = SamplingInfo {
@@ -332,7 +366,7 @@ impl Prepared {
             radii: Some(sampling.radii.clone()),
             poses_file: None,
         };
-        self.score(poses, info, progress)
+        self.score_with(scorer, poses, info, progress)
     }
 
     /// The candidate shells of `--radius auto:STEP`: from the innermost surface point's
@@ -371,13 +405,25 @@ impl Prepared {
         step: f32,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<GraspMap> {
+        self.map_auto_with(&mut self.scorer()?, directions, rolls, step, progress)
+    }
+
+    /// [`Prepared::map_auto`] with an engine kept across calls.
+    pub fn map_auto_with(
+        &self,
+        scorer: &mut Scorer,
+        directions: crate::poses::Directions,
+        rolls: usize,
+        step: f32,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<GraspMap> {
         let radii = self.auto_radii(step)?;
         let sampling = Sampling {
             directions,
             radii: radii.clone(),
             rolls,
         };
-        let mut all = self.map(&sampling, progress)?;
+        let mut all = self.map_with(scorer, &sampling, progress)?;
         let per_shell = directions.count() * rolls;
         let mut poses = PoseSet {
             extra_header: vec!["radius".into()],
@@ -409,6 +455,17 @@ impl Prepared {
         sampling: SamplingInfo,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<GraspMap> {
+        self.score_with(&mut self.scorer()?, poses, sampling, progress)
+    }
+
+    /// [`Prepared::score`] with an engine kept across calls.
+    pub fn score_with(
+        &self,
+        scorer: &mut Scorer,
+        poses: PoseSet,
+        sampling: SamplingInfo,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<GraspMap> {
         let start = Instant::now();
         let reachable: Vec<usize> = (0..poses.poses.len())
             .filter(|&i| {
@@ -418,15 +475,14 @@ impl Prepared {
             })
             .collect();
         let subset: Vec<Pose> = reachable.iter().map(|&i| poses.poses[i]).collect();
-        let (scored, engine) = score::score(
+        let scored = scorer.score(
             &self.scene,
             &self.params,
             &subset,
             self.noise.as_ref(),
-            self.inputs.backend,
-            self.inputs.adapter.as_deref(),
             progress,
         )?;
+        let engine = scorer.engine().clone();
         let mut results = vec![
             PoseResult {
                 status: Status::Unreachable,

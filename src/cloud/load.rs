@@ -66,7 +66,12 @@ impl Default for LoadOptions {
 }
 
 fn read_scaled(path: &Path, units: Units) -> Result<(RawCloud, Vec<String>)> {
-    let mut raw = read_raw(path)?;
+    scaled(path, read_raw(path)?, units)
+}
+
+/// `raw` in metres, checked for non-finite coordinates, with a warning for a cloud that
+/// looks like millimetres; `path` names it in messages.
+fn scaled(path: &Path, mut raw: RawCloud, units: Units) -> Result<(RawCloud, Vec<String>)> {
     if units == Units::Mm {
         raw.positions.iter_mut().for_each(|p| *p *= 0.001);
         raw.viewpoint = raw.viewpoint.map(|v| v * 0.001);
@@ -106,7 +111,22 @@ pub fn load_obstacles(path: &Path, units: Units) -> Result<Vec<Vec3>> {
 
 /// Loads the object to be grasped, as SPEC §1 and §6 say.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Cloud> {
-    let (raw, mut warnings) = read_scaled(path, options.units)?;
+    from_raw(path, read_raw(path)?, options)
+}
+
+/// The object of points (and normals, faces) already in memory, as [`load`] makes it from
+/// a file; `name` stands for the file in messages (a `numpy` array, say).
+pub fn from_raw(name: &Path, raw: RawCloud, options: &LoadOptions) -> Result<Cloud> {
+    if let Some(n) = &raw.normals {
+        if n.len() != raw.positions.len() {
+            return Err(Error::BadCloud {
+                path: name.into(),
+                message: format!("{} normals for {} points", n.len(), raw.positions.len()),
+            });
+        }
+    }
+    let path = name;
+    let (raw, mut warnings) = scaled(path, raw, options.units)?;
     let bad = |message: &str| Error::BadCloud {
         path: path.into(),
         message: message.into(),

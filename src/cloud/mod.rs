@@ -17,7 +17,7 @@ use std::path::Path;
 use glam::Vec3;
 
 pub use centroid::ComSource;
-pub use load::{load, load_obstacles, LoadOptions, NormalsMode, Units};
+pub use load::{from_raw, load, load_obstacles, LoadOptions, NormalsMode, Units};
 pub use normals::{estimate_normals, median_spacing};
 pub use sample::sample_surface;
 

@@ -124,7 +124,7 @@ impl Picture {
                 image::ExtendedColorType::Rgba8,
             )
             .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
-        crate::map::write_atomic(path, &bytes)
+        crate::files::write_atomic(path, &bytes)
     }
 }
 

@@ -223,9 +223,79 @@ fn cpu_engine(notice: String) -> Engine {
     }
 }
 
-/// Scores `poses` (and, with `noise`, their samples) with the chosen backend. `adapter` picks a GPU adapter by a part of its
-/// name. `Auto` uses a hardware GPU when there is one and the CPU otherwise (a software
-/// adapter such as lavapipe is slower than the CPU scorer); `Gpu` takes any adapter.
+/// A scoring engine chosen once: the CPU, or a GPU whose device, pipelines and buffers are
+/// kept for every later call (a batch of objects, a planner's loop).
+pub struct Scorer {
+    gpu: Option<gpu::GpuScorer>,
+    engine: Engine,
+}
+
+impl Scorer {
+    /// Chooses the engine. `adapter` picks a GPU adapter by a part of its name. `Auto` uses
+    /// a hardware GPU when there is one and the CPU otherwise (a software adapter such as
+    /// lavapipe is slower than the CPU scorer); `Gpu` takes any adapter.
+    pub fn new(backend: Backend, adapter: Option<&str>) -> Result<Self> {
+        let filter = match backend {
+            Backend::Cpu => {
+                return Ok(Scorer {
+                    gpu: None,
+                    engine: cpu_engine("scoring on the CPU".into()),
+                })
+            }
+            Backend::Auto => crate::gpu::AdapterFilter::Hardware,
+            Backend::Gpu => crate::gpu::AdapterFilter::Any,
+        };
+        match gpu::GpuScorer::new(filter, adapter) {
+            Ok(scorer) => {
+                let a = scorer.adapter();
+                let engine = Engine {
+                    backend: "gpu",
+                    adapter: a.name.clone(),
+                    notice: format!(
+                        "scoring on the GPU: {} ({}, {})",
+                        a.name, a.backend, a.device_type
+                    ),
+                };
+                Ok(Scorer {
+                    gpu: Some(scorer),
+                    engine,
+                })
+            }
+            Err(e) if backend == Backend::Auto => Ok(Scorer {
+                gpu: None,
+                engine: cpu_engine(format!("auto: {e}; scoring on the CPU")),
+            }),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// What scores, and why.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    /// Scores `poses` (and, with `noise`, their samples) against `scene`.
+    pub fn score(
+        &mut self,
+        scene: &Scene,
+        params: &ScoreParams,
+        poses: &[Pose],
+        noise: Option<&Noise>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PoseResult>> {
+        params.validate()?;
+        match &mut self.gpu {
+            None => Ok(score_cpu(scene, params, poses, noise, progress)),
+            Some(gpu) => {
+                gpu.set_scene(scene, params)?;
+                gpu.score(poses, noise, progress)
+            }
+        }
+    }
+}
+
+/// Scores `poses` (and, with `noise`, their samples) with an engine chosen as
+/// [`Scorer::new`] chooses it, for one call.
 pub fn score(
     scene: &Scene,
     params: &ScoreParams,
@@ -236,37 +306,7 @@ pub fn score(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<(Vec<PoseResult>, Engine)> {
     params.validate()?;
-    let filter = match backend {
-        Backend::Cpu => {
-            return Ok((
-                score_cpu(scene, params, poses, noise, progress),
-                cpu_engine("scoring on the CPU".into()),
-            ))
-        }
-        Backend::Auto => crate::gpu::AdapterFilter::Hardware,
-        Backend::Gpu => crate::gpu::AdapterFilter::Any,
-    };
-    let mut scorer = match gpu::GpuScorer::new(filter, adapter) {
-        Ok(s) => s,
-        Err(e) if backend == Backend::Auto => {
-            let notice = format!("auto: {e}; scoring on the CPU");
-            return Ok((
-                score_cpu(scene, params, poses, noise, progress),
-                cpu_engine(notice),
-            ));
-        }
-        Err(e) => return Err(e),
-    };
-    scorer.set_scene(scene, params)?;
-    let results = scorer.score(poses, noise, progress)?;
-    let a = scorer.adapter();
-    let engine = Engine {
-        backend: "gpu",
-        adapter: a.name.clone(),
-        notice: format!(
-            "scoring on the GPU: {} ({}, {})",
-            a.name, a.backend, a.device_type
-        ),
-    };
-    Ok((results, engine))
+    let mut scorer = Scorer::new(backend, adapter)?;
+    let results = scorer.score(scene, params, poses, noise, progress)?;
+    Ok((results, scorer.engine))
 }

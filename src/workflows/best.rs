@@ -148,9 +148,9 @@ pub fn write_best(
         }
         matrices.extend_from_slice(&[0.0, 0.0, 0.0, 1.0]);
     }
-    crate::map::write_atomic(&out.join("best.csv"), csv.as_bytes())?;
+    crate::files::write_atomic(&out.join("best.csv"), csv.as_bytes())?;
     let doc = serde_json::json!({"measure": options.measure, "top": options.top, "min_distance": options.min_distance, "grasps": json});
-    crate::map::write_atomic(
+    crate::files::write_atomic(
         &out.join("best.json"),
         serde_json::to_string_pretty(&doc).expect("json").as_bytes(),
     )?;
