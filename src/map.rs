@@ -22,6 +22,9 @@ pub const COLUMNS: [&str; 43] = [
 /// Reads one figure of a result.
 pub type Measure = fn(&PoseResult) -> f32;
 
+/// Reads one figure of a pose from the pose and its frame.
+type PoseFigure = fn(&Pose, &crate::poses::Frame) -> f32;
+
 /// The result figures of [`COLUMNS`], after `status`, with how to read each.
 pub const RESULT_COLUMNS: [(&str, Measure); 25] = [
     ("width", |r| r.width),
@@ -271,7 +274,7 @@ impl GraspMap {
             "roll",
             Column::Int(index.iter().map(|g| g.roll as i64).collect()),
         );
-        let pose_figures: [(&str, fn(&Pose, &crate::poses::Frame) -> f32); 13] = [
+        let pose_figures: [(&str, PoseFigure); 13] = [
             ("px", |p, _| p.origin.x),
             ("py", |p, _| p.origin.y),
             ("pz", |p, _| p.origin.z),
