@@ -222,6 +222,9 @@ pub struct MapInfo {
     /// The pose noise, when the map has SPEC §11's columns: its keys sit at the top level.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub noise: Option<NoiseInfo>,
+    /// The settings `graspmap batch` made the map with (a rerun compares them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub batch_settings: Option<String>,
 }
 
 /// A scored map.

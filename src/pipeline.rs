@@ -19,6 +19,43 @@ pub const DEFAULT_OCCLUSION_MARGIN: f32 = 0.002;
 /// Clearance of the default shell: the palm face stays this far outside the object's sphere.
 pub const DEFAULT_CLEARANCE: f32 = 0.005;
 
+/// Where the shells lie (`--radius`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum RadiusSpec {
+    /// One shell at `R_max + 5 mm`.
+    #[default]
+    Default,
+    /// These radii (metres).
+    List(Vec<f32>),
+    /// Approach until contact: shells every `step` metres (`auto[:STEP]`).
+    Auto(f32),
+}
+
+impl RadiusSpec {
+    /// Parses `R[,R…]`, `auto` or `auto:STEP`.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        let s = s.trim();
+        if s == "auto" {
+            return Ok(RadiusSpec::Auto(0.005));
+        }
+        if let Some(step) = s.strip_prefix("auto:") {
+            return step
+                .trim()
+                .parse::<f32>()
+                .map(RadiusSpec::Auto)
+                .map_err(|_| format!("'{s}' is not auto:STEP"));
+        }
+        s.split(',')
+            .map(|t| {
+                t.trim()
+                    .parse::<f32>()
+                    .map_err(|_| format!("'{t}' is not a number"))
+            })
+            .collect::<std::result::Result<_, _>>()
+            .map(RadiusSpec::List)
+    }
+}
+
 /// Where a camera stood (SPEC §10).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CameraSource {
@@ -343,6 +380,30 @@ impl Prepared {
         Scorer::new(self.inputs.backend, self.inputs.adapter.as_deref())
     }
 
+    /// The map `map` makes: `directions` × `rolls` on the shells of `radius`.
+    pub fn map_grid_with(
+        &self,
+        scorer: &mut Scorer,
+        directions: crate::poses::Directions,
+        rolls: usize,
+        radius: &RadiusSpec,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<GraspMap> {
+        let radii = match radius {
+            RadiusSpec::Auto(step) => {
+                return self.map_auto_with(scorer, directions, rolls, *step, progress)
+            }
+            RadiusSpec::Default => vec![self.default_radius()],
+            RadiusSpec::List(r) => r.clone(),
+        };
+        let sampling = Sampling {
+            directions,
+            radii,
+            rolls,
+        };
+        self.map_with(scorer, &sampling, progress)
+    }
+
     /// Scores every pose of `sampling` about the centre of mass.
     pub fn map(&self, sampling: &Sampling, progress: &(dyn Fn(usize) + Sync)) -> Result<GraspMap> {
         sampling.validate()?;
@@ -527,6 +588,7 @@ impl Prepared {
                 seed: n.seed,
                 noise_generator: NoiseInfo::GENERATOR.into(),
             }),
+            batch_settings: None,
         };
         Ok(GraspMap {
             poses,

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use graspmap::pipeline::RadiusSpec;
 use graspmap::{Directions, Sampling};
 
 use super::picture::{self, PictureArgs};
@@ -52,26 +53,17 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     }
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
-    let auto_step = match args.radius.as_deref() {
-        Some("auto") => Some(0.005),
-        Some(s) if s.starts_with("auto:") => Some(
-            s[5..]
-                .parse::<f32>()
-                .map_err(|_| anyhow::anyhow!("invalid --radius: '{s}' (auto:STEP)"))?,
-        ),
-        _ => None,
-    };
-    let radii = match (&args.radius, auto_step) {
-        (_, Some(step)) => prepared.auto_radii(step)?,
-        (None, None) => vec![prepared.default_radius()],
-        (Some(list), None) => list
-            .split(',')
-            .map(|t| {
-                t.trim()
-                    .parse::<f32>()
-                    .map_err(|_| anyhow::anyhow!("invalid --radius: '{t}' is not a number"))
-            })
-            .collect::<anyhow::Result<_>>()?,
+    let radius = args
+        .radius
+        .as_deref()
+        .map(RadiusSpec::parse)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("invalid --radius: {e}"))?
+        .unwrap_or_default();
+    let radii = match &radius {
+        RadiusSpec::Auto(step) => prepared.auto_radii(*step)?,
+        RadiusSpec::Default => vec![prepared.default_radius()],
+        RadiusSpec::List(r) => r.clone(),
     };
     let sampling = Sampling {
         directions,
@@ -85,9 +77,9 @@ pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
         * super::evaluations_per_pose(&args.score);
     let bar = super::progress_bar(sampling.count(), work, quiet, "scoring");
     let progress = |done: usize| bar.set_position(done as u64);
-    let mut map = match auto_step {
-        Some(step) => prepared.map_auto(directions, args.rolls, step, &progress)?,
-        None => prepared.map(&sampling, &progress)?,
+    let mut map = match radius {
+        RadiusSpec::Auto(step) => prepared.map_auto(directions, args.rolls, step, &progress)?,
+        _ => prepared.map(&sampling, &progress)?,
     };
     bar.finish_and_clear();
     map.write(&args.out)?;

@@ -1,5 +1,6 @@
 //! Command-line arguments and the dispatch to one file per subcommand.
 
+mod batch;
 mod bench;
 mod best;
 mod compare;
@@ -44,6 +45,8 @@ pub struct Cli {
 pub enum Command {
     /// Score every pose on shells about the object and write DIR/map.csv and DIR/map.json.
     Map(map::MapArgs),
+    /// Map many objects (files, folders, manifests) into one folder each; shards for Slurm arrays and Kubernetes Indexed Jobs; reruns skip finished objects.
+    Batch(batch::BatchArgs),
     /// Score the poses listed in a CSV (px,py,pz,qx,qy,qz,qw) and write DIR/map.csv and DIR/map.json.
     Score(score::ScoreArgs),
     /// Describe a cloud: points, extents, centre of mass, R_max, normals.
@@ -80,6 +83,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Map(a) => map::run(a, quiet),
         Command::Score(a) => score::run(a, quiet),
+        Command::Batch(a) => batch::run(a, quiet),
         Command::Info(a) => info::run(a),
         Command::Scan(a) => scan::run(a, quiet),
         Command::Gen(a) => gen::run(a, quiet),
@@ -112,11 +116,26 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
     }
 }
 
-/// How the object's file is read (shared by every command that reads a cloud).
+/// The object's file and how it is read (shared by every command that reads a cloud).
 #[derive(Debug, Clone, Args)]
 pub struct CloudArgs {
     /// The object: .ply, .xyz/.txt/.csv, .pcd, .obj or .stl.
     pub cloud: PathBuf,
+    /// How it is read.
+    #[command(flatten)]
+    pub load: LoadArgs,
+}
+
+impl CloudArgs {
+    /// The library's load options.
+    pub fn load_options(&self) -> anyhow::Result<LoadOptions> {
+        self.load.load_options()
+    }
+}
+
+/// How a cloud file is read.
+#[derive(Debug, Clone, Args)]
+pub struct LoadArgs {
     /// The file's length unit.
     #[arg(long, value_enum, default_value = "m")]
     pub units: Units,
@@ -140,7 +159,7 @@ pub struct CloudArgs {
     pub com: Option<Vec3>,
 }
 
-impl CloudArgs {
+impl LoadArgs {
     /// The library's load options.
     pub fn load_options(&self) -> anyhow::Result<LoadOptions> {
         anyhow::ensure!(
@@ -236,7 +255,17 @@ pub enum CompleteArg {
 
 /// The library inputs of a cloud and scoring options.
 pub fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
-    let mut inputs = Inputs::new(&cloud.cloud);
+    inputs_for(&cloud.cloud, &cloud.load, s)
+}
+
+/// The library inputs of the cloud `path`, read as `load` says, and scoring options.
+pub fn inputs_for(
+    path: &std::path::Path,
+    load: &LoadArgs,
+    s: &ScoringArgs,
+) -> anyhow::Result<Inputs> {
+    let cloud = load;
+    let mut inputs = Inputs::new(path);
     inputs.load = cloud.load_options()?;
     inputs.gripper = Gripper::resolve(&s.gripper)?;
     inputs.mu = s.mu;

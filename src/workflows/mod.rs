@@ -1,6 +1,8 @@
 //! The paper's workflows on top of maps: physical validation (Eq. 5–6), map comparison,
-//! best grasps, gripper design sweeps — and the small file and plot writers they share.
+//! best grasps, gripper design sweeps, many objects in a batch — and the small file and plot
+//! writers they share.
 
+pub mod batch;
 pub mod best;
 pub mod compare;
 pub mod npy;
