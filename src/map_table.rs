@@ -9,6 +9,7 @@ use glam::{Quat, Vec3};
 use crate::error::{Error, Result};
 use crate::poses::Pose;
 use crate::score::Status;
+use crate::table::{Column, Table};
 
 /// The rows of a `map.csv`.
 #[derive(Clone, Debug)]
@@ -36,38 +37,34 @@ impl MapTable {
         } else {
             path.to_path_buf()
         };
-        let mut reader = csv::Reader::from_path(&path)
-            .map_err(|e| Error::parse(&path, "file", e.to_string()))?;
-        let header: Vec<String> = reader
-            .headers()
-            .map_err(|e| Error::parse(&path, "header", e.to_string()))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let mut numeric: Vec<(usize, String)> = Vec::new();
-        for (i, h) in header.iter().enumerate() {
-            if h != "status" {
-                numeric.push((i, h.clone()));
+        let table = Table::read_csv(&path)?;
+        let json_path = path.with_file_name("map.json");
+        let json = match std::fs::read_to_string(&json_path) {
+            Ok(text) => serde_json::from_str(&text).map_err(|e| {
+                Error::parse(&json_path, format!("line {}", e.line()), e.to_string())
+            })?,
+            Err(_) => serde_json::Value::Null,
+        };
+        Self::from_table(&path, &table, json)
+    }
+
+    /// The map of `table` and its `map.json` content `json`; `path` names it in messages.
+    pub fn from_table(path: &Path, table: &Table, json: serde_json::Value) -> Result<Self> {
+        let path = path.to_path_buf();
+        let header = table.names.clone();
+        let mut columns: HashMap<String, Vec<f32>> = HashMap::new();
+        for (name, c) in table.names.iter().zip(&table.columns) {
+            if let Some(v) = c.as_f32() {
+                columns.insert(name.clone(), v);
             }
         }
-        let status_col = header.iter().position(|h| h == "status");
-        let mut columns: HashMap<String, Vec<f32>> = HashMap::new();
         let mut status = Vec::new();
-        for (row, record) in reader.records().enumerate() {
-            let line = row + 2;
-            let record =
-                record.map_err(|e| Error::parse(&path, format!("line {line}"), e.to_string()))?;
-            for (i, name) in &numeric {
-                if let Some(v) = record.get(*i).and_then(|t| t.parse::<f32>().ok()) {
-                    columns.entry(name.clone()).or_default().push(v);
-                }
-            }
-            if let Some(c) = status_col {
-                let s = record.get(c).unwrap_or("");
+        if let Some(Column::Text(names)) = table.get("status") {
+            for (row, s) in names.iter().enumerate() {
                 status.push(Status::from_name(s).ok_or_else(|| {
                     Error::parse(
                         &path,
-                        format!("line {line}"),
+                        format!("line {}", row + 2),
                         format!("unknown status '{s}'"),
                     )
                 })?);
@@ -109,13 +106,6 @@ impl MapTable {
         if status.len() != n {
             status = vec![Status::Ok; n];
         }
-        let json_path = path.with_file_name("map.json");
-        let json = match std::fs::read_to_string(&json_path) {
-            Ok(text) => serde_json::from_str(&text).map_err(|e| {
-                Error::parse(&json_path, format!("line {}", e.line()), e.to_string())
-            })?,
-            Err(_) => serde_json::Value::Null,
-        };
         Ok(MapTable {
             path,
             header,

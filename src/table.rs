@@ -46,6 +46,15 @@ impl Column {
         self.len() == 0
     }
 
+    /// The values as f32, for a numeric column.
+    pub fn as_f32(&self) -> Option<Vec<f32>> {
+        match self {
+            Column::Int(v) => Some(v.iter().map(|x| *x as f32).collect()),
+            Column::Float(v) => Some(v.clone()),
+            Column::Text(_) => None,
+        }
+    }
+
     fn cell(&self, row: usize, out: &mut String) {
         use std::fmt::Write as _;
         match self {
@@ -120,8 +129,8 @@ impl Table {
         out
     }
 
-    /// Reads a `map.csv`: [`INT_COLUMNS`] as whole numbers, [`TEXT_COLUMNS`] and every
-    /// column with a value that is not a number as text, the rest as f32.
+    /// Reads a `map.csv`: [`INT_COLUMNS`] as whole numbers (when they are), [`TEXT_COLUMNS`]
+    /// and every column with a value that is not a number as text, the rest as f32.
     pub fn read_csv(path: &Path) -> Result<Self> {
         let mut reader =
             csv::Reader::from_path(path).map_err(|e| Error::parse(path, "file", e.to_string()))?;
@@ -141,33 +150,25 @@ impl Table {
         }
         let mut table = Table::default();
         for (name, values) in names.into_iter().zip(cells) {
-            let column = if INT_COLUMNS.contains(&name.as_str()) {
-                Column::Int(
+            let ints = INT_COLUMNS
+                .contains(&name.as_str())
+                .then(|| {
                     values
                         .iter()
-                        .enumerate()
-                        .map(|(row, v)| {
-                            v.parse::<i64>().map_err(|_| {
-                                Error::parse(
-                                    path,
-                                    format!("line {}", row + 2),
-                                    format!("column {name}: '{v}' is not a whole number"),
-                                )
-                            })
-                        })
-                        .collect::<Result<_>>()?,
-                )
-            } else if TEXT_COLUMNS.contains(&name.as_str()) {
-                Column::Text(values)
-            } else {
-                match values
+                        .map(|v| v.parse::<i64>().ok())
+                        .collect::<Option<Vec<_>>>()
+                })
+                .flatten();
+            let floats = || {
+                values
                     .iter()
-                    .map(|v| v.parse::<f32>())
-                    .collect::<std::result::Result<Vec<f32>, _>>()
-                {
-                    Ok(v) => Column::Float(v),
-                    Err(_) => Column::Text(values),
-                }
+                    .map(|v| v.parse::<f32>().ok())
+                    .collect::<Option<Vec<_>>>()
+            };
+            let column = match ints {
+                Some(v) => Column::Int(v),
+                None if TEXT_COLUMNS.contains(&name.as_str()) => Column::Text(values),
+                None => floats().map_or(Column::Text(values), Column::Float),
             };
             table.push(name, column);
         }
