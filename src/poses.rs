@@ -196,6 +196,59 @@ pub struct GridIndex {
     pub roll: i32,
 }
 
+impl GridIndex {
+    /// The index of a pose that is not on a grid (`score`): −1 throughout.
+    pub const NONE: GridIndex = GridIndex {
+        shell: -1,
+        dir: -1,
+        roll: -1,
+    };
+}
+
+/// The pose of `px,py,pz,qx,qy,qz,qw` (finite): a quaternion within 1e-5 of unit length is
+/// kept as it is, so that a written pose reads back bit for bit; one within 10 % is
+/// normalised (the flag says so); another is an error. The sign is chosen so that `qw ≥ 0`.
+pub fn pose_from_values(v: [f32; 7]) -> std::result::Result<(Pose, bool), String> {
+    let mut q = Quat::from_xyzw(v[3], v[4], v[5], v[6]);
+    let norm = q.length();
+    if norm == 0.0 {
+        return Err("zero quaternion".into());
+    }
+    if (norm - 1.0).abs() > 0.1 {
+        return Err(format!("quaternion norm {norm} is not 1 (within 10 %)"));
+    }
+    let normalised = (norm - 1.0).abs() > 1e-5;
+    if normalised {
+        q = q.normalize();
+    }
+    if q.w < 0.0 {
+        q = -q;
+    }
+    Ok((
+        Pose {
+            origin: Vec3::new(v[0], v[1], v[2]),
+            rotation: q,
+        },
+        normalised,
+    ))
+}
+
+/// Parses `X,Y,Z`: three finite numbers.
+pub fn parse_vec3(s: &str) -> std::result::Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("'{t}' is not a number"))
+        })
+        .collect::<std::result::Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got '{s}'")),
+    }
+}
+
 /// Poses with their grid indices and any extra CSV columns they carry.
 #[derive(Clone, Debug, Default)]
 pub struct PoseSet {
@@ -352,38 +405,17 @@ pub fn read_poses_csv(path: &Path) -> Result<(PoseSet, Vec<String>)> {
                 ));
             }
         }
-        let mut q = Quat::from_xyzw(v[3], v[4], v[5], v[6]);
-        let norm = q.length();
-        if norm == 0.0 {
-            return Err(Error::parse(path, at(), "zero quaternion"));
-        }
-        if (norm - 1.0).abs() > 0.1 {
-            return Err(Error::parse(
-                path,
-                at(),
-                format!("quaternion norm {norm} is not 1 (within 10 %)"),
-            ));
-        }
-        if (norm - 1.0).abs() > 1e-5 {
-            q = q.normalize();
+        let (pose, normalised) = pose_from_values(v).map_err(|m| Error::parse(path, at(), m))?;
+        if normalised {
             warnings.push(format!(
-                "{}: {}: quaternion norm {norm} normalised",
+                "{}: {}: quaternion norm {} normalised",
                 path.display(),
-                at()
+                at(),
+                Quat::from_xyzw(v[3], v[4], v[5], v[6]).length()
             ));
         }
-        if q.w < 0.0 {
-            q = -q;
-        }
-        set.poses.push(Pose {
-            origin: Vec3::new(v[0], v[1], v[2]),
-            rotation: q,
-        });
-        set.index.push(GridIndex {
-            shell: -1,
-            dir: -1,
-            roll: -1,
-        });
+        set.poses.push(pose);
+        set.index.push(GridIndex::NONE);
         set.extra.push(
             extra_cols
                 .iter()

@@ -1,0 +1,146 @@
+"""graspmap: graspability maps of two-finger parallel-jaw grasps from 3D point clouds.
+
+The measures, frames and file contract are those of the project's SPEC. Every option is a
+long flag of the CLI's ``graspmap map`` with ``_`` for ``-`` and the CLI's default.
+Errors raise ``ValueError`` (bad input) or ``RuntimeError`` (the device) with the CLI's
+message. The GIL is released while scoring.
+"""
+
+from collections.abc import Iterator, Mapping, Sequence
+from os import PathLike
+from typing import Any, Literal, Optional, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+Vec3 = Union[str, Sequence[float], npt.ArrayLike]
+"""Three numbers X,Y,Z, as a sequence, an array or the text "X,Y,Z"."""
+
+class Cloud:
+    """A point cloud with unit normals, as ``graspmap.load`` reads it."""
+
+    @property
+    def points(self) -> npt.NDArray[np.float32]:
+        """The points, (N, 3), metres."""
+    @property
+    def normals(self) -> npt.NDArray[np.float32]:
+        """The unit outward normals, (N, 3)."""
+    @property
+    def com(self) -> npt.NDArray[np.float32]:
+        """The centre of mass c_m, (3,)."""
+    @property
+    def r_max(self) -> float:
+        """R_max: the largest distance of a point from the centre of mass."""
+    @property
+    def path(self) -> str:
+        """The file it was read from."""
+    def __len__(self) -> int: ...
+
+def load(
+    path: Union[str, PathLike[str]],
+    sample: Optional[int] = None,
+    seed: int = 0,
+    units: Literal["m", "mm"] = "m",
+) -> Cloud:
+    """Reads a cloud or mesh (.ply, .xyz/.txt/.csv, .pcd, .obj, .stl) as the CLI does:
+    ``sample`` area-weighted surface points of a mesh (seeded by ``seed``), normals from the
+    file when it has them, else estimated."""
+
+class Map(Mapping[str, npt.NDArray[Any]]):
+    """A scored map: each ``map.csv`` column name to a numpy array (``status`` as str,
+    ``pose``, ``shell``, ``dir``, ``roll`` as int64, every figure as float32), so that
+    ``pandas.DataFrame(dict(m))`` is the table."""
+
+    def __getitem__(self, key: str) -> npt.NDArray[Any]: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def __len__(self) -> int:
+        """The number of columns."""
+    def keys(self) -> list[str]: ...  # type: ignore[override]
+    @property
+    def rows(self) -> int:
+        """The number of rows (poses)."""
+    @property
+    def info(self) -> dict[str, Any]:
+        """``map.json``'s content: inputs, engine, timings, summary."""
+    def write(self, dir: Union[str, PathLike[str]], format: Literal["csv", "parquet"] = "csv") -> None:
+        """Writes ``dir/map.csv`` and ``dir/map.json`` as the CLI does, and
+        ``dir/map.parquet`` (typed columns, zstd) with ``format="parquet"``."""
+
+def map(
+    cloud: Union[Cloud, str, PathLike[str], npt.ArrayLike],
+    normals: Union[None, npt.ArrayLike, Literal["auto", "file", "estimate"]] = None,
+    *,
+    gripper: str = "jaw-100",
+    mu: float = 0.5,
+    contact_depth: float = 0.001,
+    com: Optional[Vec3] = None,
+    peduncle: Vec3 = (0.0, 0.0, 1.0),
+    largest_feature: Optional[float] = None,
+    backend: Literal["auto", "cpu", "gpu"] = "auto",
+    adapter: Optional[str] = None,
+    reach_cone: Union[None, str, Sequence[float]] = None,
+    obstacles: Union[None, str, PathLike[str]] = None,
+    camera: Union[None, Vec3, Literal["file"], Sequence[Union[Vec3, Literal["file"]]]] = None,
+    camera_pixel: Optional[float] = None,
+    occlusion_margin: float = 0.002,
+    occlusion: Literal["bodies", "strict"] = "bodies",
+    complete: Literal["none", "mirror"] = "none",
+    pose_noise: Union[None, str, Sequence[float]] = None,
+    noise_samples: int = 32,
+    seed: int = 0,
+    directions: int = 4096,
+    grid: Optional[str] = None,
+    rolls: int = 16,
+    radius: Union[None, float, Sequence[float], str] = None,
+    units: Literal["m", "mm"] = "m",
+    sample: Optional[int] = None,
+    knn: int = 20,
+    viewpoint: Optional[Vec3] = None,
+    normals_out: Union[None, str, PathLike[str]] = None,
+    out: Union[None, str, PathLike[str]] = None,
+    quiet: bool = False,
+) -> Map:
+    """Scores every pose on shells about the object (``graspmap map``).
+
+    cloud: a ``Cloud``, a file path, or an (N, 3) array of points (float32 or float64, C- or
+    Fortran-ordered) with ``normals`` (N, 3) beside it (estimated when None).
+    gripper: a preset name or a TOML file with SPEC §2's keys. mu: friction coefficient.
+    contact_depth: the contact patch depth δ (metres). com: centre of mass [mesh volume
+    centroid, else point centroid]. peduncle: u_p (PAO and the roll reference).
+    largest_feature: L [2 R_max]. backend/adapter: the engine. reach_cone: "X,Y,Z,DEG",
+    poses outside are unreachable. obstacles: a cloud file whose points collide, never
+    contact. camera: the camera(s) of a single view; poses reaching unseen space are
+    occluded (SPEC §10). camera_pixel, occlusion_margin, occlusion, complete: as the CLI.
+    pose_noise: (T metres, DEG degrees) of robot pose error, with noise_samples samples per
+    pose and seed: adds p_ok, p_fc, fca_mean, q_fs_mean, q_fsp_mean (SPEC §11).
+    directions, grid, rolls, radius: the pose grid (radius "auto[:STEP]" approaches until
+    contact). units, sample, knn, viewpoint: how a file is read. normals_out: write the
+    points with the normals used. out: write map.csv and map.json there. quiet: accepted.
+    """
+
+def load_map(dir: Union[str, PathLike[str]]) -> Map:
+    """Reads a map folder (``map.csv``, else ``map.parquet``, and ``map.json``)."""
+
+def best(map: Map, measure: str = "q_fs", top: int = 10, min_distance: Optional[float] = None) -> Map:
+    """The ``top`` best ``ok`` poses by ``measure``, best first, as a Map of those rows; with
+    ``min_distance`` (metres), a pose that close to a better one and within 15° of it is
+    left out."""
+
+class Scorer:
+    """A scoring engine kept across calls (its GPU device, pipelines and buffers stay open)."""
+
+    def __init__(self, backend: Literal["auto", "cpu", "gpu"] = "auto", adapter: Optional[str] = None) -> None: ...
+    @property
+    def backend(self) -> tuple[str, str]:
+        """("cpu" or "gpu", the adapter's name or the CPU threads)."""
+    def score(
+        self,
+        cloud: Union[Cloud, str, PathLike[str], npt.ArrayLike],
+        poses: npt.ArrayLike,
+        normals: Optional[npt.ArrayLike] = None,
+        **options: Any,
+    ) -> Map:
+        """Scores ``poses`` (P, 7): px, py, pz, qx, qy, qz, qw on ``cloud``; takes every option
+        of ``map`` but the pose grid (directions, grid, rolls, radius) and the engine."""
