@@ -269,6 +269,15 @@ fn prepare_loaded(inputs: &Inputs, mut cloud: Cloud, start: Instant) -> Result<P
             .map(|p| p.distance(cloud.com))
             .fold(0.0f32, f32::max);
     }
+    if !(cloud.com.is_finite() && (2.0 * cloud.r_max).is_finite()) {
+        return Err(Error::BadCloud {
+            path: inputs.cloud.clone(),
+            message: format!(
+                "its points lie too far apart to measure in f32 (centre of mass {}, R_max {}): check the units and remove far outliers",
+                cloud.com, cloud.r_max
+            ),
+        });
+    }
     let obstacles = match &inputs.obstacles {
         Some(path) => cloud::load_obstacles(path, inputs.load.units)?,
         None => Vec::new(),

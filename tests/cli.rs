@@ -806,3 +806,85 @@ fn pose_noise_adds_its_columns_and_every_workflow_reads_them() {
         "--noise-samples alone is a usage error"
     );
 }
+
+#[test]
+fn cli_habits_negative_values_broken_pipes_quiet_drivers_and_derived_values() {
+    let dir = common::tempdir();
+    let s = |p: &str| dir.path().join(p).to_str().unwrap().to_string();
+    ok(&["gen", "apple", "--points", "2000", "--out", &s("apple.ply")]);
+    // Negative numbers in coordinate and list flags, first component included.
+    ok(&[
+        "map",
+        &s("apple.ply"),
+        "--com",
+        "-0.012,0.03,0.01",
+        "--peduncle",
+        "-1,0,0",
+        "--reach-cone",
+        "-0.5,0,1,80",
+        "--directions",
+        "256",
+        "--rolls",
+        "4",
+        "--backend",
+        "cpu",
+        "--no-render",
+        "--quiet",
+        "--out",
+        &s("m"),
+    ]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("m/map.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["com"][0].as_f64().unwrap() as f32, -0.012);
+    assert_eq!(json["peduncle"][0], -1.0);
+    // A reader that goes away: no panic, exit 0.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(["best", &s("m"), "--top", "1000", "--out", &s("best")])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::BufRead;
+        let mut first = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut first)
+            .unwrap();
+        assert!(first.contains("pose"), "{first}");
+    }
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // No window-system noise on a headless machine, however XDG_RUNTIME_DIR is set.
+    for runtime in [None, Some("/nonexistent/runtime")] {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_graspmap"));
+        cmd.args(["map", &s("apple.ply"), "--directions", "16", "--rolls", "1"])
+            .args(["--no-render", "--out", &s("auto")]);
+        match runtime {
+            None => cmd.env_remove("XDG_RUNTIME_DIR"),
+            Some(r) => cmd.env("XDG_RUNTIME_DIR", r),
+        };
+        let o = cmd.output().unwrap();
+        assert!(o.status.success());
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
+    }
+    // A value derived from the cloud that cannot be measured names the cloud, not a flag.
+    std::fs::write(
+        dir.path().join("far.xyz"),
+        "0 0 0\n0.01 0 0\n0 0.01 0\n3e38 0 0\n-3e38 0 0.01\n",
+    )
+    .unwrap();
+    fails(
+        &["map", &s("far.xyz"), "--out", &s("far")],
+        &dir.path().join("far"),
+        &["far.xyz", "too far apart"],
+    );
+    let o = graspmap(&["map", &s("far.xyz"), "--out", &s("far")]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("--largest-feature"));
+    // Usage errors exit 2, failures 1.
+    assert_eq!(graspmap(&["map"]).status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(1));
+}

@@ -32,7 +32,7 @@ pub struct BatchArgs {
     #[arg(long, default_value_t = 16, value_name = "M")]
     pub rolls: usize,
     /// Shell radii in metres, comma-separated, or auto[:STEP] [default: each object's R_max + 0.005].
-    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_negative_numbers = true)]
+    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_hyphen_values = true)]
     pub radius: Option<String>,
     /// Also write map.parquet (typed columns, zstd) beside map.csv and map.json.
     #[arg(long, value_enum, default_value = "csv")]

@@ -21,7 +21,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 16, value_name = "M")]
     pub rolls: usize,
     /// Also score this pose error per pose, σ of the wrist translation in metres and of its rotation in degrees (SPEC §11).
-    #[arg(long, value_name = "T,DEG", value_parser = graspmap::score::PoseNoise::parse)]
+    #[arg(long, value_name = "T,DEG", value_parser = graspmap::score::PoseNoise::parse, allow_hyphen_values = true)]
     pub pose_noise: Option<(f32, f32)>,
     /// Noise samples per pose, with --pose-noise.
     #[arg(long, default_value_t = graspmap::score::robust::DEFAULT_NOISE_SAMPLES, value_name = "S")]

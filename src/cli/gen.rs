@@ -71,7 +71,7 @@ pub struct GenArgs {
     #[arg(long, default_value_t = 0.04)]
     pub radius: f32,
     /// Box sizes X,Y,Z in metres.
-    #[arg(long, value_parser = super::parse_vec3, default_value = "0.06,0.04,0.1", value_name = "X,Y,Z")]
+    #[arg(long, value_parser = super::parse_vec3, default_value = "0.06,0.04,0.1", value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub size: Vec3,
     /// File format [default: by the extension of --out; .ply is binary little-endian].
     #[arg(long, value_enum)]

@@ -28,7 +28,7 @@ pub struct MapArgs {
     #[arg(long, default_value_t = 16, value_name = "M")]
     pub rolls: usize,
     /// Shell radii about the centre of mass in metres, comma-separated, or auto[:STEP] (approach until contact, shells every STEP, default 0.005) [default: R_max + 0.005].
-    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_negative_numbers = true)]
+    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_hyphen_values = true)]
     pub radius: Option<String>,
     /// Output folder for map.csv, map.json and map.png.
     #[arg(long, value_name = "DIR")]

@@ -138,10 +138,10 @@ pub struct LoadArgs {
     #[arg(long, default_value_t = 20, value_name = "K")]
     pub knn: usize,
     /// Turn estimated normals towards a sensor at X,Y,Z instead of away from the centre of mass.
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub viewpoint: Option<Vec3>,
     /// Centre of mass X,Y,Z in metres [default: mesh volume centroid, else point centroid].
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub com: Option<Vec3>,
 }
 
@@ -172,16 +172,16 @@ pub struct ScoringArgs {
     #[arg(long, default_value = "jaw-100", value_name = "FILE.toml|PRESET")]
     pub gripper: String,
     /// Friction coefficient μ (> 0).
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
     pub mu: f32,
     /// Contact patch depth δ in metres (0: the extreme points only).
-    #[arg(long, default_value_t = 0.001, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.001, allow_hyphen_values = true)]
     pub contact_depth: f32,
     /// Peduncle axis u_p X,Y,Z (PAO and the roll reference).
-    #[arg(long, value_parser = parse_vec3, default_value = "0,0,1", value_name = "X,Y,Z", allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_vec3, default_value = "0,0,1", value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub peduncle: Vec3,
     /// Largest object feature L in metres [default: 2 R_max].
-    #[arg(long, value_name = "L", allow_negative_numbers = true)]
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub largest_feature: Option<f32>,
     /// Scoring engine: auto (a real GPU when present, else the CPU), cpu or gpu.
     #[arg(long, value_enum, default_value = "auto")]
@@ -190,7 +190,7 @@ pub struct ScoringArgs {
     #[arg(long, value_name = "NAME")]
     pub adapter: Option<String>,
     /// Poses whose wrist lies outside this cone (axis X,Y,Z from the centre of mass, half-angle DEG) are unreachable.
-    #[arg(long, value_name = "X,Y,Z,DEG", value_parser = graspmap::pipeline::ReachCone::parse, allow_negative_numbers = true)]
+    #[arg(long, value_name = "X,Y,Z,DEG", value_parser = graspmap::pipeline::ReachCone::parse, allow_hyphen_values = true)]
     pub reach_cone: Option<graspmap::pipeline::ReachCone>,
     /// An obstacle cloud (branches, a table): its points collide, never contact.
     #[arg(long, value_name = "CLOUD")]
@@ -205,7 +205,7 @@ pub struct ScoringArgs {
     #[arg(long, value_name = "RAD")]
     pub camera_pixel: Option<f32>,
     /// How far behind the observed surface space counts as unseen, in metres.
-    #[arg(long, default_value_t = graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN, value_name = "M", allow_hyphen_values = true)]
     pub occlusion_margin: f32,
     /// What must lie in seen space: the finger bodies and palm (bodies), or also the closing sweep between each finger and its contact (strict).
     #[arg(long, value_enum, default_value = "bodies")]

@@ -23,11 +23,11 @@ pub struct PictureArgs {
         long,
         value_name = "AZ,EL",
         default_value = "30,20",
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub view: String,
     /// A row of views instead of --view: "AZ,EL;AZ,EL;…".
-    #[arg(long, value_name = "AZ,EL;…", allow_negative_numbers = true)]
+    #[arg(long, value_name = "AZ,EL;…", allow_hyphen_values = true)]
     pub views: Option<String>,
     /// Remove the half of the sphere facing the camera, showing the object inside.
     #[arg(long)]
