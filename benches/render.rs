@@ -59,7 +59,7 @@ fn picture(c: &mut Criterion) {
     let mut group = c.benchmark_group("render");
     group.sample_size(10);
     group.bench_function("apple_65536_poses_1024x768_cpu", |b| {
-        b.iter(|| render::render(&scene, &options, Backend::Cpu, None).expect("draws"))
+        b.iter(|| render::render(&scene, &options, Backend::Cpu, None).expect("draws"));
     });
     for adapter in graspmap::gpu::list_adapters() {
         let name = format!(
@@ -69,7 +69,7 @@ fn picture(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter(|| {
                 render::render(&scene, &options, Backend::Gpu, Some(&adapter.name)).expect("draws")
-            })
+            });
         });
     }
     group.finish();

@@ -222,7 +222,7 @@ impl Gpu {
         let mapped = Arc::new(Mutex::new(None));
         let done = mapped.clone();
         staging.map_async(wgpu::MapMode::Read, .., move |r| {
-            *done.lock().expect("map lock") = Some(r)
+            *done.lock().expect("map lock") = Some(r);
         });
         self.wait()?;
         match mapped.lock().expect("map lock").take() {

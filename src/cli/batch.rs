@@ -12,7 +12,7 @@ use super::{LoadArgs, ScoringArgs};
 
 /// Arguments of `graspmap batch`.
 #[derive(Debug, Args)]
-pub struct BatchArgs {
+pub(crate) struct BatchArgs {
     /// Cloud files, folders of them, or manifest CSVs (a `path` column, optional `com`, `peduncle`, `sample` columns).
     #[arg(required = true, value_name = "INPUT")]
     pub inputs: Vec<PathBuf>,
@@ -53,7 +53,7 @@ pub struct BatchArgs {
 
 /// `--format`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum FormatArg {
+pub(crate) enum FormatArg {
     /// map.csv and map.json.
     Csv,
     /// map.parquet too.
@@ -62,7 +62,7 @@ pub enum FormatArg {
 
 /// Runs `graspmap batch`; an object that fails is reported and the rest go on, and the
 /// command then fails at the end.
-pub fn run(args: BatchArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: BatchArgs, quiet: bool) -> anyhow::Result<()> {
     let shard = if args.shard == "auto" {
         Shard::from_env(|k| std::env::var(k).ok(), args.shards)
             .map_err(|e| anyhow::anyhow!("invalid --shard auto: {e}"))?

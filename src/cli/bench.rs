@@ -8,7 +8,7 @@ use graspmap::{Directions, Inputs, Sampling};
 
 /// Arguments of `graspmap bench`.
 #[derive(Debug, Args)]
-pub struct BenchArgs {
+pub(crate) struct BenchArgs {
     /// The object [default: the YCB apple at ../shared/data/ycb/013_apple.ply when present, else the generated apple].
     pub cloud: Option<PathBuf>,
     /// Surface points sampled from a mesh input.
@@ -38,7 +38,7 @@ pub struct BenchArgs {
 }
 
 /// Runs `graspmap bench`.
-pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
     let default_apple = PathBuf::from("../shared/data/ycb/013_apple.ply");
     let generated = std::env::temp_dir().join(format!("graspmap-bench-apple-{}.ply", args.sample));
     let (name, path, is_mesh) = match args

@@ -8,7 +8,7 @@ use graspmap::workflows::best::{self, BestOptions};
 
 /// Arguments of `graspmap best`.
 #[derive(Debug, Args)]
-pub struct BestArgs {
+pub(crate) struct BestArgs {
     /// A map folder.
     pub map_dir: PathBuf,
     /// The ranking measure.
@@ -29,7 +29,7 @@ pub struct BestArgs {
 }
 
 /// Runs `graspmap best`.
-pub fn run(args: BestArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: BestArgs, quiet: bool) -> anyhow::Result<()> {
     let table = MapTable::read(&args.map_dir)?;
     let options = BestOptions {
         measure: args.measure.clone(),

@@ -8,7 +8,7 @@ use graspmap::workflows::compare;
 
 /// Arguments of `graspmap compare`.
 #[derive(Debug, Args)]
-pub struct CompareArgs {
+pub(crate) struct CompareArgs {
     /// The first map folder (or its map.csv).
     pub map_a: PathBuf,
     /// A second map on the same pose grid, or an empirical map CSV (pose,quality, or the pose columns and quality).
@@ -25,7 +25,7 @@ pub struct CompareArgs {
 }
 
 /// Runs `graspmap compare`.
-pub fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
     let a = MapTable::read(&args.map_a)?;
     let b_is_map = args.map_b.is_dir()
         || MapTable::read(&args.map_b).is_ok_and(|t| t.column(&args.measure).is_ok());

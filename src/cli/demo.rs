@@ -8,7 +8,7 @@ use graspmap::{Backend, Directions, Inputs, Sampling};
 
 /// Arguments of `graspmap demo`.
 #[derive(Debug, Args)]
-pub struct DemoArgs {
+pub(crate) struct DemoArgs {
     /// Output folder.
     #[arg(long, default_value = "graspmap-demo", value_name = "DIR")]
     pub out: PathBuf,
@@ -27,7 +27,7 @@ pub struct DemoArgs {
 }
 
 /// Runs `graspmap demo`.
-pub fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)?;
     for (name, shape) in [("apple", Shape::Apple), ("cube", Shape::Cube)] {
         let cloud_path = args.out.join(format!("{name}.ply"));

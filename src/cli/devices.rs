@@ -1,7 +1,7 @@
 //! `graspmap devices`: the wgpu adapters on this machine.
 
 /// Runs `graspmap devices`.
-pub fn run() -> anyhow::Result<()> {
+pub(super) fn run() -> anyhow::Result<()> {
     let adapters = graspmap::gpu::list_adapters();
     if adapters.is_empty() {
         println!("no wgpu adapter found (install a Vulkan driver, e.g. mesa-vulkan-drivers); the CPU backend still works");

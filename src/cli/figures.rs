@@ -11,7 +11,7 @@ use graspmap::{Backend, Directions, Inputs, Sampling};
 
 /// Arguments of `graspmap figures`.
 #[derive(Debug, Args)]
-pub struct FiguresArgs {
+pub(crate) struct FiguresArgs {
     /// Output folder for the PNGs and captions.md.
     #[arg(long, default_value = "graspmap-figures", value_name = "DIR")]
     pub out: PathBuf,
@@ -79,7 +79,7 @@ const FIGURES: [(&str, &str, &str, bool, &str); 6] = [
 ];
 
 /// Runs `graspmap figures`.
-pub fn run(args: FiguresArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: FiguresArgs, quiet: bool) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)?;
     let mut objects: Vec<(String, &str, PathBuf, bool)> = Vec::new();
     for (kind, shape) in [("apple", Shape::Apple), ("cube", Shape::Cube)] {

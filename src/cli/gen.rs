@@ -9,7 +9,7 @@ use graspmap::cloud::{encode, CloudFormat, Encoding};
 
 /// Which generated object.
 #[derive(Debug, Clone, Copy, ValueEnum)]
-pub enum ShapeName {
+pub(crate) enum ShapeName {
     /// An apple-like surface of revolution about +z, ~75 mm across, with a stem dimple.
     Apple,
     /// A 57.5 mm axis-aligned cube with 2 mm rounded edges.
@@ -24,7 +24,7 @@ pub enum ShapeName {
 
 /// A cloud file format to write.
 #[derive(Debug, Clone, Copy, ValueEnum)]
-pub enum FormatName {
+pub(crate) enum FormatName {
     /// PLY, binary little-endian.
     Ply,
     /// PLY, ascii.
@@ -54,7 +54,7 @@ impl FormatName {
 
 /// Arguments of `graspmap gen`.
 #[derive(Debug, Args)]
-pub struct GenArgs {
+pub(crate) struct GenArgs {
     /// The object.
     #[arg(value_enum)]
     pub shape: ShapeName,
@@ -85,7 +85,7 @@ pub struct GenArgs {
 }
 
 /// The library shape for a name and its size options.
-pub fn shape(name: ShapeName, radius: f32, size: Vec3) -> anyhow::Result<Shape> {
+pub(super) fn shape(name: ShapeName, radius: f32, size: Vec3) -> anyhow::Result<Shape> {
     Ok(match name {
         ShapeName::Apple => Shape::Apple,
         ShapeName::Cube => Shape::Cube,
@@ -108,7 +108,7 @@ pub fn shape(name: ShapeName, radius: f32, size: Vec3) -> anyhow::Result<Shape> 
 }
 
 /// Runs `graspmap gen`.
-pub fn run(args: GenArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: GenArgs, quiet: bool) -> anyhow::Result<()> {
     anyhow::ensure!(
         args.points >= 2,
         "invalid --points: needs at least 2, got {}",

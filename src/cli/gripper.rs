@@ -5,7 +5,7 @@ use graspmap::Gripper;
 
 /// Arguments of `graspmap gripper`.
 #[derive(Debug, Args)]
-pub struct GripperArgs {
+pub(crate) struct GripperArgs {
     /// Print this preset (or TOML file) as TOML.
     #[arg(long, value_name = "PRESET|FILE.toml", default_value = "jaw-100")]
     pub show: String,
@@ -15,7 +15,7 @@ pub struct GripperArgs {
 }
 
 /// Runs `graspmap gripper`.
-pub fn run(args: GripperArgs) -> anyhow::Result<()> {
+pub(super) fn run(args: GripperArgs) -> anyhow::Result<()> {
     if args.list {
         for (name, _) in graspmap::gripper::PRESETS {
             println!("{name}");

@@ -6,14 +6,14 @@ use super::CloudArgs;
 
 /// Arguments of `graspmap info`.
 #[derive(Debug, Args)]
-pub struct InfoArgs {
+pub(crate) struct InfoArgs {
     /// The cloud and how to read it.
     #[command(flatten)]
     pub cloud: CloudArgs,
 }
 
 /// Runs `graspmap info`.
-pub fn run(args: InfoArgs) -> anyhow::Result<()> {
+pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
     let cloud = graspmap::cloud::load(&args.cloud.cloud, &args.cloud.load_options()?)?;
     super::warn_all(&cloud.warnings);
     let (lo, hi) = cloud.bounds();

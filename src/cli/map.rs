@@ -11,7 +11,7 @@ use super::{CloudArgs, ScoringArgs};
 
 /// Arguments of `graspmap map`.
 #[derive(Debug, Args)]
-pub struct MapArgs {
+pub(crate) struct MapArgs {
     /// The object and how to read it.
     #[command(flatten)]
     pub cloud: CloudArgs,
@@ -42,7 +42,7 @@ pub struct MapArgs {
 }
 
 /// Runs `graspmap map`.
-pub fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     let inputs = super::inputs(&args.cloud, &args.score)?;
     let directions = match &args.grid {
         Some(spec) => Directions::parse(spec)?,

@@ -30,7 +30,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 /// Graspability maps of two-finger parallel-jaw grasps from 3D point clouds.
 #[derive(Debug, Parser)]
 #[command(name = "graspmap", version, about, long_about = None)]
-pub struct Cli {
+pub(crate) struct Cli {
     /// Print nothing but errors and warnings (no progress bar, no summary).
     #[arg(long, short, global = true)]
     pub quiet: bool,
@@ -41,8 +41,11 @@ pub struct Cli {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
-#[allow(clippy::large_enum_variant)]
-pub enum Command {
+#[allow(
+    clippy::large_enum_variant,
+    reason = "one command is parsed once per run"
+)]
+pub(crate) enum Command {
     /// Score every pose on shells about the object and write DIR/map.csv and DIR/map.json.
     Map(map::MapArgs),
     /// Map many objects (files, folders, manifests) into one folder each; shards for Slurm arrays and Kubernetes Indexed Jobs; reruns skip finished objects.
@@ -78,7 +81,7 @@ pub enum Command {
 }
 
 /// Runs the chosen subcommand.
-pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+pub(crate) fn dispatch(cli: Cli) -> anyhow::Result<()> {
     let quiet = cli.quiet;
     match cli.command {
         Command::Map(a) => map::run(a, quiet),
@@ -100,11 +103,11 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-pub use graspmap::poses::parse_vec3;
+pub(crate) use graspmap::poses::parse_vec3;
 
 /// The object's file and how it is read (shared by every command that reads a cloud).
 #[derive(Debug, Clone, Args)]
-pub struct CloudArgs {
+pub(crate) struct CloudArgs {
     /// The object: .ply, .xyz/.txt/.csv, .pcd, .obj or .stl.
     pub cloud: PathBuf,
     /// How it is read.
@@ -114,14 +117,14 @@ pub struct CloudArgs {
 
 impl CloudArgs {
     /// The library's load options.
-    pub fn load_options(&self) -> anyhow::Result<LoadOptions> {
+    pub(crate) fn load_options(&self) -> anyhow::Result<LoadOptions> {
         self.load.load_options()
     }
 }
 
 /// How a cloud file is read.
 #[derive(Debug, Clone, Args)]
-pub struct LoadArgs {
+pub(crate) struct LoadArgs {
     /// The file's length unit.
     #[arg(long, value_enum, default_value = "m")]
     pub units: Units,
@@ -147,7 +150,7 @@ pub struct LoadArgs {
 
 impl LoadArgs {
     /// The library's load options.
-    pub fn load_options(&self) -> anyhow::Result<LoadOptions> {
+    pub(crate) fn load_options(&self) -> anyhow::Result<LoadOptions> {
         anyhow::ensure!(
             self.knn >= 3,
             "invalid --knn: needs at least 3 neighbours, got {}",
@@ -167,7 +170,7 @@ impl LoadArgs {
 
 /// The scoring options `map` and `score` share (SPEC §9).
 #[derive(Debug, Clone, Args)]
-pub struct ScoringArgs {
+pub(crate) struct ScoringArgs {
     /// The gripper: a preset name (jaw-100) or a TOML file with SPEC §2's keys.
     #[arg(long, default_value = "jaw-100", value_name = "FILE.toml|PRESET")]
     pub gripper: String,
@@ -223,7 +226,7 @@ pub struct ScoringArgs {
 
 /// `--occlusion`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum OcclusionArg {
+pub(crate) enum OcclusionArg {
     /// Finger bodies and palm must lie in seen space.
     Bodies,
     /// The closing sweep too.
@@ -232,7 +235,7 @@ pub enum OcclusionArg {
 
 /// `--complete`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum CompleteArg {
+pub(crate) enum CompleteArg {
     /// No completion.
     None,
     /// Mirror completion.
@@ -240,12 +243,12 @@ pub enum CompleteArg {
 }
 
 /// The library inputs of a cloud and scoring options.
-pub fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
+pub(crate) fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
     inputs_for(&cloud.cloud, &cloud.load, s)
 }
 
 /// The library inputs of the cloud `path`, read as `load` says, and scoring options.
-pub fn inputs_for(
+pub(crate) fn inputs_for(
     path: &std::path::Path,
     load: &LoadArgs,
     s: &ScoringArgs,
@@ -281,7 +284,7 @@ pub fn inputs_for(
 
 /// Checks a `--measure` before any work: a known name, and a robust one only with
 /// `--pose-noise`.
-pub fn check_measure(measure: &str, inputs: &Inputs) -> anyhow::Result<()> {
+pub(crate) fn check_measure(measure: &str, inputs: &Inputs) -> anyhow::Result<()> {
     graspmap::map::measure_reader(measure)?;
     anyhow::ensure!(
         inputs.pose_noise.is_some() || !graspmap::map::ROBUST_COLUMNS.contains(&measure),
@@ -291,19 +294,19 @@ pub fn check_measure(measure: &str, inputs: &Inputs) -> anyhow::Result<()> {
 }
 
 /// Pose evaluations per pose: 1, plus the noise samples with --pose-noise.
-pub fn evaluations_per_pose(s: &ScoringArgs) -> f64 {
+pub(crate) fn evaluations_per_pose(s: &ScoringArgs) -> f64 {
     1.0 + s.pose_noise.map_or(0.0, |_| s.noise_samples as f64)
 }
 
 /// Prints the cloud's warnings to stderr.
-pub fn warn_all(warnings: &[String]) {
+pub(crate) fn warn_all(warnings: &[String]) {
     for w in warnings {
         eprintln!("warning: {w}");
     }
 }
 
 /// A progress bar over `total` items, hidden when quiet or when the work is short.
-pub fn progress_bar(total: usize, work: f64, quiet: bool, what: &str) -> ProgressBar {
+pub(crate) fn progress_bar(total: usize, work: f64, quiet: bool, what: &str) -> ProgressBar {
     const VISIBLE_WORK: f64 = 3e8;
     if quiet || work < VISIBLE_WORK {
         return ProgressBar::hidden();
@@ -319,7 +322,7 @@ pub fn progress_bar(total: usize, work: f64, quiet: bool, what: &str) -> Progres
 }
 
 /// Writes the cloud with its normals as PLY when asked.
-pub fn write_normals(path: Option<&PathBuf>, cloud: &graspmap::Cloud) -> anyhow::Result<()> {
+pub(crate) fn write_normals(path: Option<&PathBuf>, cloud: &graspmap::Cloud) -> anyhow::Result<()> {
     if let Some(path) = path {
         let bytes = graspmap::cloud::encode(
             &cloud.points,
@@ -332,7 +335,7 @@ pub fn write_normals(path: Option<&PathBuf>, cloud: &graspmap::Cloud) -> anyhow:
 }
 
 /// One line about a scored map: counts, time, engine.
-pub fn summary_line(map: &graspmap::GraspMap) -> String {
+pub(crate) fn summary_line(map: &graspmap::GraspMap) -> String {
     let mut counts = std::collections::BTreeMap::new();
     for r in &map.results {
         *counts.entry(r.status).or_insert(0usize) += 1;

@@ -8,7 +8,7 @@ use graspmap::Backend;
 
 /// How a map is drawn (SPEC §8).
 #[derive(Debug, Clone, Args)]
-pub struct PictureArgs {
+pub(crate) struct PictureArgs {
     /// The measure drawn: fca, sd, sdw, sdl, pao, q_fs, q_fsp, q_fw, fc, mu_min, width, theta_max.
     #[arg(long, default_value = "q_fs")]
     pub measure: String,
@@ -63,7 +63,7 @@ fn pair(s: &str, what: &str) -> anyhow::Result<(f32, f32)> {
 
 impl PictureArgs {
     /// The library's render options, titled with `name`.
-    pub fn options(&self, name: &str, rolls: usize) -> anyhow::Result<RenderOptions> {
+    pub(crate) fn options(&self, name: &str, rolls: usize) -> anyhow::Result<RenderOptions> {
         let views = match &self.views {
             Some(list) => list
                 .split(';')
@@ -107,7 +107,7 @@ impl PictureArgs {
 }
 
 /// Draws `scene` to `out` (and the PLY when asked); returns what drew it.
-pub fn draw(
+pub(super) fn draw(
     scene: &MapScene,
     args: &PictureArgs,
     name: &str,
@@ -130,14 +130,14 @@ pub fn draw(
 }
 
 /// The object's name for titles: the file stem.
-pub fn object_name(path: &Path) -> String {
+pub(super) fn object_name(path: &Path) -> String {
     path.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "object".into())
 }
 
 /// A title name that counts the occluded poses of a single-view map, when there are any.
-pub fn with_occluded(name: String, occluded: u64) -> String {
+pub(super) fn with_occluded(name: String, occluded: u64) -> String {
     if occluded == 0 {
         name
     } else {

@@ -10,7 +10,7 @@ use super::picture::{self, PictureArgs};
 
 /// Arguments of `graspmap render`.
 #[derive(Debug, Args)]
-pub struct RenderArgs {
+pub(crate) struct RenderArgs {
     /// A folder written by `graspmap map` or `graspmap score` (map.csv, map.json).
     pub map_dir: PathBuf,
     /// How to draw it.
@@ -31,7 +31,7 @@ pub struct RenderArgs {
 }
 
 /// Runs `graspmap render`.
-pub fn run(args: RenderArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: RenderArgs, quiet: bool) -> anyhow::Result<()> {
     let p = &args.picture;
     let scene = MapScene::from_dir(
         &args.map_dir,

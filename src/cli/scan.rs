@@ -10,7 +10,7 @@ use graspmap::cloud::{CloudFormat, LoadOptions, Units};
 
 /// Arguments of `graspmap scan`.
 #[derive(Debug, Args)]
-pub struct ScanArgs {
+pub(crate) struct ScanArgs {
     /// The object: a mesh (.ply with faces, .obj, .stl) is rendered by its triangles, a cloud by its points as small discs.
     pub input: PathBuf,
     /// The input's length unit (the output is in metres).
@@ -50,7 +50,7 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 /// Runs `graspmap scan`.
-pub fn run(args: ScanArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: ScanArgs, quiet: bool) -> anyhow::Result<()> {
     let format = CloudFormat::from_path(&args.out)?;
     anyhow::ensure!(
         !matches!(format, CloudFormat::Xyz),

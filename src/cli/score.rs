@@ -9,7 +9,7 @@ use super::{CloudArgs, ScoringArgs};
 
 /// Arguments of `graspmap score`.
 #[derive(Debug, Args)]
-pub struct ScoreArgs {
+pub(crate) struct ScoreArgs {
     /// The object and how to read it.
     #[command(flatten)]
     pub cloud: CloudArgs,
@@ -25,7 +25,7 @@ pub struct ScoreArgs {
 }
 
 /// Runs `graspmap score`.
-pub fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
     let inputs = super::inputs(&args.cloud, &args.score)?;
     let (poses, warnings) = graspmap::poses::read_poses_csv(&args.poses)?;
     super::warn_all(&warnings);

@@ -10,7 +10,7 @@ use super::{CloudArgs, ScoringArgs};
 
 /// Arguments of `graspmap gripper-sweep`.
 #[derive(Debug, Args)]
-pub struct SweepArgs {
+pub(crate) struct SweepArgs {
     /// The object and how to read it.
     #[command(flatten)]
     pub cloud: CloudArgs,
@@ -38,7 +38,7 @@ pub struct SweepArgs {
 }
 
 /// Runs `graspmap gripper-sweep`.
-pub fn run(args: SweepArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: SweepArgs, quiet: bool) -> anyhow::Result<()> {
     let base_inputs = super::inputs(&args.cloud, &args.score)?;
     super::check_measure(&args.measure, &base_inputs)?;
     let variants = sweep::variants(&base_inputs.gripper, &args.vary)?;

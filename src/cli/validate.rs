@@ -9,7 +9,7 @@ use super::{CloudArgs, ScoringArgs};
 
 /// Arguments of `graspmap validate`.
 #[derive(Debug, Args)]
-pub struct ValidateArgs {
+pub(crate) struct ValidateArgs {
     /// The object and how to read it.
     #[command(flatten)]
     pub cloud: CloudArgs,
@@ -31,7 +31,7 @@ pub struct ValidateArgs {
 }
 
 /// Runs `graspmap validate`.
-pub fn run(args: ValidateArgs, quiet: bool) -> anyhow::Result<()> {
+pub(super) fn run(args: ValidateArgs, quiet: bool) -> anyhow::Result<()> {
     let inputs = super::inputs(&args.cloud, &args.score)?;
     super::check_measure(&args.measure, &inputs)?;
     let (poses, grades, warnings) = validate::read_trials(&args.trials)?;

@@ -19,7 +19,7 @@ pub enum ComSource {
 }
 
 /// The mean of the points (accumulated in f64).
-pub fn point_centroid(points: &[Vec3]) -> Vec3 {
+pub(super) fn point_centroid(points: &[Vec3]) -> Vec3 {
     let sum: DVec3 = points.iter().map(|p| p.as_dvec3()).sum();
     (sum / points.len().max(1) as f64).as_vec3()
 }
@@ -38,7 +38,7 @@ fn is_closed(faces: &[[u32; 3]]) -> bool {
 
 /// The centre of mass of a mesh: its volume centroid when closed with positive volume,
 /// otherwise its area-weighted surface centroid; `None` when the faces have no area.
-pub fn mesh_centroid(positions: &[Vec3], faces: &[[u32; 3]]) -> Option<(Vec3, ComSource)> {
+pub(super) fn mesh_centroid(positions: &[Vec3], faces: &[[u32; 3]]) -> Option<(Vec3, ComSource)> {
     let corner = |f: &[u32; 3], k: usize| positions[f[k] as usize].as_dvec3();
     if is_closed(faces) {
         let (mut volume, mut moment) = (0.0f64, DVec3::ZERO);

@@ -234,7 +234,7 @@ fn tray_mesh() -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let (mut vertices, mut faces) = (Vec::new(), Vec::new());
     let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
     let mut q = |corner: DVec3, u: DVec3, v: DVec3, normal: DVec3| {
-        quad(&mut vertices, &mut faces, corner, u, v, normal)
+        quad(&mut vertices, &mut faces, corner, u, v, normal);
     };
     // Outside: bottom and four walls.
     q(DVec3::new(-a, -a, -h), x * 2.0 * a, y * 2.0 * a, -z);

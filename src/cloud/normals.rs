@@ -59,7 +59,7 @@ pub fn estimate_normals(
 }
 
 /// The unit eigenvector of the smallest eigenvalue of a symmetric 3×3 matrix (cyclic Jacobi).
-pub fn smallest_eigenvector(m: DMat3) -> DVec3 {
+pub(super) fn smallest_eigenvector(m: DMat3) -> DVec3 {
     let mut a = m.to_cols_array_2d();
     let mut v = DMat3::IDENTITY.to_cols_array_2d();
     for _ in 0..32 {

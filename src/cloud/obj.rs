@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 type Corner = (i64, Option<i64>);
 
 /// Reads an OBJ mesh. A vertex's normal is the `vn` its faces name, when they name one.
-pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
+pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let text =
         std::str::from_utf8(data).map_err(|_| Error::parse(path, "file", "not a text file"))?;
     let mut cloud = RawCloud::default();

@@ -35,7 +35,7 @@ impl Field {
 }
 
 /// Reads a PCD file.
-pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
+pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let mut pos = 0;
     let mut line_no = 0;
     let mut names: Vec<String> = Vec::new();
@@ -106,7 +106,7 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
                 kinds = rest
                     .iter()
                     .map(|s| s.bytes().next().unwrap_or(b'?').to_ascii_uppercase())
-                    .collect()
+                    .collect();
             }
             "COUNT" => counts = numbers(&rest)?,
             "WIDTH" => width = numbers(&rest)?.first().copied(),
@@ -275,7 +275,7 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
 
 /// Writes points with normals as PCD (`DATA ascii` or `DATA binary`), with the sensor at
 /// `viewpoint` (identity orientation).
-pub fn write(
+pub(super) fn write(
     out: &mut Vec<u8>,
     points: &[Vec3],
     normals: Option<&[Vec3]>,

@@ -63,7 +63,14 @@ impl Scalar {
             Scalar::I32 => get!(i32, 4),
             Scalar::U32 => get!(u32, 4),
             Scalar::F32 => get!(f32, 4),
-            Scalar::F64 => get!(f64, 8),
+            Scalar::F64 => {
+                let a: [u8; 8] = b[..8].try_into().expect("sized slice");
+                if big {
+                    f64::from_be_bytes(a)
+                } else {
+                    f64::from_le_bytes(a)
+                }
+            }
         }
     }
 }
@@ -153,7 +160,7 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
                             format!("unknown format {:?}", other.unwrap_or("")),
                         ))
                     }
-                })
+                });
             }
             Some("element") => {
                 let (Some(name), Some(count), None) = (words.get(1), words.get(2), words.get(3))
@@ -226,7 +233,7 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
 }
 
 /// Reads a PLY file's `vertex` element (x, y, z, optional nx, ny, nz) and its `face` element.
-pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
+pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let header = parse_header(path, data)?;
     let vertex = header
         .elements
@@ -311,7 +318,7 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
 
 type Sink<'a> = dyn FnMut(&Element, usize, &[f64], &[Vec<f64>]) -> Result<()> + 'a;
 
-fn read_ascii(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Result<()> {
+fn read_ascii(path: &Path, data: &[u8], header: &Header, sink: &mut Sink<'_>) -> Result<()> {
     let text = std::str::from_utf8(&data[header.body..])
         .map_err(|_| Error::parse(path, "body", "ascii PLY body is not text"))?;
     let mut lines = text
@@ -376,7 +383,7 @@ fn read_ascii(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Res
     Ok(())
 }
 
-fn read_binary(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Result<()> {
+fn read_binary(path: &Path, data: &[u8], header: &Header, sink: &mut Sink<'_>) -> Result<()> {
     let big = header.encoding == Encoding::BinaryBe;
     let mut pos = header.body;
     let mut values = Vec::new();
@@ -421,18 +428,18 @@ fn read_binary(path: &Path, data: &[u8], header: &Header, sink: &mut Sink) -> Re
 
 /// Writes points with normals as PLY in the given encoding; a `viewpoint` is recorded as a
 /// `comment camera X Y Z` line.
-pub fn write(
+pub(super) fn write(
     out: &mut Vec<u8>,
     points: &[Vec3],
     normals: Option<&[Vec3]>,
     encoding: Encoding,
     viewpoint: Option<Vec3>,
 ) {
-    write_mesh(out, points, normals, &[], encoding, viewpoint)
+    write_mesh(out, points, normals, &[], encoding, viewpoint);
 }
 
 /// Writes points with normals, and triangles when `faces` has any, as PLY.
-pub fn write_mesh(
+pub(super) fn write_mesh(
     out: &mut Vec<u8>,
     points: &[Vec3],
     normals: Option<&[Vec3]>,
@@ -484,7 +491,7 @@ pub fn write_mesh(
     for f in faces {
         match encoding {
             Encoding::Ascii => {
-                out.extend_from_slice(format!("3 {} {} {}\n", f[0], f[1], f[2]).as_bytes())
+                out.extend_from_slice(format!("3 {} {} {}\n", f[0], f[1], f[2]).as_bytes());
             }
             Encoding::BinaryLe => {
                 out.push(3);

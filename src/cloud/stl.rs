@@ -9,7 +9,7 @@ use super::RawCloud;
 use crate::error::{Error, Result};
 
 /// Reads an STL file, binary or ascii (told apart by content, not by the word `solid`).
-pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
+pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let binary_len = |n: u32| 84 + 50 * n as usize;
     let is_binary = data.len() >= 84
         && binary_len(u32::from_le_bytes(

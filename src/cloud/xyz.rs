@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 
 /// Reads `x y z [nx ny nz]` rows. A first data line with a non-numeric token is a header;
 /// when it names `x y z` (and `nx ny nz`), those columns are used wherever they stand.
-pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
+pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let text =
         std::str::from_utf8(data).map_err(|_| Error::parse(path, "file", "not a text file"))?;
     let mut columns: Option<[usize; 6]> = None;
@@ -87,7 +87,7 @@ pub fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
 }
 
 /// Writes `x y z nx ny nz` rows with a header line.
-pub fn write(out: &mut Vec<u8>, points: &[Vec3], normals: Option<&[Vec3]>) {
+pub(super) fn write(out: &mut Vec<u8>, points: &[Vec3], normals: Option<&[Vec3]>) {
     out.extend_from_slice(if normals.is_some() {
         b"x y z nx ny nz\n"
     } else {

@@ -132,7 +132,10 @@ impl MapScene {
         )
     }
 
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "a scene is made of its samples, grid, centre, radii, points, normals and rolls"
+    )]
     fn new(
         samples: &[PoseSample],
         shell: i32,

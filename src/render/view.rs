@@ -45,7 +45,10 @@ impl GpuView {
     /// A camera at azimuth `az` and elevation `el` (degrees; 0, 0 looks along +y with +x
     /// to the right and +z up; azimuth turns the camera towards +x) framing a sphere of
     /// `radius` about `center` in a `width × height` view.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "a view is its camera, target, distance, field and image size"
+    )]
     pub fn new(
         center: Vec3,
         radius: f32,

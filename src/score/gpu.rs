@@ -305,7 +305,7 @@ fn bind_run(
     blocks: &wgpu::Buffer,
     b: &PoseBuffers,
 ) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> =
+    let entries: Vec<wgpu::BindGroupEntry<'_>> =
         [params, blocks, &b.poses, &b.states, &b.results, &b.reach]
             .iter()
             .enumerate()
@@ -366,7 +366,7 @@ fn uniform(binding: u32) -> wgpu::BindGroupLayoutEntry {
 
 /// Runs `pipeline` over `n` poses once per chunk of blocks.
 fn dispatch_chunks(
-    pass: &mut wgpu::ComputePass,
+    pass: &mut wgpu::ComputePass<'_>,
     pipeline: &wgpu::ComputePipeline,
     chunks: &[wgpu::BindGroup],
     n: u32,

@@ -1,5 +1,5 @@
 //! Helpers shared by the integration tests.
-#![allow(dead_code)]
+#![allow(dead_code, reason = "each test file uses some of the helpers")]
 
 use std::path::PathBuf;
 
@@ -9,7 +9,7 @@ use graspmap::{Directions, Gripper, Pose, Sampling, ScoreParams};
 
 /// A real YCB scan from `../shared/data/ycb`, or `None` (with a loud message) when it is
 /// absent; under CI (`CI=true`) absence is a failure.
-pub fn ycb(name: &str) -> Option<PathBuf> {
+pub(crate) fn ycb(name: &str) -> Option<PathBuf> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/ycb")
         .join(name);
@@ -30,12 +30,12 @@ pub fn ycb(name: &str) -> Option<PathBuf> {
 }
 
 /// A Fibonacci sphere of `n` points with exact normals.
-pub fn sphere(n: usize, radius: f32) -> (Vec<Vec3>, Vec<Vec3>) {
+pub(crate) fn sphere(n: usize, radius: f32) -> (Vec<Vec3>, Vec<Vec3>) {
     graspmap::cloud::generate::generate(graspmap::cloud::generate::Shape::Sphere(radius), n, 0.0, 0)
 }
 
 /// Scoring parameters for an object centred at the origin.
-pub fn params(largest_feature: f32, contact_depth: f32) -> ScoreParams {
+pub(crate) fn params(largest_feature: f32, contact_depth: f32) -> ScoreParams {
     ScoreParams {
         gripper: Gripper::default(),
         mu: 0.5,
@@ -47,17 +47,17 @@ pub fn params(largest_feature: f32, contact_depth: f32) -> ScoreParams {
 }
 
 /// A scene of object points only.
-pub fn scene(points: &[Vec3], normals: &[Vec3]) -> Scene {
+pub(crate) fn scene(points: &[Vec3], normals: &[Vec3]) -> Scene {
     Scene::new(points, normals, &[])
 }
 
 /// A fresh temporary folder.
-pub fn tempdir() -> tempfile::TempDir {
+pub(crate) fn tempdir() -> tempfile::TempDir {
     tempfile::tempdir().expect("temporary folder")
 }
 
 /// The poses of one shell of `directions` Fibonacci directions × `rolls` about `com`.
-pub fn grid(com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose> {
+pub(crate) fn grid(com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose> {
     Sampling {
         directions: Directions::Fibonacci(directions),
         radii: vec![radius],
@@ -69,7 +69,11 @@ pub fn grid(com: Vec3, radius: f32, directions: usize, rolls: usize) -> Vec<Pose
 
 /// The generated apple (`n` points) on a square table of `side × side` points every
 /// `spacing` metres, centred under it 4 mm below its lowest point.
-pub fn apple_on_table(n: usize, side: usize, spacing: f32) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
+pub(crate) fn apple_on_table(
+    n: usize,
+    side: usize,
+    spacing: f32,
+) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
     use graspmap::cloud::generate::{generate, Shape};
     let (points, normals) = generate(Shape::Apple, n, 0.0, 0);
     let floor = points.iter().map(|p| p.z).fold(f32::INFINITY, f32::min) - 0.004;
