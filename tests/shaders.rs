@@ -150,11 +150,16 @@ fn gpu_structs_match_their_wgsl_twins() {
 
 /// The value of `const NAME: TYPE = VALUE;` in score.wgsl, as text.
 fn wgsl_const(name: &str) -> String {
+    const_in(SHADER, name)
+}
+
+/// The value of `const NAME: TYPE = VALUE;` in `source`, as text.
+fn const_in(source: &str, name: &str) -> String {
     let prefix = format!("const {name}: ");
-    let line = SHADER
+    let line = source
         .lines()
         .find(|l| l.starts_with(&prefix))
-        .unwrap_or_else(|| panic!("{name} in score.wgsl"));
+        .unwrap_or_else(|| panic!("{name} in the shader"));
     line.split('=')
         .nth(1)
         .unwrap()
@@ -188,5 +193,82 @@ fn the_shader_occlusion_constants_are_the_cpu_twins() {
     assert_eq!(
         wgsl_const("HALF_DIAGONAL").parse::<f32>().unwrap(),
         cpu::HALF_DIAGONAL
+    );
+}
+
+#[test]
+fn status_codes_kinds_and_caps_are_the_cpu_twins() {
+    use graspmap::score::gpu::{KIND_OBJECT, STATUS_CODES};
+    for (status, code) in STATUS_CODES {
+        let name = format!("STATUS_{}", status.name().to_uppercase());
+        assert_eq!(wgsl_const(&name).parse::<u32>().unwrap(), code, "{name}");
+    }
+    // Every status constant of the shader is one the Rust side decodes.
+    let in_shader = SHADER
+        .lines()
+        .filter(|l| l.starts_with("const STATUS_"))
+        .count();
+    assert_eq!(in_shader, STATUS_CODES.len());
+    assert_eq!(
+        wgsl_const("KIND_OBJECT").parse::<u32>().unwrap(),
+        KIND_OBJECT
+    );
+    assert_eq!(
+        wgsl_const("MU_MIN_CAP").parse::<f32>().unwrap(),
+        graspmap::score::measures::MU_MIN_CAP
+    );
+}
+
+#[test]
+fn every_compute_entry_point_has_the_dispatch_workgroup_size() {
+    use graspmap::score::gpu::WORKGROUP_SIZE;
+    let module = parse(SHADER, "score.wgsl");
+    let mut names = Vec::new();
+    for ep in &module.entry_points {
+        assert_eq!(ep.stage, naga::ShaderStage::Compute, "{}", ep.name);
+        assert_eq!(ep.workgroup_size, [WORKGROUP_SIZE, 1, 1], "{}", ep.name);
+        names.push(ep.name.as_str());
+    }
+    assert_eq!(
+        names,
+        ["extremes", "occlusion", "patches", "finish", "reduce"],
+        "the passes the dispatch runs"
+    );
+}
+
+#[test]
+fn the_render_view_and_field_match_their_rust_twins() {
+    use graspmap::render::field::{FIELD_HEIGHT, FIELD_WIDTH};
+    use graspmap::render::gpu::SHADER as RENDER;
+    use graspmap::render::view::GpuView;
+    let module = parse(RENDER, "render.wgsl");
+    check_layout!(
+        module,
+        GpuView,
+        "View",
+        [
+            center,
+            radius,
+            right,
+            half_width,
+            up,
+            half_height,
+            view,
+            splat_px,
+            light,
+            cut,
+            background,
+            width,
+            grey,
+            height
+        ]
+    );
+    assert_eq!(
+        const_in(RENDER, "FIELD_WIDTH").parse::<usize>().unwrap(),
+        FIELD_WIDTH
+    );
+    assert_eq!(
+        const_in(RENDER, "FIELD_HEIGHT").parse::<usize>().unwrap(),
+        FIELD_HEIGHT
     );
 }

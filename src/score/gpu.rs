@@ -182,15 +182,34 @@ pub struct GpuResult {
     pub _pad: u32,
 }
 
+/// Invocations per workgroup of every compute entry point of `score.wgsl`.
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// `Block::kind` of an object point's block (WGSL `KIND_OBJECT`); obstacle blocks are 1.
+pub const KIND_OBJECT: u32 = 0;
+
+/// The status codes `score.wgsl` writes (its `STATUS_*` constants). `unreachable` is never
+/// written by the GPU: the reach cone is decided before scoring.
+pub const STATUS_CODES: [(Status, u32); 5] = [
+    (Status::Ok, 0),
+    (Status::Collision, 1),
+    (Status::Empty, 2),
+    (Status::Degenerate, 3),
+    (Status::Occluded, 4),
+];
+
 impl GpuResult {
-    fn to_result(self) -> PoseResult {
-        let status = match self.status {
-            0 => Status::Ok,
-            1 => Status::Collision,
-            3 => Status::Degenerate,
-            4 => Status::Occluded,
-            _ => Status::Empty,
-        };
+    fn to_result(self) -> Result<PoseResult> {
+        let status = STATUS_CODES
+            .iter()
+            .find(|(_, code)| *code == self.status)
+            .map(|(s, _)| *s)
+            .ok_or_else(|| {
+                Error::Gpu(format!(
+                    "the scorer wrote an unknown status code {} (a shader and its Rust twin disagree)",
+                    self.status
+                ))
+            })?;
         let robust = Robust {
             p_ok: self.p_ok,
             p_fc: self.p_fc,
@@ -199,13 +218,13 @@ impl GpuResult {
             q_fsp_mean: self.q_fsp_mean,
         };
         if status != Status::Ok {
-            return PoseResult {
+            return Ok(PoseResult {
                 status,
                 robust,
                 ..Default::default()
-            };
+            });
         }
-        PoseResult {
+        Ok(PoseResult {
             status,
             width: self.width,
             p1: Vec3::from(self.p1),
@@ -225,7 +244,7 @@ impl GpuResult {
             mu_min: self.mu_min,
             q_fw: self.q_fw,
             robust,
-        }
+        })
     }
 }
 
@@ -374,7 +393,7 @@ fn dispatch_chunks(
     pass.set_pipeline(pipeline);
     for chunk in chunks {
         pass.set_bind_group(1, chunk, &[]);
-        pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
+        pass.dispatch_workgroups(n.div_ceil(WORKGROUP_SIZE), 1, 1);
     }
 }
 
@@ -405,7 +424,7 @@ impl GpuScorer {
                 1,
                 limits
                     .max_compute_workgroups_per_dimension
-                    .saturating_mul(64),
+                    .saturating_mul(WORKGROUP_SIZE),
             )
             .min((binding_limit / result_bytes) as u32);
         let device = &gpu.device;
@@ -528,8 +547,8 @@ impl GpuScorer {
         let all: Vec<(&super::scene::Block, u32)> = scene
             .object
             .iter()
-            .map(|b| (b, 0))
-            .chain(scene.obstacles.iter().map(|b| (b, 1)))
+            .map(|b| (b, KIND_OBJECT))
+            .chain(scene.obstacles.iter().map(|b| (b, KIND_OBJECT + 1)))
             .collect();
         let blocks: Vec<GpuBlock> = all
             .iter()
@@ -774,14 +793,18 @@ impl GpuScorer {
                     dispatch_chunks(&mut pass, &self.extremes, &scene.chunks, n);
                     if scene.params.camera_count > 0 {
                         pass.set_pipeline(&self.occlusion);
-                        pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
+                        pass.dispatch_workgroups(n.div_ceil(WORKGROUP_SIZE), 1, 1);
                     }
                     dispatch_chunks(&mut pass, &self.patches, &scene.chunks, n);
                     pass.set_pipeline(&self.finish);
-                    pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
+                    pass.dispatch_workgroups(n.div_ceil(WORKGROUP_SIZE), 1, 1);
                     if samples > 0 {
                         pass.set_pipeline(&self.reduce);
-                        pass.dispatch_workgroups((batch.len() as u32).div_ceil(64), 1, 1);
+                        pass.dispatch_workgroups(
+                            (batch.len() as u32).div_ceil(WORKGROUP_SIZE),
+                            1,
+                            1,
+                        );
                     }
                 }
                 gpu.queue.submit([encoder.finish()]);
@@ -790,13 +813,33 @@ impl GpuScorer {
                 &b.results,
                 batch.len() as u64 * std::mem::size_of::<GpuResult>() as u64,
             )?;
-            out.extend(
-                bytemuck::cast_slice::<u8, GpuResult>(&bytes)
-                    .iter()
-                    .map(|r| r.to_result()),
-            );
+            for r in bytemuck::cast_slice::<u8, GpuResult>(&bytes) {
+                out.push(r.to_result()?);
+            }
             progress(out.len());
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_status_code_decodes_and_an_unknown_one_is_an_error() {
+        for (status, code) in STATUS_CODES {
+            let r = GpuResult {
+                status: code,
+                ..Zeroable::zeroed()
+            };
+            assert_eq!(r.to_result().unwrap().status, status);
+        }
+        let unknown = GpuResult {
+            status: 7,
+            ..Zeroable::zeroed()
+        };
+        let e = unknown.to_result().unwrap_err().to_string();
+        assert!(e.contains("unknown status code 7"), "{e}");
     }
 }
