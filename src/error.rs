@@ -41,10 +41,11 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
-    /// A parameter is out of range (`--mu 0`, `--directions 0`, a negative finger length).
+    /// A parameter is out of range (μ = 0, no directions, a negative finger length).
     #[error("invalid {name}: {message}")]
     Invalid {
-        /// The parameter's name as the user spells it.
+        /// The parameter's name: an option's name in snake case as the library and Python
+        /// spell it (`contact_depth`; the CLI shows `--contact-depth`), or words.
         name: String,
         /// Why the value is refused.
         message: String,
@@ -79,11 +80,26 @@ impl Error {
         }
     }
 
-    /// An out-of-range parameter.
+    /// An out-of-range parameter `name` (see [`Error::Invalid`]).
     pub fn invalid(name: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid {
             name: name.into(),
             message: message.into(),
         }
+    }
+}
+
+/// The option `name` of [`Error::Invalid`] as a command-line flag: `contact_depth` →
+/// `--contact-depth`; a name that is not one option's (it holds a space or capitals) is
+/// kept as it is.
+pub fn flag_name(name: &str) -> String {
+    if !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+    {
+        format!("--{}", name.replace('_', "-"))
+    } else {
+        name.to_string()
     }
 }

@@ -55,7 +55,7 @@ impl Gripper {
         }
         let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
         Err(Error::invalid(
-            "--gripper",
+            "gripper",
             format!(
                 "unknown preset '{spec}' (presets: {}; or a .toml file)",
                 names.join(", ")

@@ -13,10 +13,23 @@ fn main() -> ExitCode {
     match run() {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", describe(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error chain as one line, with the library's option names shown as the flags the
+/// user typed (`invalid mu` → `invalid --mu`).
+fn describe(e: &anyhow::Error) -> String {
+    let mut text = format!("{e:#}");
+    for cause in e.chain() {
+        if let Some(graspmap::Error::Invalid { name, message }) = cause.downcast_ref() {
+            let flagged = format!("invalid {}: {message}", graspmap::error::flag_name(name));
+            text = text.replace(&cause.to_string(), &flagged);
+        }
+    }
+    text
 }
 
 fn run() -> anyhow::Result<ExitCode> {

@@ -96,7 +96,7 @@ pub fn measure_reader(name: &str) -> Result<Measure> {
                 .map(|(n, _)| *n)
                 .collect();
             Error::invalid(
-                "--measure",
+                "measure",
                 format!("unknown measure '{name}' (one of {})", names.join(", ")),
             )
         })
@@ -247,7 +247,7 @@ impl GraspMap {
         let get = measure_reader(measure)?;
         if ROBUST_COLUMNS.contains(&measure) && self.info.noise.is_none() {
             return Err(Error::invalid(
-                "--measure",
+                "measure",
                 format!(
                     "{measure} is a mean over pose-noise samples (SPEC §11): give --pose-noise"
                 ),

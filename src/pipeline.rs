@@ -209,7 +209,7 @@ pub fn prepare_cloud(inputs: &Inputs, cloud: Cloud) -> Result<Prepared> {
 fn check_inputs(inputs: &Inputs) -> Result<()> {
     if inputs.peduncle.length() < 1e-6 || !inputs.peduncle.is_finite() {
         return Err(Error::invalid(
-            "--peduncle",
+            "peduncle",
             "must be a non-zero finite vector",
         ));
     }
@@ -237,7 +237,7 @@ fn prepare_loaded(inputs: &Inputs, mut cloud: Cloud, start: Instant) -> Result<P
         .collect::<Result<_>>()?;
     if inputs.complete == Completion::Mirror && cameras.is_empty() {
         return Err(Error::invalid(
-            "--complete",
+            "complete",
             "mirror completion needs the camera that saw the cloud (--camera)",
         ));
     }
@@ -250,7 +250,7 @@ fn prepare_loaded(inputs: &Inputs, mut cloud: Cloud, start: Instant) -> Result<P
             let view = cloud.com - cam;
             let Some(h) = (view - view.dot(up) * up).try_normalize() else {
                 return Err(Error::invalid(
-                    "--complete",
+                    "complete",
                     "mirror completion needs a camera that does not look along the peduncle axis",
                 ));
             };
@@ -296,14 +296,14 @@ fn prepare_loaded(inputs: &Inputs, mut cloud: Cloud, start: Instant) -> Result<P
         if let Some(a) = inputs.camera_pixel {
             if !(a.is_finite() && a > 0.0) {
                 return Err(Error::invalid(
-                    "--camera-pixel",
+                    "camera_pixel",
                     format!("must be a finite angle > 0 (radians), got {a}"),
                 ));
             }
         }
         if !(inputs.occlusion_margin.is_finite() && inputs.occlusion_margin >= 0.0) {
             return Err(Error::invalid(
-                "--occlusion-margin",
+                "occlusion_margin",
                 format!(
                     "must be a finite length ≥ 0, got {}",
                     inputs.occlusion_margin
@@ -444,7 +444,7 @@ impl Prepared {
     pub fn auto_radii(&self, step: f32) -> Result<Vec<f32>> {
         if !(step.is_finite() && step > 0.0) {
             return Err(Error::invalid(
-                "--radius",
+                "radius",
                 format!("auto:STEP needs a step > 0, got {step}"),
             ));
         }

@@ -145,7 +145,7 @@ impl Directions {
     pub fn parse(s: &str) -> Result<Self> {
         let bad = || {
             Error::invalid(
-                "--grid",
+                "grid",
                 format!("'{s}' is neither fibonacci:K nor latlong:NLAT,NLON"),
             )
         };
@@ -160,7 +160,7 @@ impl Directions {
             _ => return Err(bad()),
         };
         if d.count() == 0 {
-            return Err(Error::invalid("--grid", "needs at least one direction"));
+            return Err(Error::invalid("grid", "needs at least one direction"));
         }
         Ok(d)
     }
@@ -280,17 +280,14 @@ impl Sampling {
     /// Checks counts and radii.
     pub fn validate(&self) -> Result<()> {
         if self.directions.count() == 0 {
-            return Err(Error::invalid(
-                "--directions",
-                "needs at least one direction",
-            ));
+            return Err(Error::invalid("directions", "needs at least one direction"));
         }
         if self.rolls == 0 {
-            return Err(Error::invalid("--rolls", "needs at least one roll"));
+            return Err(Error::invalid("rolls", "needs at least one roll"));
         }
         if self.radii.is_empty() || self.radii.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
             return Err(Error::invalid(
-                "--radius",
+                "radius",
                 "every radius must be a finite length > 0",
             ));
         }

@@ -121,7 +121,7 @@ def test_bad_clouds_raise_value_error(points, message):
 
 @pytest.mark.parametrize(
     "option, message",
-    [({"directions": 0}, "directions"), ({"mu": -1}, "--mu"), ({"pose_noise": "1"}, "T,DEG")],
+    [({"directions": 0}, "invalid directions"), ({"mu": -1}, "invalid mu"), ({"pose_noise": "1"}, "T,DEG")],
 )
 def test_bad_options_raise_value_error(apple, option, message):
     with pytest.raises(ValueError, match=re.escape(message)):

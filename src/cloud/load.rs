@@ -144,7 +144,7 @@ pub fn from_raw(name: &Path, raw: RawCloud, options: &LoadOptions) -> Result<Clo
         .then(|| mesh_centroid(&raw.positions, &raw.faces))
         .flatten();
     let (points, file_normals, from_faces) = match options.sample {
-        Some(0) => return Err(Error::invalid("--sample", "needs at least one point")),
+        Some(0) => return Err(Error::invalid("sample", "needs at least one point")),
         Some(n) => {
             if raw.faces.is_empty() {
                 return Err(bad("--sample needs a mesh (faces), and this file has none"));

@@ -104,22 +104,21 @@ impl Pinhole {
         let (w, h) = camera.size;
         if w == 0 || h == 0 || w > 16384 || h > 16384 {
             return Err(Error::invalid(
-                "--size",
+                "size",
                 format!("needs 1 to 16384 pixels each way, got {w},{h}"),
             ));
         }
         if !(camera.fov_deg > 0.0 && camera.fov_deg < 179.0) {
             return Err(Error::invalid(
-                "--fov",
+                "fov",
                 format!("needs an angle in (0, 179) degrees, got {}", camera.fov_deg),
             ));
         }
         if !camera.position.is_finite() || !camera.look_at.is_finite() {
-            return Err(Error::invalid("--camera", "must be finite"));
+            return Err(Error::invalid("camera", "must be finite"));
         }
-        let (ax, e1, e2) = camera_axes(camera.position, camera.look_at).ok_or_else(|| {
-            Error::invalid("--look-at", "the camera sits on the point it looks at")
-        })?;
+        let (ax, e1, e2) = camera_axes(camera.position, camera.look_at)
+            .ok_or_else(|| Error::invalid("look_at", "the camera sits on the point it looks at"))?;
         let focal = 0.5 * w as f32 / (0.5 * camera.fov_deg.to_radians()).tan();
         Ok(Pinhole {
             camera: *camera,

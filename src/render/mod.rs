@@ -183,7 +183,7 @@ pub fn render(
     let (w, h) = (options.size.0 as usize, options.size.1 as usize);
     if w < 200 || h < 150 || w > 16384 || h > 16384 {
         return Err(Error::invalid(
-            "--size",
+            "size",
             format!("{w}×{h} is outside 200×150 … 16384×16384"),
         ));
     }

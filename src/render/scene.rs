@@ -149,7 +149,7 @@ impl MapScene {
         let values = aggregate(samples, shell, how);
         if values.is_empty() || radii.is_empty() {
             return Err(Error::invalid(
-                "--shell",
+                "shell",
                 format!("the map has no poses on shell {shell}"),
             ));
         }

@@ -133,27 +133,27 @@ impl ScoreParams {
     pub fn validate(&self) -> Result<()> {
         if !(self.mu.is_finite() && self.mu > 0.0) {
             return Err(Error::invalid(
-                "--mu",
+                "mu",
                 format!("must be a finite number > 0, got {}", self.mu),
             ));
         }
         if !(self.contact_depth.is_finite() && self.contact_depth >= 0.0) {
             return Err(Error::invalid(
-                "--contact-depth",
+                "contact_depth",
                 format!("must be a finite length ≥ 0, got {}", self.contact_depth),
             ));
         }
         if !(self.largest_feature.is_finite() && self.largest_feature > 0.0) {
             return Err(Error::invalid(
-                "--largest-feature",
+                "largest_feature",
                 format!("must be a finite length > 0, got {}", self.largest_feature),
             ));
         }
         if !self.com.is_finite() {
-            return Err(Error::invalid("--com", "must be finite"));
+            return Err(Error::invalid("com", "must be finite"));
         }
         if (self.peduncle.length() - 1.0).abs() >= 1e-4 || !self.peduncle.is_finite() {
-            return Err(Error::invalid("--peduncle", "must be a unit vector"));
+            return Err(Error::invalid("peduncle", "must be a unit vector"));
         }
         self.gripper
             .validate()

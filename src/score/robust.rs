@@ -62,14 +62,14 @@ impl PoseNoise {
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::invalid(
-                    "--pose-noise",
+                    "pose_noise",
                     format!("the {what} must be a finite number ≥ 0, got {v}"),
                 ));
             }
         }
         if !(1..=MAX_NOISE_SAMPLES).contains(&self.samples) {
             return Err(Error::invalid(
-                "--noise-samples",
+                "noise_samples",
                 format!(
                     "must be between 1 and {MAX_NOISE_SAMPLES}, got {}",
                     self.samples

@@ -28,13 +28,13 @@ pub struct BestOptions {
 /// The rows of the best `ok` poses, best first (ties in pose order).
 pub fn best(table: &MapTable, options: &BestOptions) -> Result<Vec<usize>> {
     if options.top == 0 {
-        return Err(Error::invalid("--top", "needs at least 1"));
+        return Err(Error::invalid("top", "needs at least 1"));
     }
     if options
         .min_distance
         .is_some_and(|d| !(d.is_finite() && d >= 0.0))
     {
-        return Err(Error::invalid("--min-distance", "must be a length ≥ 0"));
+        return Err(Error::invalid("min_distance", "must be a length ≥ 0"));
     }
     let score = table.column(&options.measure)?;
     let mut order: Vec<usize> = (0..table.len())

@@ -66,7 +66,7 @@ pub fn with_key(base: &Gripper, key: &str, value: f32) -> Result<Gripper> {
         "palm_width" => &mut g.palm_width,
         _ => {
             return Err(Error::invalid(
-                "--vary",
+                "vary",
                 format!("unknown gripper key '{key}'"),
             ))
         }

@@ -116,7 +116,7 @@ pub fn validate(
     measure_reader(measure)?;
     if !(tolerance.is_finite() && tolerance >= 0.0) {
         return Err(Error::invalid(
-            "--tolerance",
+            "tolerance",
             format!("must be ≥ 0, got {tolerance}"),
         ));
     }
