@@ -38,6 +38,7 @@ pub mod gpu;
 pub mod gripper;
 pub mod map;
 pub mod map_table;
+pub mod names;
 pub mod pipeline;
 pub mod poses;
 pub mod render;

@@ -6,8 +6,9 @@
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use graspmap::cloud::{LoadOptions, NormalsMode, RawCloud, Units};
+use graspmap::cloud::{LoadOptions, RawCloud, Units};
 use graspmap::map_table::MapTable;
+use graspmap::names::Named;
 use graspmap::pipeline::{CameraSource, Completion, RadiusSpec, ReachCone};
 use graspmap::poses::{GridIndex, PoseSet};
 use graspmap::score::{PoseNoise, Scorer as Engine};
@@ -82,6 +83,14 @@ fn vec3_of(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec3> {
             "invalid {name}: expected three finite numbers X,Y,Z, got {v:?}"
         ))),
     }
+}
+
+/// A library enum by its name.
+fn named<T: Named>(value: &Bound<'_, PyAny>, key: &str) -> PyResult<T> {
+    let s: String = value
+        .extract()
+        .map_err(|_| value_error(format!("invalid {key}: expected a name")))?;
+    T::from_name(&s).map_err(|e| value_error(format!("invalid {key}: {e}")))
 }
 
 /// Text as the CLI would read it: `1,2,3` from a sequence of numbers.
@@ -191,24 +200,8 @@ impl Options {
                 "largest_feature" => {
                     i.largest_feature = Some(value.extract().map_err(|_| bad("a number"))?)
                 }
-                "normals" => {
-                    let s: String = value.extract().map_err(|_| bad("auto, file or estimate"))?;
-                    i.load.normals = match s.as_str() {
-                        "auto" => NormalsMode::Auto,
-                        "file" => NormalsMode::File,
-                        "estimate" => NormalsMode::Estimate,
-                        _ => return Err(bad("auto, file or estimate")),
-                    };
-                }
-                "backend" => {
-                    let s: String = value.extract().map_err(|_| bad("auto, cpu or gpu"))?;
-                    i.backend = match s.as_str() {
-                        "auto" => Backend::Auto,
-                        "cpu" => Backend::Cpu,
-                        "gpu" => Backend::Gpu,
-                        _ => return Err(bad("auto, cpu or gpu")),
-                    };
-                }
+                "normals" => i.load.normals = named(&value, &key)?,
+                "backend" => i.backend = named(&value, &key)?,
                 "adapter" => i.adapter = Some(value.extract().map_err(|_| bad("a name"))?),
                 "reach_cone" => {
                     i.reach_cone = Some(ReachCone::parse(&text_of(&value)?).map_err(|e| bad(&e))?)
@@ -262,14 +255,7 @@ impl Options {
                 }
                 "noise_samples" => samples = value.extract().map_err(|_| bad("a whole number"))?,
                 "seed" => i.load.seed = value.extract().map_err(|_| bad("a whole number ≥ 0"))?,
-                "units" => {
-                    let s: String = value.extract().map_err(|_| bad("m or mm"))?;
-                    i.load.units = match s.as_str() {
-                        "m" => Units::M,
-                        "mm" => Units::Mm,
-                        _ => return Err(bad("m or mm")),
-                    };
-                }
+                "units" => i.load.units = named(&value, &key)?,
                 "sample" => {
                     i.load.sample = Some(value.extract().map_err(|_| bad("a whole number"))?)
                 }

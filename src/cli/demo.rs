@@ -22,7 +22,7 @@ pub(crate) struct DemoArgs {
     #[arg(long, default_value_t = 16, value_name = "M")]
     pub rolls: usize,
     /// Scoring engine.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, value_parser = super::named::<Backend>(), default_value = "auto")]
     pub backend: Backend,
 }
 

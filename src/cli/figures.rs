@@ -34,7 +34,7 @@ pub(crate) struct FiguresArgs {
     #[arg(long, default_value_t = 900, value_name = "W")]
     pub width: u32,
     /// Scoring and drawing engine.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, value_parser = super::named::<Backend>(), default_value = "auto")]
     pub backend: Backend,
 }
 

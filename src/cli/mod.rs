@@ -105,6 +105,19 @@ pub(crate) fn dispatch(cli: Cli) -> anyhow::Result<()> {
 
 pub(crate) use graspmap::poses::parse_vec3;
 
+/// The value parser of a library enum chosen by name: its names, with their help, are the
+/// flag's possible values.
+pub(crate) fn named<T: graspmap::names::Named + Clone + Send + Sync>(
+) -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(
+        T::CHOICES
+            .iter()
+            .map(|(_, name, help)| PossibleValue::new(*name).help(*help)),
+    )
+    .map(|s| T::from_name(&s).expect("clap admits only listed names"))
+}
+
 /// The object's file and how it is read (shared by every command that reads a cloud).
 #[derive(Debug, Clone, Args)]
 pub(crate) struct CloudArgs {
@@ -126,7 +139,7 @@ impl CloudArgs {
 #[derive(Debug, Clone, Args)]
 pub(crate) struct LoadArgs {
     /// The file's length unit.
-    #[arg(long, value_enum, default_value = "m")]
+    #[arg(long, value_parser = named::<Units>(), default_value = "m")]
     pub units: Units,
     /// Sample N area-weighted surface points of a mesh instead of using its vertices.
     #[arg(long, value_name = "N")]
@@ -135,7 +148,7 @@ pub(crate) struct LoadArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Where normals come from: auto (the file's when it has them), file, or estimate.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, value_parser = named::<NormalsMode>(), default_value = "auto")]
     pub normals: NormalsMode,
     /// Neighbours used to estimate a normal (the point included).
     #[arg(long, default_value_t = 20, value_name = "K")]
@@ -187,7 +200,7 @@ pub(crate) struct ScoringArgs {
     #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub largest_feature: Option<f32>,
     /// Scoring engine: auto (a real GPU when present, else the CPU), cpu or gpu.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, value_parser = named::<Backend>(), default_value = "auto")]
     pub backend: Backend,
     /// Use the GPU adapter whose name contains NAME (see `graspmap devices`).
     #[arg(long, value_name = "NAME")]

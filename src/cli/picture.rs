@@ -33,7 +33,7 @@ pub(crate) struct PictureArgs {
     #[arg(long)]
     pub cut: bool,
     /// The colormap over [0, 1].
-    #[arg(long, value_enum, default_value = "viridis")]
+    #[arg(long, value_parser = super::named::<Colormap>(), default_value = "viridis")]
     pub colormap: Colormap,
     /// Picture size in pixels.
     #[arg(long, value_name = "W,H", default_value = "1024,768")]
@@ -42,7 +42,7 @@ pub(crate) struct PictureArgs {
     #[arg(long, default_value = "white")]
     pub background: String,
     /// Sphere views, or the whole map flat: equirect or mollweide.
-    #[arg(long, value_enum, default_value = "sphere")]
+    #[arg(long, value_parser = super::named::<Projection>(), default_value = "sphere")]
     pub projection: Projection,
     /// Also write the map sphere and the object as a vertex-coloured PLY.
     #[arg(long, value_name = "FILE.ply")]

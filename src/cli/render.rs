@@ -20,7 +20,7 @@ pub(crate) struct RenderArgs {
     #[arg(long, value_name = "CLOUD")]
     pub cloud: Option<PathBuf>,
     /// Drawing engine: auto (a real GPU when present, else the CPU ray caster), cpu or gpu.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, value_parser = super::named::<Backend>(), default_value = "auto")]
     pub backend: Backend,
     /// Use the GPU adapter whose name contains NAME.
     #[arg(long, value_name = "NAME")]

@@ -14,7 +14,7 @@ pub(crate) struct ScanArgs {
     /// The object: a mesh (.ply with faces, .obj, .stl) is rendered by its triangles, a cloud by its points as small discs.
     pub input: PathBuf,
     /// The input's length unit (the output is in metres).
-    #[arg(long, value_enum, default_value = "m")]
+    #[arg(long, value_parser = super::named::<Units>(), default_value = "m")]
     pub units: Units,
     /// The camera centre X,Y,Z in metres.
     #[arg(long, value_name = "X,Y,Z", value_parser = super::parse_vec3, allow_hyphen_values = true)]

@@ -10,7 +10,7 @@ use super::{read_raw, sample_surface, Cloud, NormalsSource, RawCloud};
 use crate::error::{Error, Result};
 
 /// The length unit of a file's coordinates.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Units {
     /// Metres (no scaling).
@@ -20,8 +20,15 @@ pub enum Units {
     Mm,
 }
 
+impl crate::names::Named for Units {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (Units::M, "m", "Metres (no scaling)"),
+        (Units::Mm, "mm", "Millimetres (scaled by 0.001)"),
+    ];
+}
+
 /// Where normals come from (`--normals`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum NormalsMode {
     /// From the file (or the mesh's faces) when it has them, else estimated.
     #[default]
@@ -30,6 +37,26 @@ pub enum NormalsMode {
     File,
     /// Always estimated (SPEC §6).
     Estimate,
+}
+
+impl crate::names::Named for NormalsMode {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (
+            NormalsMode::Auto,
+            "auto",
+            "From the file (or the mesh's faces) when it has them, else estimated",
+        ),
+        (
+            NormalsMode::File,
+            "file",
+            "From the file or mesh; an error when it has none",
+        ),
+        (
+            NormalsMode::Estimate,
+            "estimate",
+            "Always estimated (SPEC §6)",
+        ),
+    ];
 }
 
 /// How to turn a file into a cloud.

@@ -2,7 +2,7 @@
 //! that both renderers index the same way.
 
 /// A colormap.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Colormap {
     /// Viridis (perceptually uniform, colour-blind safe).
     #[default]
@@ -11,6 +11,22 @@ pub enum Colormap {
     Turbo,
     /// Grey levels, black to white.
     Gray,
+}
+
+impl crate::names::Named for Colormap {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (
+            Colormap::Viridis,
+            "viridis",
+            "Viridis (perceptually uniform, colour-blind safe)",
+        ),
+        (
+            Colormap::Turbo,
+            "turbo",
+            "Turbo (a rainbow with better perceptual order)",
+        ),
+        (Colormap::Gray, "gray", "Grey levels, black to white"),
+    ];
 }
 
 /// The colour of the grey drawn where no pose is `ok`.

@@ -28,7 +28,7 @@ use colormap::{lut_index, NO_DATA};
 use view::{to_byte, GpuView};
 
 /// How the sphere is laid out in the picture.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Projection {
     /// Shaded 3D views of the sphere with the object inside.
     #[default]
@@ -37,6 +37,26 @@ pub enum Projection {
     Equirect,
     /// The equal-area Mollweide ellipse.
     Mollweide,
+}
+
+impl crate::names::Named for Projection {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (
+            Projection::Sphere,
+            "sphere",
+            "Shaded 3D views of the sphere with the object inside",
+        ),
+        (
+            Projection::Equirect,
+            "equirect",
+            "Longitude across, latitude up: the whole map at once",
+        ),
+        (
+            Projection::Mollweide,
+            "mollweide",
+            "The equal-area Mollweide ellipse",
+        ),
+    ];
 }
 
 /// What a picture shows and how.

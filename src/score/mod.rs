@@ -162,7 +162,7 @@ impl ScoreParams {
 }
 
 /// Which engine scores the poses.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Backend {
     /// A real GPU when one exists, else the CPU.
     #[default]
@@ -171,6 +171,18 @@ pub enum Backend {
     Cpu,
     /// The WGSL scorer on a wgpu adapter.
     Gpu,
+}
+
+impl crate::names::Named for Backend {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (
+            Backend::Auto,
+            "auto",
+            "A real GPU when one exists, else the CPU",
+        ),
+        (Backend::Cpu, "cpu", "The CPU reference scorer (rayon)"),
+        (Backend::Gpu, "gpu", "The WGSL scorer on a wgpu adapter"),
+    ];
 }
 
 /// What scored a map, for `map.json`, and a one-line notice for the user.
