@@ -32,6 +32,7 @@
 
 pub mod bench;
 pub mod cloud;
+pub mod columns;
 pub mod error;
 pub mod files;
 pub mod gpu;

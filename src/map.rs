@@ -11,13 +11,7 @@ use crate::poses::{Pose, PoseSet};
 use crate::score::{PoseResult, Status};
 use crate::table::{Column, Table};
 
-/// The columns of `map.csv`, in order: SPEC §9's, then `q_fw`; extra input columns follow.
-pub const COLUMNS: [&str; 43] = [
-    "pose", "shell", "dir", "roll", "px", "py", "pz", "qx", "qy", "qz", "qw", "ax", "ay", "az",
-    "cx", "cy", "cz", "status", "width", "p1x", "p1y", "p1z", "n1x", "n1y", "n1z", "p2x", "p2y",
-    "p2z", "n2x", "n2y", "n2z", "theta1", "theta2", "fca", "sd", "sdw", "sdl", "pao", "q_fs",
-    "q_fsp", "fc", "mu_min", "q_fw",
-];
+pub use crate::columns::{COLUMNS, ROBUST_COLUMNS};
 
 /// Reads one figure of a result.
 pub type Measure = fn(&PoseResult) -> f32;
@@ -69,9 +63,6 @@ pub const MEASURES: [(&str, Measure); 12] = [
     ("width", |r| r.width),
     ("theta_max", |r| r.theta1.max(r.theta2)),
 ];
-
-/// The columns SPEC §11 adds after [`COLUMNS`] when the map has pose noise.
-pub const ROBUST_COLUMNS: [&str; 5] = ["p_ok", "p_fc", "fca_mean", "q_fs_mean", "q_fsp_mean"];
 
 /// The robust measures (SPEC §11), summarised in `map.json` when the map has pose noise.
 pub const ROBUST_MEASURES: [(&str, Measure); 5] = [

@@ -368,8 +368,8 @@ pub fn read_poses_csv(path: &Path) -> Result<(PoseSet, Vec<String>)> {
         .filter(|i| {
             !col.contains(i)
                 && !carried.contains(&header[*i].as_str())
-                && !crate::map::COLUMNS.contains(&header[*i].as_str())
-                && !crate::map::ROBUST_COLUMNS.contains(&header[*i].as_str())
+                && !crate::columns::COLUMNS.contains(&header[*i].as_str())
+                && !crate::columns::ROBUST_COLUMNS.contains(&header[*i].as_str())
         })
         .collect();
     let mut set = PoseSet {

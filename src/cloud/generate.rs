@@ -57,7 +57,7 @@ pub fn write_generated(path: &std::path::Path, shape: Shape, n: usize) -> crate:
         Some(&normals),
         super::CloudFormat::Ply(super::Encoding::BinaryLe),
     );
-    crate::map::write_atomic(path, &bytes)
+    crate::files::write_atomic(path, &bytes)
 }
 
 fn spherical(theta: f64, phi: f64) -> DVec3 {
