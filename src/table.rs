@@ -65,7 +65,7 @@ impl Column {
             Column::Float(v) => {
                 let _ = write!(out, "{}", v[row]);
             }
-            Column::Text(v) => out.push_str(&csv_field(&v[row])),
+            Column::Text(v) => out.push_str(&v[row]),
         }
     }
 }
@@ -77,14 +77,6 @@ pub struct Table {
     pub names: Vec<String>,
     /// The columns, in the same order.
     pub columns: Vec<Column>,
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }
 
 fn parquet_error(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -111,22 +103,26 @@ impl Table {
             .map(|i| &self.columns[i])
     }
 
-    /// The table as CSV: a header line, then one line per row.
+    /// The table as CSV (through `csv::Writer`): a header line, then one line per row.
     pub fn to_csv(&self) -> String {
-        let mut out = String::with_capacity(self.rows() * 16 * self.columns.len() + 64);
-        let header: Vec<String> = self.names.iter().map(|n| csv_field(n)).collect();
-        out.push_str(&header.join(","));
-        out.push('\n');
-        for row in 0..self.rows() {
-            for (i, c) in self.columns.iter().enumerate() {
-                if i > 0 {
-                    out.push(',');
+        let mut out = csv::Writer::from_writer(Vec::with_capacity(
+            self.rows() * 12 * self.columns.len() + 64,
+        ));
+        let io = |e: csv::Error| e.to_string();
+        let write = || -> std::result::Result<Vec<u8>, String> {
+            out.write_record(&self.names).map_err(io)?;
+            let mut cell = String::new();
+            for row in 0..self.rows() {
+                for c in &self.columns {
+                    cell.clear();
+                    c.cell(row, &mut cell);
+                    out.write_field(&cell).map_err(io)?;
                 }
-                c.cell(row, &mut out);
+                out.write_record(None::<&[u8]>).map_err(io)?;
             }
-            out.push('\n');
-        }
-        out
+            out.into_inner().map_err(|e| e.to_string())
+        };
+        String::from_utf8(write().expect("writing CSV to memory")).expect("UTF-8 fields")
     }
 
     /// Reads a `map.csv`: [`INT_COLUMNS`] as whole numbers (when they are), [`TEXT_COLUMNS`]

@@ -301,10 +301,6 @@ fn bad_input_fails_cleanly_without_a_map() {
     );
 }
 
-fn gpu_required() -> bool {
-    std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1")
-}
-
 #[test]
 fn gpu_backend_writes_the_cpu_map_and_names_its_adapter() {
     let dir = common::tempdir();
@@ -344,12 +340,7 @@ fn gpu_backend_writes_the_cpu_map_and_names_its_adapter() {
         "--out",
         gpu_dir.to_str().unwrap(),
     ]);
-    if graspmap::gpu::list_adapters().is_empty() {
-        assert!(
-            !gpu_required(),
-            "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter"
-        );
-        eprintln!("\n***** SKIP: no wgpu adapter; the CLI GPU test did not run *****\n");
+    if !common::gpu_or_skip("the CLI GPU test") {
         return;
     }
     assert!(
@@ -434,7 +425,7 @@ fn bench_and_devices_report_every_backend() {
         assert_eq!(r["status_mismatches"], 0);
         assert!(r["seconds"].as_f64().unwrap() > 0.0);
     }
-    if gpu_required() {
+    if common::gpu_required() {
         assert!(
             rows.len() >= 2,
             "GRASPMAP_REQUIRE_GPU=1 but bench found no adapter; devices said: {devices}"

@@ -52,12 +52,7 @@ impl Backend for Cpu {
 }
 
 fn open_gpu(chunk_blocks: u32, batch: u32) -> Option<GpuScorer> {
-    if graspmap::gpu::list_adapters().is_empty() {
-        assert!(
-            !std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1"),
-            "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter"
-        );
-        eprintln!("\n***** SKIP: no wgpu adapter; the GPU conformance test did not run *****\n");
+    if !common::gpu_or_skip("the GPU conformance test") {
         return None;
     }
     // An adapter exists: a scorer that cannot start (a shader error, say) is a failure.

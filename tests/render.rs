@@ -156,12 +156,7 @@ fn apple_scene(measure: &str) -> MapScene {
 
 #[test]
 fn gpu_and_cpu_pictures_agree() {
-    if graspmap::gpu::list_adapters().is_empty() {
-        assert!(
-            !std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1"),
-            "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter"
-        );
-        eprintln!("\n***** SKIP: no wgpu adapter; the GPU picture test did not run *****\n");
+    if !common::gpu_or_skip("the GPU picture test") {
         return;
     }
     let scene = apple_scene("q_fs");

@@ -615,3 +615,37 @@ fn radius_auto_keeps_the_innermost_ok_shell_of_each_direction_and_roll() {
         "some poses find contact before the outermost shell"
     );
 }
+
+#[test]
+fn the_sweep_table_escapes_what_needs_escaping() {
+    use graspmap::workflows::sweep::{tables, VariantSummary};
+    let row = |variant: &str| VariantSummary {
+        variant: variant.into(),
+        gripper: graspmap::Gripper::default(),
+        graspable_fraction: 0.25,
+        mean: 0.5,
+        max: 0.75,
+        ok: 3,
+        poses: 12,
+    };
+    let names = ["opening=0.05", "a \"quoted\", odd name", "plain"];
+    let rows: Vec<VariantSummary> = names.iter().map(|n| row(n)).collect();
+    let (csv, _) = tables(&rows, "q_fs", 0.5);
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    assert_eq!(
+        reader.headers().unwrap().iter().collect::<Vec<_>>(),
+        [
+            "variant",
+            "graspable_fraction",
+            "mean_q_fs",
+            "max_q_fs",
+            "ok",
+            "poses"
+        ]
+    );
+    let read: Vec<String> = reader
+        .records()
+        .map(|r| r.unwrap()[0].to_string())
+        .collect();
+    assert_eq!(read, names);
+}

@@ -1,7 +1,6 @@
 //! The best grasps of a map: ranked, optionally thinned by non-maximum suppression, and
 //! exported for planners (CSV, JSON, graspnet-style `.npy`, 4 × 4 pose matrices).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use glam::{Mat3, Vec3};
@@ -9,6 +8,7 @@ use glam::{Mat3, Vec3};
 use crate::error::{Error, Result};
 use crate::map_table::MapTable;
 use crate::score::Status;
+use crate::table::{Column, Table};
 
 /// Two kept grasps must differ by more than this angle, or lie farther apart than the
 /// suppression distance.
@@ -97,11 +97,36 @@ pub fn write_best(
         .collect();
     let score = table.column(&options.measure)?;
     let (finger_length, finger_width) = finger_dims(map_dir);
-    let mut csv = String::from("rank,pose,px,py,pz,qx,qy,qz,qw,ax,ay,az,cx,cy,cz,score");
-    for (m, _) in &measures {
-        csv += &format!(",{m}");
+    let mut csv = Table::default();
+    csv.push("rank", Column::Int((0..rows.len() as i64).collect()));
+    csv.push(
+        "pose",
+        Column::Int(rows.iter().map(|&i| i as i64).collect()),
+    );
+    let figure = |get: &dyn Fn(usize) -> f32| Column::Float(rows.iter().map(|&i| get(i)).collect());
+    let frames: Vec<crate::poses::Frame> = table.poses.iter().map(|p| p.frame()).collect();
+    let pose_figures: [(&str, &dyn Fn(usize) -> f32); 13] = [
+        ("px", &|i| table.poses[i].origin.x),
+        ("py", &|i| table.poses[i].origin.y),
+        ("pz", &|i| table.poses[i].origin.z),
+        ("qx", &|i| table.poses[i].rotation.x),
+        ("qy", &|i| table.poses[i].rotation.y),
+        ("qz", &|i| table.poses[i].rotation.z),
+        ("qw", &|i| table.poses[i].rotation.w),
+        ("ax", &|i| frames[i].a.x),
+        ("ay", &|i| frames[i].a.y),
+        ("az", &|i| frames[i].a.z),
+        ("cx", &|i| frames[i].c.x),
+        ("cy", &|i| frames[i].c.y),
+        ("cz", &|i| frames[i].c.z),
+    ];
+    for (name, get) in pose_figures {
+        csv.push(name, figure(get));
     }
-    csv.push('\n');
+    csv.push("score", figure(&|i| score[i]));
+    for (m, col) in &measures {
+        csv.push(*m, figure(&|i| col[i]));
+    }
     let mut json = Vec::new();
     let (mut graspnet, mut matrices) = (
         Vec::with_capacity(rows.len() * 17),
@@ -111,21 +136,14 @@ pub fn write_best(
         let pose = &table.poses[i];
         let f = pose.frame();
         let (o, q) = (pose.origin, pose.rotation);
-        let _ = write!(
-            csv,
-            "{rank},{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            o.x, o.y, o.z, q.x, q.y, q.z, q.w, f.a.x, f.a.y, f.a.z, f.c.x, f.c.y, f.c.z, score[i]
-        );
         let mut entry = serde_json::json!({
             "rank": rank, "pose": i, "score": score[i],
             "position": o.to_array(), "quaternion_xyzw": [q.x, q.y, q.z, q.w],
             "approach": f.a.to_array(), "closing": f.c.to_array(),
         });
         for (m, col) in &measures {
-            let _ = write!(csv, ",{}", col[i]);
             entry[*m] = serde_json::json!(col[i]);
         }
-        csv.push('\n');
         json.push(entry);
         let width = measures
             .iter()
@@ -148,7 +166,7 @@ pub fn write_best(
         }
         matrices.extend_from_slice(&[0.0, 0.0, 0.0, 1.0]);
     }
-    crate::files::write_atomic(&out.join("best.csv"), csv.as_bytes())?;
+    crate::files::write_atomic(&out.join("best.csv"), csv.to_csv().as_bytes())?;
     let doc = serde_json::json!({"measure": options.measure, "top": options.top, "min_distance": options.min_distance, "grasps": json});
     crate::files::write_atomic(
         &out.join("best.json"),

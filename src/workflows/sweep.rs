@@ -149,13 +149,27 @@ pub fn summarise(
 
 /// The summary as CSV and as a Markdown table.
 pub fn tables(rows: &[VariantSummary], measure: &str, threshold: f32) -> (String, String) {
-    let mut csv = format!("variant,graspable_fraction,mean_{measure},max_{measure},ok,poses\n");
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    let header = [
+        "variant".to_string(),
+        "graspable_fraction".into(),
+        format!("mean_{measure}"),
+        format!("max_{measure}"),
+        "ok".into(),
+        "poses".into(),
+    ];
+    csv.write_record(&header).expect("writing CSV to memory");
     let mut md = format!("| variant | graspable ({measure} > {threshold}) | mean {measure} (ok poses) | max {measure} | ok / poses |\n|---|---|---|---|---|\n");
     for r in rows {
-        csv += &format!(
-            "\"{}\",{},{},{},{},{}\n",
-            r.variant, r.graspable_fraction, r.mean, r.max, r.ok, r.poses
-        );
+        csv.write_record([
+            r.variant.clone(),
+            r.graspable_fraction.to_string(),
+            r.mean.to_string(),
+            r.max.to_string(),
+            r.ok.to_string(),
+            r.poses.to_string(),
+        ])
+        .expect("writing CSV to memory");
         md += &format!(
             "| {} | {:.1} % | {:.3} | {:.3} | {} / {} |\n",
             r.variant,
@@ -166,5 +180,7 @@ pub fn tables(rows: &[VariantSummary], measure: &str, threshold: f32) -> (String
             r.poses
         );
     }
+    let csv =
+        String::from_utf8(csv.into_inner().expect("writing CSV to memory")).expect("UTF-8 fields");
     (csv, md)
 }

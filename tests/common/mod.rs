@@ -89,3 +89,22 @@ pub(crate) fn apple_on_table(
         .collect();
     (points, normals, table)
 }
+
+/// Whether a wgpu adapter exists for the GPU test `what`. Without one the test prints a
+/// loud SKIP and should return; under `GRASPMAP_REQUIRE_GPU=1` that is a failure instead.
+pub(crate) fn gpu_or_skip(what: &str) -> bool {
+    if !graspmap::gpu::list_adapters().is_empty() {
+        return true;
+    }
+    assert!(
+        !gpu_required(),
+        "GRASPMAP_REQUIRE_GPU=1 but wgpu finds no adapter ({what})"
+    );
+    eprintln!("\n***** SKIP: no wgpu adapter; {what} did not run *****\n");
+    false
+}
+
+/// Whether CI asks for the GPU tests to run (`GRASPMAP_REQUIRE_GPU=1`).
+pub(crate) fn gpu_required() -> bool {
+    std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
