@@ -3,12 +3,10 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use graspmap::pipeline::RadiusSpec;
 use graspmap::workflows::batch::{self, BatchOptions, Shard};
-use graspmap::Directions;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::{LoadArgs, ScoringArgs};
+use super::{GridArgs, LoadArgs, ScoringArgs};
 
 /// Arguments of `graspmap batch`.
 #[derive(Debug, Args)]
@@ -22,18 +20,9 @@ pub(crate) struct BatchArgs {
     /// Scoring options (a manifest's `peduncle` column overrides --peduncle).
     #[command(flatten)]
     pub score: ScoringArgs,
-    /// Directions on the Fibonacci sphere.
-    #[arg(long, default_value_t = 4096, value_name = "K")]
-    pub directions: usize,
-    /// Direction grid instead of --directions: fibonacci:K or latlong:NLAT,NLON.
-    #[arg(long, value_name = "SPEC")]
-    pub grid: Option<String>,
-    /// Rolls per direction (ψ = mπ/M).
-    #[arg(long, default_value_t = 16, value_name = "M")]
-    pub rolls: usize,
-    /// Shell radii in metres, comma-separated, or auto[:STEP] [default: each object's R_max + 0.005].
-    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_hyphen_values = true)]
-    pub radius: Option<String>,
+    /// The pose grid (the default shell is each object's own R_max + 0.005).
+    #[command(flatten)]
+    pub grid: GridArgs,
     /// Also write map.parquet (typed columns, zstd) beside map.csv and map.json.
     #[arg(long, value_enum, default_value = "csv")]
     pub format: FormatArg,
@@ -70,22 +59,12 @@ pub(super) fn run(args: BatchArgs, quiet: bool) -> anyhow::Result<()> {
         Shard::parse(&args.shard).map_err(|e| anyhow::anyhow!("invalid --shard: {e}"))?
     };
     let inputs = super::inputs_for(std::path::Path::new(""), &args.load, &args.score)?;
-    let directions = match &args.grid {
-        Some(spec) => Directions::parse(spec)?,
-        None => Directions::Fibonacci(args.directions),
-    };
-    let radius = args
-        .radius
-        .as_deref()
-        .map(RadiusSpec::parse)
-        .transpose()
-        .map_err(|e| anyhow::anyhow!("invalid --radius: {e}"))?
-        .unwrap_or_default();
+    let (directions, radius) = args.grid.parse()?;
     let objects = batch::gather(&args.inputs)?;
     let options = BatchOptions {
         inputs,
         directions,
-        rolls: args.rolls,
+        rolls: args.grid.rolls,
         radius,
         parquet: args.format == FormatArg::Parquet,
         force: args.force,

@@ -4,10 +4,10 @@ use std::path::PathBuf;
 
 use clap::Args;
 use graspmap::pipeline::RadiusSpec;
-use graspmap::{Directions, Sampling};
+use graspmap::Sampling;
 
 use super::picture::{self, PictureArgs};
-use super::{CloudArgs, ScoringArgs};
+use super::{CloudArgs, GridArgs, ScoringArgs};
 
 /// Arguments of `graspmap map`.
 #[derive(Debug, Args)]
@@ -18,18 +18,9 @@ pub(crate) struct MapArgs {
     /// Scoring options.
     #[command(flatten)]
     pub score: ScoringArgs,
-    /// Directions on the Fibonacci sphere.
-    #[arg(long, default_value_t = 4096, value_name = "K")]
-    pub directions: usize,
-    /// Direction grid instead of --directions: fibonacci:K or latlong:NLAT,NLON.
-    #[arg(long, value_name = "SPEC")]
-    pub grid: Option<String>,
-    /// Rolls per direction (ψ = mπ/M).
-    #[arg(long, default_value_t = 16, value_name = "M")]
-    pub rolls: usize,
-    /// Shell radii about the centre of mass in metres, comma-separated, or auto[:STEP] (approach until contact, shells every STEP, default 0.005) [default: R_max + 0.005].
-    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_hyphen_values = true)]
-    pub radius: Option<String>,
+    /// The pose grid.
+    #[command(flatten)]
+    pub grid: GridArgs,
     /// Output folder for map.csv, map.json and map.png.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -44,22 +35,12 @@ pub(crate) struct MapArgs {
 /// Runs `graspmap map`.
 pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     let inputs = super::inputs(&args.cloud, &args.score)?;
-    let directions = match &args.grid {
-        Some(spec) => Directions::parse(spec)?,
-        None => Directions::Fibonacci(args.directions),
-    };
+    let (directions, radius) = args.grid.parse()?;
     if !args.no_render {
         super::check_measure(&args.picture.measure, &inputs)?;
     }
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
-    let radius = args
-        .radius
-        .as_deref()
-        .map(RadiusSpec::parse)
-        .transpose()
-        .map_err(|e| anyhow::anyhow!("invalid --radius: {e}"))?
-        .unwrap_or_default();
     let radii = match &radius {
         RadiusSpec::Auto(step) => prepared.auto_radii(*step)?,
         RadiusSpec::Default => vec![prepared.default_radius()],
@@ -68,7 +49,7 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     let sampling = Sampling {
         directions,
         radii,
-        rolls: args.rolls,
+        rolls: args.grid.rolls,
     };
     sampling.validate()?;
     super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
@@ -78,19 +59,13 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     let bar = super::progress_bar(sampling.count(), work, quiet, "scoring");
     let progress = |done: usize| bar.set_position(done as u64);
     let mut map = match radius {
-        RadiusSpec::Auto(step) => prepared.map_auto(directions, args.rolls, step, &progress)?,
+        RadiusSpec::Auto(step) => {
+            prepared.map_auto(directions, args.grid.rolls, step, &progress)?
+        }
         _ => prepared.map(&sampling, &progress)?,
     };
     bar.finish_and_clear();
-    map.write(&args.out)?;
-    if !quiet {
-        println!("{}", super::summary_line(&map));
-        println!(
-            "wrote {} and {}",
-            args.out.join("map.csv").display(),
-            args.out.join("map.json").display()
-        );
-    }
+    super::write_map(&mut map, &args.out, quiet)?;
     if !args.no_render {
         let p = &args.picture;
         let c = &prepared.cloud;

@@ -237,6 +237,43 @@ pub(crate) struct ScoringArgs {
     pub noise_samples: usize,
 }
 
+/// The pose grid `map` and `batch` share (SPEC §3).
+#[derive(Debug, Clone, Args)]
+pub(crate) struct GridArgs {
+    /// Directions on the Fibonacci sphere.
+    #[arg(long, default_value_t = 4096, value_name = "K")]
+    pub directions: usize,
+    /// Direction grid instead of --directions: fibonacci:K or latlong:NLAT,NLON.
+    #[arg(long, value_name = "SPEC")]
+    pub grid: Option<String>,
+    /// Rolls per direction (ψ = mπ/M).
+    #[arg(long, default_value_t = 16, value_name = "M")]
+    pub rolls: usize,
+    /// Shell radii about the centre of mass in metres, comma-separated, or auto[:STEP] (approach until contact, shells every STEP, default 0.005) [default: R_max + 0.005].
+    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_hyphen_values = true)]
+    pub radius: Option<String>,
+}
+
+impl GridArgs {
+    /// The directions and the shells.
+    pub(crate) fn parse(
+        &self,
+    ) -> anyhow::Result<(graspmap::Directions, graspmap::pipeline::RadiusSpec)> {
+        let directions = match &self.grid {
+            Some(spec) => graspmap::Directions::parse(spec)?,
+            None => graspmap::Directions::Fibonacci(self.directions),
+        };
+        let radius = self
+            .radius
+            .as_deref()
+            .map(graspmap::pipeline::RadiusSpec::parse)
+            .transpose()
+            .map_err(|e| anyhow::anyhow!("invalid --radius: {e}"))?
+            .unwrap_or_default();
+        Ok((directions, radius))
+    }
+}
+
 /// `--occlusion`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum OcclusionArg {
@@ -343,6 +380,25 @@ pub(crate) fn write_normals(path: Option<&PathBuf>, cloud: &graspmap::Cloud) -> 
             graspmap::cloud::CloudFormat::from_path(path)?,
         );
         graspmap::map::write_atomic(path, &bytes).with_context(|| "writing --normals-out")?;
+    }
+    Ok(())
+}
+
+/// Writes `map.csv` and `map.json` into `out` and, unless quiet, says what was scored and
+/// written.
+pub(crate) fn write_map(
+    map: &mut graspmap::GraspMap,
+    out: &std::path::Path,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    map.write(out)?;
+    if !quiet {
+        println!("{}", summary_line(map));
+        println!(
+            "wrote {} and {}",
+            out.join("map.csv").display(),
+            out.join("map.json").display()
+        );
     }
     Ok(())
 }

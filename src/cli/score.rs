@@ -49,14 +49,6 @@ pub(super) fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
     };
     let mut map = prepared.score(poses, sampling, &|done| bar.set_position(done as u64))?;
     bar.finish_and_clear();
-    map.write(&args.out)?;
-    if !quiet {
-        println!("{}", super::summary_line(&map));
-        println!(
-            "wrote {} and {}",
-            args.out.join("map.csv").display(),
-            args.out.join("map.json").display()
-        );
-    }
+    super::write_map(&mut map, &args.out, quiet)?;
     Ok(())
 }
