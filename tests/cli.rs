@@ -496,6 +496,28 @@ fn normals_out_writes_the_normals_used() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap()).unwrap();
     assert_eq!(json["normals"], "estimated");
+    // The same as a compressed PCD, when asked: the same values.
+    let pcd = dir.path().join("used.pcd");
+    ok(&[
+        "map",
+        cloud.to_str().unwrap(),
+        "--directions",
+        "16",
+        "--rolls",
+        "1",
+        "--no-render",
+        "--normals-out",
+        pcd.to_str().unwrap(),
+        "--pcd-data",
+        "binary_compressed",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let bytes = std::fs::read(&pcd).unwrap();
+    assert!(bytes.windows(22).any(|w| w == b"DATA binary_compressed"));
+    let compressed = graspmap::cloud::read_raw(&pcd).unwrap();
+    assert_eq!(compressed.positions, points);
+    assert_eq!(compressed.normals.as_deref(), Some(&normals[..]));
 }
 
 #[test]

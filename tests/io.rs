@@ -7,17 +7,21 @@ use std::path::Path;
 use glam::Vec3;
 use graspmap::cloud::generate::{generate, Shape};
 use graspmap::cloud::{
-    encode, load, read_raw, CloudFormat, Encoding, LoadOptions, NormalsMode, Units,
+    encode, load, read_raw, CloudFormat, Encoding, LoadOptions, NormalsMode, PcdData, Units,
 };
 use graspmap::{Directions, Error, Inputs, Sampling};
 
-const FORMATS: [(&str, CloudFormat); 6] = [
+const FORMATS: [(&str, CloudFormat); 7] = [
     ("ascii.ply", CloudFormat::Ply(Encoding::Ascii)),
     ("le.ply", CloudFormat::Ply(Encoding::BinaryLe)),
     ("be.ply", CloudFormat::Ply(Encoding::BinaryBe)),
     ("cloud.xyz", CloudFormat::Xyz),
-    ("ascii.pcd", CloudFormat::Pcd { binary: false }),
-    ("binary.pcd", CloudFormat::Pcd { binary: true }),
+    ("ascii.pcd", CloudFormat::Pcd(PcdData::Ascii)),
+    ("binary.pcd", CloudFormat::Pcd(PcdData::Binary)),
+    (
+        "compressed.pcd",
+        CloudFormat::Pcd(PcdData::BinaryCompressed),
+    ),
 ];
 
 fn write(path: &Path, bytes: &[u8]) {
@@ -364,4 +368,79 @@ fn bad_files_name_the_file_and_the_place() {
         matches!(missing, Error::Io { .. })
             && missing.to_string().contains("/nonexistent/graspmap.ply")
     );
+}
+
+/// The points and normals `tests/data/make_fixtures.py` gave Open3D, in f64.
+fn open3d_fixture_cloud() -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    (0..300)
+        .map(|i| {
+            let i = i as f64;
+            (
+                [0.001 * i, 0.05 * (i * 0.1).sin(), 0.05 * (i * 0.1).cos()],
+                [(i * 0.2).cos(), (i * 0.2).sin(), 0.0],
+            )
+        })
+        .unzip()
+}
+
+#[test]
+fn pcd_binary_compressed_written_by_open3d_reads() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let (points, normals) = open3d_fixture_cloud();
+    let close = |got: Vec3, want: [f64; 3], tol: f32| {
+        (got - Vec3::new(want[0] as f32, want[1] as f32, want[2] as f32))
+            .abs()
+            .max_element()
+            <= tol
+    };
+    // x y z normal_x normal_y normal_z, field after field, LZF.
+    let raw = read_raw(&data.join("open3d_normals_compressed.pcd")).unwrap();
+    assert_eq!(raw.positions.len(), 300);
+    let got_normals = raw.normals.expect("the file has normals");
+    for (k, (p, n)) in points.iter().zip(&normals).enumerate() {
+        assert!(
+            close(raw.positions[k], *p, 0.0),
+            "point {k}: {}",
+            raw.positions[k]
+        );
+        assert!(
+            close(got_normals[k], *n, 1e-6),
+            "normal {k}: {}",
+            got_normals[k]
+        );
+    }
+    // x y z rgb (a packed colour field, skipped).
+    let raw = read_raw(&data.join("open3d_colors_compressed.pcd")).unwrap();
+    assert!(raw.normals.is_none());
+    for (k, p) in points.iter().enumerate() {
+        assert!(close(raw.positions[k], *p, 0.0), "point {k}");
+    }
+}
+
+#[test]
+fn damaged_compressed_pcd_names_the_file_and_the_data() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let bytes = std::fs::read(data.join("open3d_normals_compressed.pcd")).unwrap();
+    let header_end = bytes
+        .windows(23)
+        .position(|w| w == b"DATA binary_compressed\n")
+        .unwrap()
+        + 23;
+    let dir = common::tempdir();
+    for (name, cut) in [
+        ("short.pcd", bytes.len() - 100),
+        ("words.pcd", header_end + 6),
+    ] {
+        let path = dir.path().join(name);
+        write(&path, &bytes[..cut]);
+        let e = read_raw(&path).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains("compressed data"), "{e}");
+    }
+    // A header whose uncompressed size does not fit its points.
+    let mut wrong = bytes.clone();
+    wrong[header_end + 4..header_end + 8].copy_from_slice(&100u32.to_le_bytes());
+    let path = dir.path().join("size.pcd");
+    write(&path, &wrong);
+    let e = read_raw(&path).unwrap_err().to_string();
+    assert!(e.contains("bytes uncompressed"), "{e}");
 }

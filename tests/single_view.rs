@@ -376,7 +376,7 @@ fn the_camera_round_trips_through_pcd_and_ply() {
     let (points, normals) = common::sphere(500, 0.03);
     let cam = Vec3::new(-0.25, 0.5, 0.125);
     for (name, format) in [
-        ("v.pcd", CloudFormat::Pcd { binary: true }),
+        ("v.pcd", CloudFormat::Pcd(graspmap::cloud::PcdData::Binary)),
         ("v.ply", CloudFormat::Ply(Encoding::Ascii)),
     ] {
         let path = dir.path().join(name);

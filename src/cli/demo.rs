@@ -74,7 +74,7 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
     let bytes = graspmap::cloud::encode_view(
         &points,
         Some(&normals),
-        graspmap::cloud::CloudFormat::Pcd { binary: true },
+        graspmap::cloud::CloudFormat::Pcd(graspmap::cloud::PcdData::Binary),
         Some(camera),
     );
     graspmap::map::write_atomic(&view_path, &bytes)?;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use graspmap::cloud::generate::{generate, Shape};
-use graspmap::cloud::{encode, CloudFormat, Encoding};
+use graspmap::cloud::{encode, CloudFormat, Encoding, PcdData};
 
 /// Which generated object.
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -37,6 +37,8 @@ pub(crate) enum FormatName {
     Pcd,
     /// PCD, ascii.
     PcdAscii,
+    /// PCD, LZF-compressed binary (DATA binary_compressed).
+    PcdCompressed,
 }
 
 impl FormatName {
@@ -46,8 +48,9 @@ impl FormatName {
             FormatName::PlyAscii => CloudFormat::Ply(Encoding::Ascii),
             FormatName::PlyBe => CloudFormat::Ply(Encoding::BinaryBe),
             FormatName::Xyz => CloudFormat::Xyz,
-            FormatName::Pcd => CloudFormat::Pcd { binary: true },
-            FormatName::PcdAscii => CloudFormat::Pcd { binary: false },
+            FormatName::Pcd => CloudFormat::Pcd(PcdData::Binary),
+            FormatName::PcdAscii => CloudFormat::Pcd(PcdData::Ascii),
+            FormatName::PcdCompressed => CloudFormat::Pcd(PcdData::BinaryCompressed),
         }
     }
 }

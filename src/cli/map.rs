@@ -52,7 +52,7 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
         rolls: args.grid.rolls,
     };
     sampling.validate()?;
-    super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
+    super::write_normals(&args.score, &prepared.cloud)?;
     let work = sampling.count() as f64
         * prepared.scene.total_points() as f64
         * super::evaluations_per_pose(&args.score);

@@ -211,9 +211,12 @@ pub(crate) struct ScoringArgs {
     /// An obstacle cloud (branches, a table): its points collide, never contact.
     #[arg(long, value_name = "CLOUD")]
     pub obstacles: Option<PathBuf>,
-    /// Also write the object's points with the normals used, as PLY.
-    #[arg(long, value_name = "FILE.ply")]
+    /// Also write the object's points with the normals used (.ply, .pcd or .xyz, by extension).
+    #[arg(long, value_name = "FILE.ply|FILE.pcd")]
     pub normals_out: Option<PathBuf>,
+    /// The DATA section of a .pcd written by --normals-out.
+    #[arg(long, value_parser = named::<graspmap::cloud::PcdData>(), default_value = "binary")]
+    pub pcd_data: graspmap::cloud::PcdData,
     /// A camera that saw the cloud, X,Y,Z in the cloud's frame and units, or `file` (a PCD VIEWPOINT, or the camera comment `scan` writes into PLY); repeat for merged views. Poses reaching space no camera saw become `occluded`.
     #[arg(long, value_name = "X,Y,Z|file", value_parser = graspmap::pipeline::CameraSource::parse, allow_hyphen_values = true)]
     pub camera: Vec<graspmap::pipeline::CameraSource>,
@@ -371,14 +374,14 @@ pub(crate) fn progress_bar(total: usize, work: f64, quiet: bool, what: &str) -> 
     bar
 }
 
-/// Writes the cloud with its normals as PLY when asked.
-pub(crate) fn write_normals(path: Option<&PathBuf>, cloud: &graspmap::Cloud) -> anyhow::Result<()> {
-    if let Some(path) = path {
-        let bytes = graspmap::cloud::encode(
-            &cloud.points,
-            Some(&cloud.normals),
-            graspmap::cloud::CloudFormat::from_path(path)?,
-        );
+/// Writes the cloud with its normals when --normals-out asks (a .pcd with --pcd-data).
+pub(crate) fn write_normals(s: &ScoringArgs, cloud: &graspmap::Cloud) -> anyhow::Result<()> {
+    if let Some(path) = &s.normals_out {
+        let format = match graspmap::cloud::CloudFormat::from_path(path)? {
+            graspmap::cloud::CloudFormat::Pcd(_) => graspmap::cloud::CloudFormat::Pcd(s.pcd_data),
+            other => other,
+        };
+        let bytes = graspmap::cloud::encode(&cloud.points, Some(&cloud.normals), format);
         graspmap::map::write_atomic(path, &bytes).with_context(|| "writing --normals-out")?;
     }
     Ok(())

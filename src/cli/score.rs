@@ -31,7 +31,7 @@ pub(super) fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
     super::warn_all(&warnings);
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
-    super::write_normals(args.score.normals_out.as_ref(), &prepared.cloud)?;
+    super::write_normals(&args.score, &prepared.cloud)?;
     let n = poses.poses.len();
     let bar = super::progress_bar(
         n,

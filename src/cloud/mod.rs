@@ -3,6 +3,7 @@
 mod centroid;
 pub mod generate;
 mod load;
+mod lzf;
 mod normals;
 mod obj;
 mod pcd;
@@ -57,11 +58,36 @@ pub enum CloudFormat {
     Ply(Encoding),
     /// `x y z nx ny nz` text with a header line.
     Xyz,
-    /// PCD, `DATA binary` when true, else `DATA ascii`.
-    Pcd {
-        /// Binary body.
-        binary: bool,
-    },
+    /// PCD with this `DATA` section.
+    Pcd(PcdData),
+}
+
+/// The `DATA` section of a PCD file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PcdData {
+    /// Text, a point per line.
+    Ascii,
+    /// Little-endian values, point after point.
+    #[default]
+    Binary,
+    /// LZF-compressed values, field after field (PCL's `savePCDFileBinaryCompressed`).
+    BinaryCompressed,
+}
+
+impl crate::names::Named for PcdData {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (PcdData::Ascii, "ascii", "Text, a point per line"),
+        (
+            PcdData::Binary,
+            "binary",
+            "Little-endian values, point after point",
+        ),
+        (
+            PcdData::BinaryCompressed,
+            "binary_compressed",
+            "LZF-compressed values, field after field (as PCL and Open3D write it)",
+        ),
+    ];
 }
 
 const READABLE: &str = ".ply, .xyz, .txt, .csv, .pts, .pcd, .obj, .stl";
@@ -108,11 +134,11 @@ pub fn encode_view(
     match format {
         CloudFormat::Ply(encoding) => ply::write(&mut out, points, normals, encoding, viewpoint),
         CloudFormat::Xyz => xyz::write(&mut out, points, normals),
-        CloudFormat::Pcd { binary } => pcd::write(
+        CloudFormat::Pcd(body) => pcd::write(
             &mut out,
             points,
             normals,
-            binary,
+            body,
             viewpoint.unwrap_or(Vec3::ZERO),
         ),
     }
@@ -137,7 +163,7 @@ impl CloudFormat {
         Ok(match ext.as_str() {
             "ply" => CloudFormat::Ply(Encoding::BinaryLe),
             "xyz" | "txt" | "csv" => CloudFormat::Xyz,
-            "pcd" => CloudFormat::Pcd { binary: true },
+            "pcd" => CloudFormat::Pcd(PcdData::Binary),
             _ => {
                 return Err(Error::UnknownFormat {
                     path: path.into(),

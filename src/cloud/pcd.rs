@@ -1,11 +1,12 @@
-//! PCD (Point Cloud Library): `DATA ascii` and `DATA binary`; fields `x y z` and optional
-//! `normal_x normal_y normal_z`; other fields are skipped.
+//! PCD (Point Cloud Library): `DATA ascii`, `DATA binary` and `DATA binary_compressed`
+//! (LZF, field-major, as PCL's `savePCDFileBinaryCompressed` and Open3D write it); fields
+//! `x y z` and optional `normal_x normal_y normal_z`; other fields are skipped.
 
 use std::path::Path;
 
 use glam::Vec3;
 
-use super::RawCloud;
+use super::{lzf, PcdData, RawCloud};
 use crate::error::{Error, Result};
 
 struct Field {
@@ -45,7 +46,7 @@ pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     let mut points: Option<usize> = None;
     let (mut width, mut height) = (None, None);
     let mut viewpoint = None;
-    let binary;
+    let body;
     loop {
         let end = data[pos..]
             .iter()
@@ -113,15 +114,16 @@ pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
             "HEIGHT" => height = numbers(&rest)?.first().copied(),
             "POINTS" => points = numbers(&rest)?.first().copied(),
             "DATA" => {
-                binary = match rest.first().copied() {
-                    Some("ascii") => false,
-                    Some("binary") => true,
+                body = match rest.first().copied() {
+                    Some("ascii") => PcdData::Ascii,
+                    Some("binary") => PcdData::Binary,
+                    Some("binary_compressed") => PcdData::BinaryCompressed,
                     other => {
                         return Err(Error::parse(
                             path,
                             at,
                             format!(
-                                "DATA {} is not supported (ascii or binary)",
+                                "DATA {} is not supported (ascii, binary or binary_compressed)",
                                 other.unwrap_or("")
                             ),
                         ))
@@ -211,8 +213,8 @@ pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
         }
     };
     let mut values = vec![0.0f64; per_point];
-    if binary {
-        let stride: usize = fields.iter().map(|f| f.size * f.count).sum();
+    let stride: usize = fields.iter().map(|f| f.size * f.count).sum();
+    if body == PcdData::Binary {
         for row in 0..n {
             let start = pos + row * stride;
             let bytes = data.get(start..start + stride).ok_or_else(|| {
@@ -228,6 +230,51 @@ pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
                 for _ in 0..f.count {
                     values[k] = f.decode(&bytes[off..]);
                     off += f.size;
+                    k += 1;
+                }
+            }
+            push(&values);
+        }
+    } else if body == PcdData::BinaryCompressed {
+        let word = |at: usize| -> Result<usize> {
+            data.get(at..at + 4)
+                .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize)
+                .ok_or_else(|| {
+                    Error::parse(path, "compressed data", "the size words are cut short")
+                })
+        };
+        let (packed, unpacked) = (word(pos)?, word(pos + 4)?);
+        if unpacked != n * stride {
+            return Err(Error::parse(
+                path,
+                "compressed data",
+                format!(
+                    "{unpacked} bytes uncompressed, but {n} points of {stride} bytes are {}",
+                    n * stride
+                ),
+            ));
+        }
+        let stream = data.get(pos + 8..pos + 8 + packed).ok_or_else(|| {
+            Error::parse(
+                path,
+                "compressed data",
+                format!("truncated: the header declares {packed} compressed bytes"),
+            )
+        })?;
+        let raw = lzf::decompress(stream, unpacked)
+            .map_err(|m| Error::parse(path, "compressed data", m))?;
+        // Field-major: each field's values for every point, one field after the other.
+        let mut starts = Vec::with_capacity(fields.len());
+        let mut start = 0;
+        for f in &fields {
+            starts.push(start);
+            start += n * f.size * f.count;
+        }
+        for row in 0..n {
+            let mut k = 0;
+            for (f, &s) in fields.iter().zip(&starts) {
+                for c in 0..f.count {
+                    values[k] = f.decode(&raw[s + (row * f.count + c) * f.size..]);
                     k += 1;
                 }
             }
@@ -273,13 +320,13 @@ pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     Ok(cloud)
 }
 
-/// Writes points with normals as PCD (`DATA ascii` or `DATA binary`), with the sensor at
-/// `viewpoint` (identity orientation).
+/// Writes points with normals as PCD (`DATA ascii`, `binary` or `binary_compressed`), with
+/// the sensor at `viewpoint` (identity orientation).
 pub(super) fn write(
     out: &mut Vec<u8>,
     points: &[Vec3],
     normals: Option<&[Vec3]>,
-    binary: bool,
+    body: PcdData,
     viewpoint: Vec3,
 ) {
     let (fields, k) = if normals.is_some() {
@@ -288,29 +335,54 @@ pub(super) fn write(
         ("x y z", 3)
     };
     let n = points.len();
+    let data = match body {
+        PcdData::Ascii => "ascii",
+        PcdData::Binary => "binary",
+        PcdData::BinaryCompressed => "binary_compressed",
+    };
     let head = format!(
-        "# .PCD v0.7 - written by graspmap\nVERSION 0.7\nFIELDS {fields}\nSIZE{}\nTYPE{}\nCOUNT{}\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT {} {} {} 1 0 0 0\nPOINTS {n}\nDATA {}\n",
+        "# .PCD v0.7 - written by graspmap\nVERSION 0.7\nFIELDS {fields}\nSIZE{}\nTYPE{}\nCOUNT{}\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT {} {} {} 1 0 0 0\nPOINTS {n}\nDATA {data}\n",
         " 4".repeat(k),
         " F".repeat(k),
         " 1".repeat(k),
         viewpoint.x,
         viewpoint.y,
         viewpoint.z,
-        if binary { "binary" } else { "ascii" }
     );
     out.extend_from_slice(head.as_bytes());
-    for (i, p) in points.iter().enumerate() {
-        let mut row = p.to_array().to_vec();
+    let row = |i: usize| -> Vec<f32> {
+        let mut row = points[i].to_array().to_vec();
         if let Some(nm) = normals {
             row.extend_from_slice(&nm[i].to_array());
         }
-        if binary {
-            row.iter()
-                .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
-        } else {
-            let line: Vec<String> = row.iter().map(f32::to_string).collect();
-            out.extend_from_slice(line.join(" ").as_bytes());
-            out.push(b'\n');
+        row
+    };
+    match body {
+        PcdData::Ascii => {
+            for i in 0..n {
+                let line: Vec<String> = row(i).iter().map(f32::to_string).collect();
+                out.extend_from_slice(line.join(" ").as_bytes());
+                out.push(b'\n');
+            }
+        }
+        PcdData::Binary => {
+            for i in 0..n {
+                row(i)
+                    .iter()
+                    .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+            }
+        }
+        PcdData::BinaryCompressed => {
+            let rows: Vec<Vec<f32>> = (0..n).map(row).collect();
+            let mut raw = Vec::with_capacity(n * k * 4);
+            for field in 0..k {
+                rows.iter()
+                    .for_each(|r| raw.extend_from_slice(&r[field].to_le_bytes()));
+            }
+            let packed = lzf::compress(&raw);
+            out.extend_from_slice(&(packed.len() as u32).to_le_bytes());
+            out.extend_from_slice(&(raw.len() as u32).to_le_bytes());
+            out.extend_from_slice(&packed);
         }
     }
 }
