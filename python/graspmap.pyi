@@ -99,8 +99,21 @@ def map(
     knn: int = 20,
     viewpoint: Optional[Vec3] = None,
     normals_out: Union[None, str, PathLike[str]] = None,
+    pcd_data: Literal["ascii", "binary", "binary_compressed"] = "binary",
     out: Union[None, str, PathLike[str]] = None,
+    no_render: bool = False,
     quiet: bool = False,
+    measure: str = "q_fs",
+    aggregate: str = "max",
+    shell: int = 0,
+    view: Union[str, Sequence[float]] = "30,20",
+    views: Optional[str] = None,
+    cut: bool = False,
+    colormap: Literal["viridis", "turbo", "gray"] = "viridis",
+    size: Union[str, Sequence[int]] = "1024,768",
+    background: str = "white",
+    projection: Literal["sphere", "equirect", "mollweide"] = "sphere",
+    ply: Union[None, str, PathLike[str]] = None,
 ) -> Map:
     """Scores every pose on shells about the object (``graspmap map``).
 
@@ -117,7 +130,10 @@ def map(
     pose and seed: adds p_ok, p_fc, fca_mean, q_fs_mean, q_fsp_mean (SPEC §11).
     directions, grid, rolls, radius: the pose grid (radius "auto[:STEP]" approaches until
     contact). units, sample, knn, viewpoint: how a file is read. normals_out: write the
-    points with the normals used. out: write map.csv and map.json there. quiet: accepted.
+    points with the normals used (pcd_data: a .pcd's DATA). out: write map.csv, map.json and
+    map.png there as the CLI does (no_render: no map.png). measure, aggregate, shell, view,
+    views, cut, colormap, size, background, projection, ply: map.png's picture, as the CLI's
+    ``render`` options. quiet: accepted.
     """
 
 def load_map(dir: Union[str, PathLike[str]]) -> Map:
@@ -143,4 +159,5 @@ class Scorer:
         **options: Any,
     ) -> Map:
         """Scores ``poses`` (P, 7): px, py, pz, qx, qy, qz, qw on ``cloud``; takes every option
-        of ``map`` but the pose grid (directions, grid, rolls, radius) and the engine."""
+        of ``map`` but the pose grid (directions, grid, rolls, radius), the picture and the
+        engine."""

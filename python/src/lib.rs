@@ -6,11 +6,12 @@
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use graspmap::cloud::{LoadOptions, RawCloud, Units};
+use graspmap::cloud::{LoadOptions, PcdData, RawCloud, Units};
 use graspmap::map_table::MapTable;
 use graspmap::names::Named;
 use graspmap::pipeline::{CameraSource, Completion, RadiusSpec, ReachCone};
 use graspmap::poses::{GridIndex, PoseSet};
+use graspmap::render::{picture, Aggregate, MapScene, PictureSpec};
 use graspmap::score::{PoseNoise, Scorer as Engine};
 use graspmap::table::{Column, Table};
 use graspmap::workflows::best::{best as rank, BestOptions};
@@ -112,11 +113,18 @@ struct Options {
     rolls: usize,
     radius: RadiusSpec,
     normals_out: Option<PathBuf>,
+    pcd_data: PcdData,
     out: Option<PathBuf>,
+    grid: bool,
+    picture: PictureSpec,
+    no_render: bool,
+    view: Option<String>,
+    views: Option<String>,
 }
 
 /// The options `Scorer.score` takes (every `map` option but the pose grid).
-const SCORE_OPTIONS: [&str; 26] = [
+const SCORE_OPTIONS: [&str; 27] = [
+    "pcd_data",
     "out",
     "gripper",
     "mu",
@@ -145,8 +153,25 @@ const SCORE_OPTIONS: [&str; 26] = [
     "quiet",
 ];
 
-/// The options only `map` takes.
-const GRID_OPTIONS: [&str; 4] = ["directions", "grid", "rolls", "radius"];
+/// The options only `map` takes: the pose grid, and the picture drawn into `out`.
+const GRID_OPTIONS: [&str; 16] = [
+    "directions",
+    "grid",
+    "rolls",
+    "radius",
+    "no_render",
+    "measure",
+    "aggregate",
+    "shell",
+    "view",
+    "views",
+    "cut",
+    "colormap",
+    "size",
+    "background",
+    "projection",
+    "ply",
+];
 
 impl Options {
     fn parse(cloud: &Path, kwargs: Option<&Bound<'_, PyDict>>, grid: bool) -> PyResult<Self> {
@@ -156,7 +181,13 @@ impl Options {
             rolls: 16,
             radius: RadiusSpec::Default,
             normals_out: None,
+            pcd_data: PcdData::Binary,
             out: None,
+            grid,
+            picture: PictureSpec::default(),
+            no_render: false,
+            view: None,
+            views: None,
         };
         let mut noise: Option<(f32, f32)> = None;
         let mut samples = graspmap::score::robust::DEFAULT_NOISE_SAMPLES;
@@ -270,9 +301,32 @@ impl Options {
                 "normals_out" => {
                     o.normals_out = Some(value.extract().map_err(|_| bad("a .ply path"))?)
                 }
+                "pcd_data" => o.pcd_data = named(&value, &key)?,
                 "out" => o.out = Some(value.extract().map_err(|_| bad("a folder"))?),
                 // The CLI's quiet: Python prints nothing anyway.
                 "quiet" => {}
+                "no_render" => o.no_render = value.extract().map_err(|_| bad("True or False"))?,
+                "measure" => {
+                    o.picture.measure = value.extract().map_err(|_| bad("a measure's name"))?
+                }
+                "aggregate" => {
+                    let a: String = value.extract().map_err(|_| bad("max, mean or roll:M"))?;
+                    o.picture.aggregate = Aggregate::parse(&a).map_err(|e| bad(&e))?;
+                }
+                "shell" => o.picture.shell = value.extract().map_err(|_| bad("a whole number"))?,
+                "view" => o.view = Some(text_of(&value)?),
+                "views" => o.views = Some(value.extract().map_err(|_| bad("\"AZ,EL;AZ,EL;…\""))?),
+                "cut" => o.picture.cut = value.extract().map_err(|_| bad("True or False"))?,
+                "colormap" => o.picture.colormap = named(&value, &key)?,
+                "size" => {
+                    o.picture.size = picture::parse_size(&text_of(&value)?).map_err(py_error)?
+                }
+                "background" => {
+                    o.picture.background =
+                        picture::parse_background(&text_of(&value)?).map_err(py_error)?
+                }
+                "projection" => o.picture.projection = named(&value, &key)?,
+                "ply" => o.picture.ply = Some(value.extract().map_err(|_| bad("a .ply path"))?),
                 "directions" => directions = value.extract().map_err(|_| bad("a whole number"))?,
                 "grid" => {
                     grid_spec = Some(
@@ -298,6 +352,11 @@ impl Options {
             samples,
             seed: o.inputs.load.seed,
         });
+        if let Some(v) = &o.views {
+            o.picture.views = picture::parse_views(v).map_err(py_error)?;
+        } else if let Some(v) = &o.view {
+            o.picture.views = vec![picture::parse_view(v).map_err(py_error)?];
+        }
         o.directions = match grid_spec {
             Some(s) => Directions::parse(&s).map_err(py_error)?,
             None => Directions::Fibonacci(directions),
@@ -455,10 +514,14 @@ fn prepare(
 /// grid=None ("fibonacci:K" or "latlong:NLAT,NLON"), rolls=16,
 /// radius=None (R, [R, ...], "auto" or "auto:STEP"; default R_max + 0.005),
 /// units="m" ("m", "mm"), sample=None (points sampled from a mesh), knn=20,
-/// viewpoint=None (X,Y,Z: estimated normals turn towards it), normals_out=None (a .ply of the
-/// points with the normals used), out=None (a folder: write map.csv and map.json there, as
-/// the CLI does), quiet=False. The CLI's picture options are not taken: draw a written map
-/// folder with `graspmap render`.
+/// viewpoint=None (X,Y,Z: estimated normals turn towards it), normals_out=None (a .ply or
+/// .pcd of the points with the normals used), pcd_data="binary" ("ascii", "binary",
+/// "binary_compressed"), out=None (a folder: write map.csv, map.json and map.png there, as
+/// the CLI does), no_render=False, quiet=False; and map.png's picture: measure="q_fs",
+/// aggregate="max" ("max", "mean", "roll:M"), shell=0, view="30,20" (AZ,EL degrees),
+/// views=None ("AZ,EL;AZ,EL;…"), cut=False, colormap="viridis" ("viridis", "turbo",
+/// "gray"), size="1024,768", background="white" ("white", "black", "gray", "R,G,B"),
+/// projection="sphere" ("sphere", "equirect", "mollweide"), ply=None (a coloured .ply too).
 #[pyfunction]
 #[pyo3(signature = (cloud, normals=None, **options))]
 fn map(
@@ -501,13 +564,53 @@ fn finish(
 ) -> PyResult<Map> {
     if let Some(path) = &o.normals_out {
         let c = &prepared.cloud;
-        let format = graspmap::cloud::CloudFormat::from_path(path).map_err(py_error)?;
+        let format = match graspmap::cloud::CloudFormat::from_path(path).map_err(py_error)? {
+            graspmap::cloud::CloudFormat::Pcd(_) => graspmap::cloud::CloudFormat::Pcd(o.pcd_data),
+            other => other,
+        };
         let bytes = graspmap::cloud::encode(&c.points, Some(&c.normals), format);
         graspmap::files::write_atomic(path, &bytes).map_err(py_error)?;
     }
+    let draw = o.out.is_some() && o.grid && !o.no_render;
+    let picture = if draw {
+        let c = &prepared.cloud;
+        let scene = MapScene::from_map(
+            &map,
+            &c.points,
+            &c.normals,
+            &o.picture.measure,
+            o.picture.aggregate,
+            o.picture.shell,
+        )
+        .map_err(py_error)?;
+        let occluded = map
+            .results
+            .iter()
+            .filter(|r| r.status == graspmap::Status::Occluded)
+            .count() as u64;
+        Some((
+            scene,
+            picture::with_occluded(picture::object_name(&o.inputs.cloud), occluded),
+        ))
+    } else {
+        None
+    };
     let mut m = Map::of(map);
     if let Some(dir) = o.out.clone() {
-        m.write(py, dir, "csv")?;
+        m.write(py, dir.clone(), "csv")?;
+        if let Some((scene, name)) = picture {
+            let (spec, backend, adapter) = (&o.picture, o.inputs.backend, o.inputs.adapter.clone());
+            py.detach(|| {
+                spec.draw(
+                    &scene,
+                    &name,
+                    backend,
+                    adapter.as_deref(),
+                    &dir.join("map.png"),
+                )
+            })
+            .map_err(py_error)?;
+        }
     }
     Ok(m)
 }
@@ -713,7 +816,8 @@ impl Scorer {
     /// Scores `poses` ((P, 7): px, py, pz, qx, qy, qz, qw, the gripper frame's origin and
     /// orientation) on `cloud` (as `graspmap.map` takes it) and returns their `Map` (`shell`,
     /// `dir`, `roll` are -1). Takes every option of `graspmap.map` but the pose grid
-    /// (directions, grid, rolls, radius); backend and adapter are the Scorer's own.
+    /// (directions, grid, rolls, radius) and the picture; backend and adapter are the
+    /// Scorer's own.
     #[pyo3(signature = (cloud, poses, normals=None, **options))]
     fn score(
         &mut self,

@@ -179,10 +179,8 @@ def test_best_ranks_like_the_cli(apple, tmp_path):
 def test_help_lists_every_option_of_the_cli_map():
     text = cli("map", "--help")
     flags = set(re.findall(r"--([a-z][a-z-]+)", text))
-    pictures = {"measure", "aggregate", "shell", "view", "views", "cut", "colormap", "size"}
-    pictures |= {"background", "projection", "ply", "no-render", "help", "version"}
     doc = graspmap.map.__doc__
-    missing = [f for f in sorted(flags - pictures) if f.replace("-", "_") + "=" not in doc]
+    missing = [f for f in sorted(flags - {"help", "version"}) if f.replace("-", "_") + "=" not in doc]
     assert not missing, f"graspmap.map's docstring lacks {missing}"
 
 
@@ -206,3 +204,16 @@ def test_the_ray_example_writes_what_batch_writes(tmp_path):
         a = pd.read_parquet(tmp_path / "ray" / shape / "map.parquet")
         b = pd.read_parquet(tmp_path / "batch" / shape / "map.parquet")
         pd.testing.assert_frame_equal(a, b)
+
+
+def test_out_writes_the_cli_files_and_the_picture(apple, tmp_path):
+    m = graspmap.map(str(apple), **OPTIONS, out=tmp_path / "m", measure="q_fsp", size="320,240")
+    for name in ["map.csv", "map.json", "map.png"]:
+        assert (tmp_path / "m" / name).is_file(), name
+    assert (tmp_path / "m" / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    cli("map", apple, *GRID, "--quiet", "--no-render", "--out", tmp_path / "cli")
+    assert read_csv(tmp_path / "m" / "map.csv") == read_csv(tmp_path / "cli" / "map.csv")
+    graspmap.map(str(apple), **OPTIONS, out=tmp_path / "n", no_render=True)
+    assert not (tmp_path / "n" / "map.png").exists()
+    with pytest.raises(ValueError, match="invalid size"):
+        graspmap.map(str(apple), **OPTIONS, out=tmp_path / "bad", size="big")

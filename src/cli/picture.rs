@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use graspmap::render::{self, Aggregate, Colormap, MapScene, Projection, RenderOptions};
+use graspmap::render::{picture, Aggregate, Colormap, MapScene, PictureSpec, Projection};
 use graspmap::Backend;
 
 /// How a map is drawn (SPEC §8).
@@ -49,59 +49,23 @@ pub(crate) struct PictureArgs {
     pub ply: Option<PathBuf>,
 }
 
-fn pair(s: &str, what: &str) -> anyhow::Result<(f32, f32)> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|t| t.trim().parse::<f32>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| anyhow::anyhow!("invalid {what}: '{s}'"))?;
-    match v.as_slice() {
-        [a, b] if a.is_finite() && b.is_finite() => Ok((*a, *b)),
-        _ => anyhow::bail!("invalid {what}: expected two numbers A,B, got '{s}'"),
-    }
-}
-
 impl PictureArgs {
-    /// The library's render options, titled with `name`.
-    pub(crate) fn options(&self, name: &str, rolls: usize) -> anyhow::Result<RenderOptions> {
-        let views = match &self.views {
-            Some(list) => list
-                .split(';')
-                .map(|v| pair(v, "--views"))
-                .collect::<anyhow::Result<Vec<_>>>()?,
-            None => vec![pair(&self.view, "--view")?],
-        };
-        let (w, h) = pair(&self.size, "--size")?;
-        let background = match self.background.as_str() {
-            "white" => [1.0; 3],
-            "black" => [0.0; 3],
-            "gray" | "grey" => [0.5; 3],
-            other => {
-                let c: Vec<f32> = other
-                    .split(',')
-                    .filter_map(|t| t.trim().parse::<f32>().ok())
-                    .collect();
-                anyhow::ensure!(
-                    c.len() == 3 && c.iter().all(|v| (0.0..=255.0).contains(v)),
-                    "invalid --background: '{other}'"
-                );
-                [c[0] / 255.0, c[1] / 255.0, c[2] / 255.0]
-            }
-        };
-        let title = format!(
-            "{name} - {} ({})",
-            self.measure.to_uppercase(),
-            self.aggregate.describe(rolls)
-        );
-        Ok(RenderOptions {
-            views,
+    /// The library's picture.
+    pub(crate) fn picture(&self) -> anyhow::Result<PictureSpec> {
+        Ok(PictureSpec {
+            measure: self.measure.clone(),
+            aggregate: self.aggregate,
+            shell: self.shell,
+            views: match &self.views {
+                Some(list) => picture::parse_views(list)?,
+                None => vec![picture::parse_view(&self.view)?],
+            },
             cut: self.cut,
             colormap: self.colormap,
-            size: (w as u32, h as u32),
-            background,
+            size: picture::parse_size(&self.size)?,
+            background: picture::parse_background(&self.background)?,
             projection: self.projection,
-            title,
-            measure: self.measure.clone(),
+            ply: self.ply.clone(),
         })
     }
 }
@@ -115,32 +79,7 @@ pub(super) fn draw(
     adapter: Option<&str>,
     out: &Path,
 ) -> anyhow::Result<String> {
-    let options = args.options(name, scene.rolls)?;
-    let picture = render::render(scene, &options, backend, adapter)?;
-    picture.save_png(out)?;
-    if let Some(ply) = &args.ply {
-        render::export_ply(
-            ply,
-            scene,
-            &render::Field::new(&scene.values),
-            &options.colormap.table(),
-        )?;
-    }
-    Ok(picture.engine)
+    Ok(args.picture()?.draw(scene, name, backend, adapter, out)?)
 }
 
-/// The object's name for titles: the file stem.
-pub(super) fn object_name(path: &Path) -> String {
-    path.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "object".into())
-}
-
-/// A title name that counts the occluded poses of a single-view map, when there are any.
-pub(super) fn with_occluded(name: String, occluded: u64) -> String {
-    if occluded == 0 {
-        name
-    } else {
-        format!("{name}, {occluded} occluded")
-    }
-}
+pub(super) use graspmap::render::picture::{object_name, with_occluded};

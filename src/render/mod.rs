@@ -7,6 +7,7 @@ pub mod colormap;
 pub mod cpu;
 pub mod field;
 pub mod gpu;
+pub mod picture;
 mod ply;
 pub mod scene;
 pub mod text;
@@ -18,6 +19,7 @@ use glam::Vec3;
 
 pub use colormap::Colormap;
 pub use field::{Aggregate, Field};
+pub use picture::PictureSpec;
 pub use ply::export_ply;
 pub use scene::MapScene;
 
