@@ -135,3 +135,82 @@ pub fn bench(
     }
     Ok((rows, failures))
 }
+
+/// One point of a soak run: after `call` calls, the process's resident memory.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct SoakMark {
+    /// Calls done.
+    pub call: usize,
+    /// Points of that call's cloud.
+    pub points: usize,
+    /// Poses of that call.
+    pub poses: usize,
+    /// Resident set size (KiB; 0 where /proc/self/statm does not exist).
+    pub resident_kib: u64,
+    /// Seconds since the first call.
+    pub seconds: f64,
+}
+
+/// Resident set size in KiB, from /proc/self/statm (0 elsewhere).
+pub fn resident_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1)?.parse::<u64>().ok())
+        .map_or(0, |pages| pages * 4)
+}
+
+/// One persistent [`GpuScorer`] over `calls` calls, each a new cloud (five sizes from 500
+/// to 20 000 points, in turn) and a new pose set (32 to 2 044 poses): a mark after the
+/// first call, every `every` calls and after the last, passed to `mark` as it is taken.
+pub fn soak(calls: usize, every: usize, mark: &mut dyn FnMut(&SoakMark)) -> Result<Vec<SoakMark>> {
+    use crate::cloud::generate::{generate, Shape};
+    use crate::poses::{Directions, Sampling};
+    let mut scorer = GpuScorer::new(AdapterFilter::Any, None)?;
+    let clouds: Vec<_> = [500, 2000, 5000, 12_000, 20_000]
+        .iter()
+        .enumerate()
+        .map(|(k, &n)| {
+            generate(
+                [Shape::Apple, Shape::Cube, Shape::Sphere(0.03)][k % 3],
+                n,
+                0.0,
+                0,
+            )
+        })
+        .collect();
+    let params = ScoreParams {
+        gripper: crate::Gripper::default(),
+        mu: 0.5,
+        contact_depth: 0.001,
+        com: glam::Vec3::ZERO,
+        largest_feature: 0.08,
+        peduncle: glam::Vec3::Z,
+    };
+    let start = Instant::now();
+    let mut marks = Vec::new();
+    for call in 1..=calls {
+        let (points, normals) = &clouds[call * 7 % clouds.len()];
+        let poses = Sampling {
+            directions: Directions::Fibonacci(32 + call * 104_729 % 480),
+            radii: vec![0.045],
+            rolls: 1 + call % 4,
+        }
+        .poses(glam::Vec3::ZERO, glam::Vec3::Z)
+        .poses;
+        scorer.set_scene(&Scene::new(points, normals, &[]), &params)?;
+        let results = scorer.score(&poses, None, &|_| {})?;
+        debug_assert_eq!(results.len(), poses.len());
+        if call == 1 || call % every.max(1) == 0 || call == calls {
+            let m = SoakMark {
+                call,
+                points: points.len(),
+                poses: poses.len(),
+                resident_kib: resident_kib(),
+                seconds: start.elapsed().as_secs_f64(),
+            };
+            mark(&m);
+            marks.push(m);
+        }
+    }
+    Ok(marks)
+}

@@ -66,7 +66,12 @@ impl Gripper {
     /// Reads and validates a gripper TOML file with SPEC §2's keys.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let g: Gripper = toml::from_str(&text).map_err(|e| {
+        Self::from_toml_str(path, &text)
+    }
+
+    /// Parses and validates gripper TOML `text` (`path` names it in messages).
+    pub fn from_toml_str(path: &Path, text: &str) -> Result<Self> {
+        let g: Gripper = toml::from_str(text).map_err(|e| {
             let at = e
                 .span()
                 .map(|s| format!("line {}", text[..s.start].matches('\n').count() + 1))

@@ -333,10 +333,15 @@ pub const POSE_COLUMNS: [&str; 7] = ["px", "py", "pz", "qx", "qy", "qz", "qw"];
 /// Reads a poses CSV (`px,py,pz,qx,qy,qz,qw` + extra columns), with warnings for
 /// quaternions that needed normalising.
 pub fn read_poses_csv(path: &Path) -> Result<(PoseSet, Vec<String>)> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    read_poses_from(path, file)
+}
+
+/// [`read_poses_csv`] of CSV text from `input` (`path` names it in messages).
+pub fn read_poses_from(path: &Path, input: impl std::io::Read) -> Result<(PoseSet, Vec<String>)> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| csv_error(path, e))?;
+        .from_reader(input);
     let header: Vec<String> = reader
         .headers()
         .map_err(|e| csv_error(path, e))?

@@ -128,8 +128,13 @@ impl Table {
     /// Reads a `map.csv`: [`INT_COLUMNS`] as whole numbers (when they are), [`TEXT_COLUMNS`]
     /// and every column with a value that is not a number as text, the rest as f32.
     pub fn read_csv(path: &Path) -> Result<Self> {
-        let mut reader =
-            csv::Reader::from_path(path).map_err(|e| Error::parse(path, "file", e.to_string()))?;
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        Self::read_csv_from(path, file)
+    }
+
+    /// [`Table::read_csv`] of CSV text from `input` (`path` names it in messages).
+    pub fn read_csv_from(path: &Path, input: impl std::io::Read) -> Result<Self> {
+        let mut reader = csv::Reader::from_reader(input);
         let names: Vec<String> = reader
             .headers()
             .map_err(|e| Error::parse(path, "header", e.to_string()))?

@@ -444,3 +444,52 @@ fn damaged_compressed_pcd_names_the_file_and_the_data() {
     let e = read_raw(&path).unwrap_err().to_string();
     assert!(e.contains("bytes uncompressed"), "{e}");
 }
+
+/// Every input a fuzz target found a panic with (`tests/data/fuzz/`, named
+/// `<reader>-<what>.<ext>`) is now an error that names the file.
+#[test]
+fn fuzz_findings_are_errors_not_panics() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let data = std::fs::read(&path).unwrap();
+        let e = match name.split('-').next().unwrap() {
+            "ply" | "pcd" | "xyz" | "obj" | "stl" => graspmap::cloud::read_bytes(&path, &data)
+                .map(|_| ())
+                .unwrap_err()
+                .to_string(),
+            "poses" => graspmap::poses::read_poses_from(&path, &data[..])
+                .map(|_| ())
+                .unwrap_err()
+                .to_string(),
+            "trials" => graspmap::workflows::validate::read_trials_from(&path, &data[..])
+                .map(|_| ())
+                .unwrap_err()
+                .to_string(),
+            "gripper" => graspmap::Gripper::from_toml_str(&path, &String::from_utf8_lossy(&data))
+                .map(|_| ())
+                .unwrap_err()
+                .to_string(),
+            "map" => {
+                let table = graspmap::table::Table::read_csv_from(&path, &data[..]);
+                match table {
+                    Err(e) => e.to_string(),
+                    Ok(t) => graspmap::map_table::MapTable::from_table(
+                        &path,
+                        &t,
+                        serde_json::Value::Null,
+                    )
+                    .map(|_| ())
+                    .unwrap_err()
+                    .to_string(),
+                }
+            }
+            other => panic!("{name}: unknown reader {other}"),
+        };
+        assert!(e.contains(&name), "{name}: {e}");
+        seen += 1;
+    }
+    assert!(seen >= 1);
+}

@@ -94,12 +94,26 @@ const READABLE: &str = ".ply, .xyz, .txt, .csv, .pts, .pcd, .obj, .stl";
 
 /// Reads any supported file, chosen by extension and checked by content.
 pub fn read_raw(path: &Path) -> Result<RawCloud> {
+    read_format(path)?;
+    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_bytes(path, &data)
+}
+
+/// Reads a file's content `data`, in the format `path`'s extension names (`path` only
+/// names it in messages).
+pub fn read_bytes(path: &Path, data: &[u8]) -> Result<RawCloud> {
+    read_format(path)?(path, data)
+}
+
+type Reader = fn(&Path, &[u8]) -> Result<RawCloud>;
+
+fn read_format(path: &Path) -> Result<Reader> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    let reader: fn(&Path, &[u8]) -> Result<RawCloud> = match ext.as_str() {
+    Ok(match ext.as_str() {
         "ply" => ply::read,
         "xyz" | "txt" | "csv" | "pts" => xyz::read,
         "pcd" => pcd::read,
@@ -112,9 +126,7 @@ pub fn read_raw(path: &Path) -> Result<RawCloud> {
                 expected: READABLE,
             })
         }
-    };
-    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    reader(path, &data)
+    })
 }
 
 /// Encodes points (and normals) in `format`.

@@ -143,6 +143,9 @@ pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     if counts.is_empty() {
         counts = vec![1; names.len()];
     }
+    if counts.contains(&0) {
+        return Err(Error::parse(path, "header", "a field's COUNT is 0"));
+    }
     if names.is_empty()
         || sizes.len() != names.len()
         || kinds.len() != names.len()

@@ -176,6 +176,9 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
                         format!("element count '{count}' is not a whole number"),
                     )
                 })?;
+                if elements.iter().any(|e: &Element| e.name == *name) {
+                    return Err(err(line_no, format!("element {name} is declared twice")));
+                }
                 elements.push(Element {
                     name: name.to_string(),
                     count,
@@ -223,6 +226,18 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
         }
     }
     let encoding = encoding.ok_or_else(|| err(line_no, "header has no format line".into()))?;
+    if let Some(e) = elements
+        .iter()
+        .find(|e| e.count > 0 && e.properties.is_empty())
+    {
+        return Err(err(
+            line_no,
+            format!(
+                "element {} declares {} rows but no properties",
+                e.name, e.count
+            ),
+        ));
+    }
     Ok(Header {
         encoding,
         elements,
@@ -389,6 +404,23 @@ fn read_binary(path: &Path, data: &[u8], header: &Header, sink: &mut Sink<'_>) -
     let mut values = Vec::new();
     let mut lists: Vec<Vec<f64>> = Vec::new();
     for element in &header.elements {
+        // Rows of scalars only have one size: a count the data cannot hold fails at once.
+        if element.properties.iter().all(|p| p.list_count.is_none()) {
+            let row: usize = element.properties.iter().map(|p| p.value.size()).sum();
+            let left = data.len().saturating_sub(pos);
+            if element.count.saturating_mul(row) > left {
+                return Err(Error::parse(
+                    path,
+                    format!("{} {}", element.name, left / row.max(1)),
+                    format!(
+                        "truncated binary data: the header declares {} {} rows of {row} bytes, the file holds {} bytes after the header",
+                        element.count,
+                        element.name,
+                        left
+                    ),
+                ));
+            }
+        }
         for row in 0..element.count {
             let truncated = || {
                 Error::parse(

@@ -9,7 +9,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::map::{GraspMap, SamplingInfo};
 use crate::pipeline::Prepared;
-use crate::poses::{read_poses_csv, PoseSet};
+use crate::poses::{read_poses_from, PoseSet};
 use crate::render::scene::measure_reader;
 
 /// One trial's grades: task completed (0/1), motion stable (0/1), damage and appearance (1..5).
@@ -42,7 +42,16 @@ pub const GRADE_COLUMNS: [&str; 4] = ["q_b", "q_s", "q_dmg", "q_est"];
 /// Reads a trials CSV: SPEC §9's pose columns plus `q_b,q_s,q_dmg,q_est`; a grade out of
 /// range is an error naming the trial's line.
 pub fn read_trials(path: &Path) -> Result<(PoseSet, Vec<Grades>, Vec<String>)> {
-    let (poses, warnings) = read_poses_csv(path)?;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    read_trials_from(path, file)
+}
+
+/// [`read_trials`] of CSV text from `input` (`path` names it in messages).
+pub fn read_trials_from(
+    path: &Path,
+    input: impl std::io::Read,
+) -> Result<(PoseSet, Vec<Grades>, Vec<String>)> {
+    let (poses, warnings) = read_poses_from(path, input)?;
     let col = |name: &str| {
         poses
             .extra_header
