@@ -329,12 +329,22 @@ impl GraspMap {
         self.to_table().to_csv()
     }
 
+    /// How many poses have each status, every status listed (0 when none has it).
+    pub fn counts(&self) -> BTreeMap<Status, usize> {
+        let mut counts: BTreeMap<Status, usize> = Status::ALL.iter().map(|s| (*s, 0)).collect();
+        for r in &self.results {
+            *counts.entry(r.status).or_default() += 1;
+        }
+        counts
+    }
+
     /// `map.json` as a JSON value: the inputs, and the keys SPEC §9 names.
     pub fn to_json(&self) -> serde_json::Value {
-        let mut counts: BTreeMap<&str, usize> = Status::ALL.iter().map(|s| (s.name(), 0)).collect();
-        for r in &self.results {
-            *counts.entry(r.status.name()).or_default() += 1;
-        }
+        let counts: BTreeMap<&str, usize> = self
+            .counts()
+            .into_iter()
+            .map(|(s, n)| (s.name(), n))
+            .collect();
         let ok: Vec<&PoseResult> = self
             .results
             .iter()

@@ -583,11 +583,7 @@ fn finish(
             o.picture.shell,
         )
         .map_err(py_error)?;
-        let occluded = map
-            .results
-            .iter()
-            .filter(|r| r.status == graspmap::Status::Occluded)
-            .count() as u64;
+        let occluded = map.counts()[&graspmap::Status::Occluded] as u64;
         Some((
             scene,
             picture::with_occluded(picture::object_name(&o.inputs.cloud), occluded),

@@ -165,11 +165,7 @@ fn map_and_draw(
         graspmap::render::Aggregate::Max,
         0,
     )?;
-    let occluded = map
-        .results
-        .iter()
-        .filter(|r| r.status == graspmap::Status::Occluded)
-        .count();
+    let occluded = map.counts()[&graspmap::Status::Occluded];
     let title = super::picture::with_occluded(title, occluded as u64);
     let options = graspmap::render::RenderOptions {
         cut,

@@ -83,10 +83,7 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
             p,
             &picture::with_occluded(
                 picture::object_name(&args.cloud.cloud),
-                map.results
-                    .iter()
-                    .filter(|r| r.status == graspmap::Status::Occluded)
-                    .count() as u64,
+                map.counts()[&graspmap::Status::Occluded] as u64,
             ),
             args.score.backend,
             args.score.adapter.as_deref(),

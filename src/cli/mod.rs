@@ -408,12 +408,10 @@ pub(crate) fn write_map(
 
 /// One line about a scored map: counts, time, engine.
 pub(crate) fn summary_line(map: &graspmap::GraspMap) -> String {
-    let mut counts = std::collections::BTreeMap::new();
-    for r in &map.results {
-        *counts.entry(r.status).or_insert(0usize) += 1;
-    }
-    let counts: Vec<String> = counts
+    let counts: Vec<String> = map
+        .counts()
         .iter()
+        .filter(|(_, n)| **n > 0)
         .map(|(s, n)| format!("{} {n}", s.name()))
         .collect();
     let samples = map.info.noise.as_ref().map_or(String::new(), |n| {
