@@ -55,6 +55,17 @@ fn shards_cover_every_object_exactly_once() {
     let all: BTreeSet<PathBuf> = objects(dir.path(), 7).into_iter().collect();
     let gathered = batch::gather(&[dir.path().to_path_buf()]).unwrap();
     assert_eq!(gathered.len(), 7);
+    // Meshes in a folder are objects too; other files are not.
+    let extra = common::tempdir();
+    std::fs::write(
+        extra.path().join("tet.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::write(extra.path().join("notes.md"), "not a cloud").unwrap();
+    let found = batch::gather(&[extra.path().to_path_buf()]).unwrap();
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert!(found[0].path.ends_with("tet.obj"));
     let out = dir.path().join("out");
     let mut seen = BTreeSet::new();
     for k in 1..=3 {

@@ -105,6 +105,11 @@ pub fn read_bytes(path: &Path, data: &[u8]) -> Result<RawCloud> {
     read_format(path)?(path, data)
 }
 
+/// Whether `path`'s extension names a format graspmap reads (clouds and meshes).
+pub fn is_readable(path: &Path) -> bool {
+    read_format(path).is_ok()
+}
+
 type Reader = fn(&Path, &[u8]) -> Result<RawCloud>;
 
 fn read_format(path: &Path) -> Result<Reader> {

@@ -8,7 +8,6 @@ use std::time::Instant;
 use glam::Vec3;
 use serde::Serialize;
 
-use crate::cloud::CloudFormat;
 use crate::error::{Error, Result};
 use crate::pipeline::{Inputs, RadiusSpec};
 use crate::poses::Directions;
@@ -148,7 +147,7 @@ pub fn gather(inputs: &[PathBuf]) -> Result<Vec<Object>> {
             let entries = std::fs::read_dir(input).map_err(|e| Error::io(input, e))?;
             for entry in entries {
                 let path = entry.map_err(|e| Error::io(input, e))?.path();
-                if path.is_file() && !is_manifest(&path) && CloudFormat::from_path(&path).is_ok() {
+                if path.is_file() && !is_manifest(&path) && crate::cloud::is_readable(&path) {
                     objects.push(Object::file(path));
                 }
             }
