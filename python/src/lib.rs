@@ -316,16 +316,17 @@ impl Options {
                 "shell" => o.picture.shell = value.extract().map_err(|_| bad("a whole number"))?,
                 "view" => o.view = Some(text_of(&value)?),
                 "views" => o.views = Some(value.extract().map_err(|_| bad("\"AZ,EL;AZ,EL;…\""))?),
-                "cut" => o.picture.cut = value.extract().map_err(|_| bad("True or False"))?,
-                "colormap" => o.picture.colormap = named(&value, &key)?,
+                "cut" => o.picture.look.cut = value.extract().map_err(|_| bad("True or False"))?,
+                "colormap" => o.picture.look.colormap = named(&value, &key)?,
                 "size" => {
-                    o.picture.size = picture::parse_size(&text_of(&value)?).map_err(py_error)?
+                    o.picture.look.size =
+                        picture::parse_size(&text_of(&value)?).map_err(py_error)?
                 }
                 "background" => {
-                    o.picture.background =
+                    o.picture.look.background =
                         picture::parse_background(&text_of(&value)?).map_err(py_error)?
                 }
-                "projection" => o.picture.projection = named(&value, &key)?,
+                "projection" => o.picture.look.projection = named(&value, &key)?,
                 "ply" => o.picture.ply = Some(value.extract().map_err(|_| bad("a .ply path"))?),
                 "directions" => directions = value.extract().map_err(|_| bad("a whole number"))?,
                 "grid" => {
@@ -353,9 +354,9 @@ impl Options {
             seed: o.inputs.load.seed,
         });
         if let Some(v) = &o.views {
-            o.picture.views = picture::parse_views(v).map_err(py_error)?;
+            o.picture.look.views = picture::parse_views(v).map_err(py_error)?;
         } else if let Some(v) = &o.view {
-            o.picture.views = vec![picture::parse_view(v).map_err(py_error)?];
+            o.picture.look.views = vec![picture::parse_view(v).map_err(py_error)?];
         }
         o.directions = match grid_spec {
             Some(s) => Directions::parse(&s).map_err(py_error)?,

@@ -3,7 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use graspmap::render::{picture, Aggregate, Colormap, MapScene, PictureSpec, Projection};
+use graspmap::render::{
+    picture, Aggregate, Colormap, MapScene, PictureSpec, Projection, RenderOptions,
+};
 use graspmap::Backend;
 
 /// How a map is drawn (SPEC §8).
@@ -56,15 +58,18 @@ impl PictureArgs {
             measure: self.measure.clone(),
             aggregate: self.aggregate,
             shell: self.shell,
-            views: match &self.views {
-                Some(list) => picture::parse_views(list)?,
-                None => vec![picture::parse_view(&self.view)?],
+            look: RenderOptions {
+                views: match &self.views {
+                    Some(list) => picture::parse_views(list)?,
+                    None => vec![picture::parse_view(&self.view)?],
+                },
+                cut: self.cut,
+                colormap: self.colormap,
+                size: picture::parse_size(&self.size)?,
+                background: picture::parse_background(&self.background)?,
+                projection: self.projection,
+                ..RenderOptions::default()
             },
-            cut: self.cut,
-            colormap: self.colormap,
-            size: picture::parse_size(&self.size)?,
-            background: picture::parse_background(&self.background)?,
-            projection: self.projection,
             ply: self.ply.clone(),
         })
     }

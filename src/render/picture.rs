@@ -3,11 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{colormap::Colormap, Aggregate, MapScene, Projection, RenderOptions};
+use super::{Aggregate, MapScene, RenderOptions};
 use crate::error::{Error, Result};
 use crate::score::Backend;
 
-/// What a picture shows and how, before it has a title.
+/// What a picture shows and how: the measure, how rolls are folded, the shell, the PLY,
+/// and the render options (whose title and measure [`PictureSpec::options`] fills in).
 #[derive(Clone, Debug)]
 pub struct PictureSpec {
     /// The measure drawn.
@@ -16,18 +17,8 @@ pub struct PictureSpec {
     pub aggregate: Aggregate,
     /// The shell drawn.
     pub shell: i32,
-    /// Camera azimuth and elevation in degrees, one per view.
-    pub views: Vec<(f32, f32)>,
-    /// Remove the half of the sphere facing the camera.
-    pub cut: bool,
-    /// The colormap.
-    pub colormap: Colormap,
-    /// Picture size in pixels.
-    pub size: (u32, u32),
-    /// Background colour, channels in [0, 1].
-    pub background: [f32; 3],
-    /// Sphere views or a flat projection.
-    pub projection: Projection,
+    /// Views, cut, colormap, size, background and projection.
+    pub look: RenderOptions,
     /// Also write the sphere and the object as a vertex-coloured PLY here.
     pub ply: Option<PathBuf>,
 }
@@ -38,12 +29,7 @@ impl Default for PictureSpec {
             measure: "q_fs".into(),
             aggregate: Aggregate::Max,
             shell: 0,
-            views: vec![(30.0, 20.0)],
-            cut: false,
-            colormap: Colormap::Viridis,
-            size: (1024, 768),
-            background: [1.0; 3],
-            projection: Projection::Sphere,
+            look: RenderOptions::default(),
             ply: None,
         }
     }
@@ -122,18 +108,13 @@ impl PictureSpec {
     /// The render options, titled with `name` (`rolls`: the map's rolls per direction).
     pub fn options(&self, name: &str, rolls: usize) -> RenderOptions {
         RenderOptions {
-            views: self.views.clone(),
-            cut: self.cut,
-            colormap: self.colormap,
-            size: self.size,
-            background: self.background,
-            projection: self.projection,
             title: format!(
                 "{name} - {} ({})",
                 self.measure.to_uppercase(),
                 self.aggregate.describe(rolls)
             ),
             measure: self.measure.clone(),
+            ..self.look.clone()
         }
     }
 
