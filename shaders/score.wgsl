@@ -5,12 +5,14 @@
 // sphere_touches, closing, collides, extremes, ray_box_exit, box_unseen, box_occluded,
 // occlusion, patches, finish, line_angle, measures, accumulate, robust_mean (score_samples
 // in cpu.rs is reduce's CPU side). The cameras'
-// depth images (SPEC §10) are built on the CPU (src/score/views.rs) and read here as they are. The points arrive in blocks of at most BLOCK points (BLOCK slots each, padded),
-// with bounding spheres; a pose skips every block whose sphere cannot touch the gripper.
-// The blocks are split into chunks (one dispatch each, at most 256 blocks by default) and
-// partial results are carried across chunks in `states`, so that no invocation loops more
-// than 256 × 33 = 8 448 times in a dispatch (Mesa's llvmpipe silently stops an invocation after
-// 65 535 loop iterations) and no binding outgrows its limit.
+// depth images (SPEC §10) are built on the CPU (src/score/views.rs) and read here as they
+// are. The points arrive in blocks of at most BLOCK points (BLOCK slots each, padded); a
+// hierarchy of bounding spheres (src/score/scene.rs) has one tree per chunk of blocks (one
+// dispatch each, at most 256 blocks by default), and partial results are carried across
+// chunks in `states`, so that no invocation loops more than 511 + 256 × 32 times in a
+// dispatch (Mesa's llvmpipe silently stops an invocation after 65 535 loop iterations) and
+// no binding outgrows its limit. Twins also of: sphere_between_fingers, sphere_touches_closing, skippable,
+// extremes_leaf, outermost_leaf.
 
 const BLOCK: u32 = 32u;
 const FAR: f32 = 3.0e38;
@@ -30,6 +32,9 @@ const OCCLUSION_STACK: u32 = 24u;
 const HALF_DIAGONAL: f32 = 0.7072;
 
 const KIND_OBJECT: u32 = 0u;
+const TREE_STACK: u32 = 40u;
+const SKIP_SLACK: f32 = 1e-6;
+const NONE: u32 = 4294967295u;
 
 // Rust twin: score::gpu::GpuParams.
 struct Params {
@@ -67,22 +72,26 @@ struct Camera {
     tile_offset: u32,
 }
 
-// Rust twin: score::gpu::GpuChunk.
+// Rust twin: score::gpu::GpuChunk (score::scene::Tree).
 struct Chunk {
     block_begin: u32,
     block_end: u32,
     first: u32,
-    _pad: u32,
+    root: u32,
 }
 
-// Rust twin: score::gpu::GpuBlock.
-struct Block {
+// Rust twin: score::gpu::GpuNode (score::scene::Node).
+struct Node {
     center: vec3<f32>,
     radius: f32,
-    len: u32,
+    right: u32,
+    block: u32,
+    blocks: u32,
+    points: u32,
     kind: u32,
     _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
 }
 
 // Rust twin: score::gpu::GpuPose. Each axis carries `axis · origin` in w.
@@ -105,6 +114,10 @@ struct State {
     sum_p2: vec3<f32>,
     count2: u32,
     sum_n2: vec3<f32>,
+    pairs: u32,
+    nodes: u32,
+    patch_pairs: u32,
+    _pad0: u32,
     _pad1: u32,
 }
 
@@ -133,11 +146,15 @@ struct PoseResult {
     fca_mean: f32,
     q_fs_mean: f32,
     q_fsp_mean: f32,
+    pairs: u32,
+    nodes: u32,
+    patch_pairs: u32,
+    evaluations: u32,
     _pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> blocks: array<Block>;
+@group(0) @binding(1) var<storage, read> nodes: array<Node>;
 @group(0) @binding(2) var<storage, read> poses: array<PoseFrame>;
 @group(0) @binding(3) var<storage, read_write> states: array<State>;
 @group(0) @binding(4) var<storage, read_write> results: array<PoseResult>;
@@ -163,6 +180,14 @@ fn sphere_touches(q: vec3<f32>, r: f32) -> bool {
     return fingers || palm;
 }
 
+fn sphere_between_fingers(q: vec3<f32>, r: f32) -> bool {
+    return q.z - r >= 0.0 && abs(q.x) + r < params.h;
+}
+
+fn sphere_touches_closing(q: vec3<f32>, r: f32) -> bool {
+    return q.z + r >= 0.0 && q.z - r <= params.length && abs(q.y) - r <= params.half_finger_width && abs(q.x) - r < params.h;
+}
+
 fn closing(q: vec3<f32>) -> bool {
     return q.z >= 0.0 && q.z <= params.length && abs(q.y) <= params.half_finger_width && abs(q.x) < params.h;
 }
@@ -177,11 +202,78 @@ fn collides(q: vec3<f32>) -> bool {
 
 // A fresh state, before the first chunk.
 fn reset() -> State {
-    return State(0u, 0u, -FAR, FAR, vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u);
+    return State(0u, 0u, -FAR, FAR, vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u, 0u, 0u, 0u, 0u);
 }
 
-// Pass 1: collisions (object and obstacles) and the closing region's count and x range.
-// Stops at the first block with a collision.
+// How far f32 rounding may move a transformed point of the pose: |o| is the length of the
+// frame's (c·o, b·o, a·o).
+fn skip_slack(f: PoseFrame) -> f32 {
+    return SKIP_SLACK * (1.0 + length(vec3<f32>(f.c.w, f.b.w, f.a.w)));
+}
+
+// Whether every point of a node (centre q, radius r in gripper coordinates) lies between the
+// fingers, in front of the palm and strictly between the extremes found so far less δ.
+fn skippable(st: State, q: vec3<f32>, r: f32) -> bool {
+    return sphere_between_fingers(q, r) && q.x + r < st.x_max - params.depth && q.x - r > st.x_min + params.depth;
+}
+
+// Classifies a leaf's points into the state: a collision, the closing region's count and range.
+fn extremes_leaf(f: PoseFrame, node: Node, st: ptr<function, State>) {
+    var hit = false;
+    var count = 0u;
+    var x_max = -FAR;
+    var x_min = FAR;
+    let base = (node.block - chunk.block_begin) * BLOCK;
+    for (var j = 0u; j < node.points; j++) {
+        let q = apply(f, points[base + j].xyz);
+        let inside = closing(q);
+        hit = hit || collides(q);
+        if (inside) {
+            count += 1u;
+            x_max = max(x_max, q.x);
+            x_min = min(x_min, q.x);
+        }
+    }
+    (*st).pairs += node.points;
+    if (hit) {
+        (*st).hit = 1u;
+    }
+    if (node.kind == KIND_OBJECT) {
+        (*st).count += count;
+        (*st).x_max = max((*st).x_max, x_max);
+        (*st).x_min = min((*st).x_min, x_min);
+    }
+}
+
+// Walks down the chunk's tree towards the outermost leaf along the closing axis (side +1:
+// largest q_x, -1: smallest), through children that touch the gripper and are not wholly
+// outside the closing region's x range; returns that leaf or NONE.
+fn outermost_leaf(f: PoseFrame, side: f32, st: ptr<function, State>) -> u32 {
+    var i = chunk.root;
+    loop {
+        let node = nodes[i];
+        (*st).nodes += 1u;
+        let q = apply(f, node.center);
+        if (!sphere_touches(q, node.radius) || abs(q.x) - node.radius >= params.h) {
+            return NONE;
+        }
+        if (node.blocks == 1u) {
+            return i;
+        }
+        let left = nodes[i + 1u];
+        let right = nodes[node.right];
+        let reach_left = side * apply(f, left.center).x + left.radius;
+        let reach_right = side * apply(f, right.center).x + right.radius;
+        i = select(node.right, i + 1u, reach_left >= reach_right);
+    }
+    return NONE;
+}
+
+// Pass 1: collisions (object and obstacles) and the closing region's count and x range. An
+// object tree first classifies its two outermost leaves along the closing axis, then is
+// walked depth first, skipping every node that cannot touch the gripper and every node
+// between the fingers, in front of the palm and between the extremes less δ (so count is 0
+// exactly when the closing region is empty). Stops at the first collision.
 @compute @workgroup_size(64)
 fn extremes(@builtin(global_invocation_id) gid: vec3<u32>) {
     let pose = gid.x;
@@ -193,21 +285,43 @@ fn extremes(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (chunk.first == 1u) {
         st = reset();
     }
-    for (var b = chunk.block_begin; b < chunk.block_end && st.hit == 0u; b++) {
-        let blk = blocks[b];
-        if (!sphere_touches(apply(f, blk.center), blk.radius)) {
-            continue;
-        }
-        let base = (b - chunk.block_begin) * BLOCK;
-        for (var j = 0u; j < blk.len; j++) {
-            let q = apply(f, points[base + j].xyz);
-            if (collides(q)) {
-                st.hit = 1u;
+    if (chunk.block_end > chunk.block_begin && st.hit == 0u) {
+        let slack = skip_slack(f);
+        var seeds = array<u32, 2>(NONE, NONE);
+        if (nodes[chunk.root].kind == KIND_OBJECT) {
+            seeds[0] = outermost_leaf(f, 1.0, &st);
+            seeds[1] = outermost_leaf(f, -1.0, &st);
+            if (seeds[1] == seeds[0]) {
+                seeds[1] = NONE;
             }
-            if (blk.kind == KIND_OBJECT && closing(q)) {
-                st.count += 1u;
-                st.x_max = max(st.x_max, q.x);
-                st.x_min = min(st.x_min, q.x);
+            for (var k = 0u; k < 2u; k++) {
+                if (seeds[k] != NONE) {
+                    extremes_leaf(f, nodes[seeds[k]], &st);
+                }
+            }
+        }
+        var stack: array<u32, TREE_STACK>;
+        stack[0] = chunk.root;
+        var n = 1u;
+        while (n > 0u && st.hit == 0u) {
+            n -= 1u;
+            let i = stack[n];
+            let node = nodes[i];
+            st.nodes += 1u;
+            let q = apply(f, node.center);
+            let r = node.radius;
+            if (!sphere_touches(q, r) || i == seeds[0] || i == seeds[1]) {
+                continue;
+            }
+            if (sphere_between_fingers(q, r + slack) && (node.kind != KIND_OBJECT || skippable(st, q, r + slack))) {
+                continue;
+            }
+            if (node.blocks == 1u) {
+                extremes_leaf(f, node, &st);
+            } else {
+                stack[n] = node.right;
+                stack[n + 1u] = i + 1u;
+                n += 2u;
             }
         }
     }
@@ -450,7 +564,9 @@ fn occlusion(@builtin(global_invocation_id) gid: vec3<u32>) {
     states[pose] = st;
 }
 
-// Pass 3: the contact patches q_x ≥ x_max − δ and q_x ≤ x_min + δ of the closing region.
+// Pass 3: the contact patches q_x ≥ x_max − δ and q_x ≤ x_min + δ of the closing region,
+// walking the chunk's tree and skipping every node that cannot reach the closing region or
+// lies between the two limits.
 @compute @workgroup_size(64)
 fn patches(@builtin(global_invocation_id) gid: vec3<u32>) {
     let pose = gid.x;
@@ -458,36 +574,49 @@ fn patches(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     var st = states[pose];
-    if (st.hit != 0u || st.occluded != 0u || st.count == 0u) {
+    if (st.hit != 0u || st.occluded != 0u || st.count == 0u || chunk.block_end == chunk.block_begin || nodes[chunk.root].kind != KIND_OBJECT) {
         return;
     }
     let f = poses[pose];
     let lim1 = st.x_max - params.depth;
     let lim2 = st.x_min + params.depth;
-    for (var b = chunk.block_begin; b < chunk.block_end; b++) {
-        let blk = blocks[b];
-        let qc = apply(f, blk.center);
-        let r = blk.radius;
-        if (blk.kind != KIND_OBJECT || !sphere_touches(qc, r) || (qc.x + r < lim1 && qc.x - r > lim2)) {
+    var stack: array<u32, TREE_STACK>;
+    stack[0] = chunk.root;
+    var n = 1u;
+    while (n > 0u) {
+        n -= 1u;
+        let i = stack[n];
+        let node = nodes[i];
+        st.nodes += 1u;
+        let qc = apply(f, node.center);
+        let r = node.radius;
+        if (!sphere_touches_closing(qc, r) || (qc.x + r < lim1 && qc.x - r > lim2)) {
             continue;
         }
-        let base = (b - chunk.block_begin) * BLOCK;
-        for (var j = 0u; j < blk.len; j++) {
+        if (node.blocks != 1u) {
+            stack[n] = node.right;
+            stack[n + 1u] = i + 1u;
+            n += 2u;
+            continue;
+        }
+        st.patch_pairs += node.points;
+        let base = (node.block - chunk.block_begin) * BLOCK;
+        for (var j = 0u; j < node.points; j++) {
             let p = points[base + j].xyz;
             let q = apply(f, p);
             if (!closing(q)) {
                 continue;
             }
-            let n = normals[base + j].xyz;
-            let nx = dot(f.c.xyz, n);
+            let nn = normals[base + j].xyz;
+            let nx = dot(f.c.xyz, nn);
             if (q.x >= lim1) {
                 st.sum_p1 += p;
-                st.sum_n1 += select(-n, n, nx >= 0.0);
+                st.sum_n1 += select(-nn, nn, nx >= 0.0);
                 st.count1 += 1u;
             }
             if (q.x <= lim2) {
                 st.sum_p2 += p;
-                st.sum_n2 += select(-n, n, nx <= 0.0);
+                st.sum_n2 += select(-nn, nn, nx <= 0.0);
                 st.count2 += 1u;
             }
         }
@@ -544,7 +673,7 @@ fn measures(b: vec3<f32>, width: f32, p_i: vec3<f32>, n_i: vec3<f32>, p_j: vec3<
         q_fw = 0.5 * fca + 0.5 * sdw;
     }
     let fc = select(0.0, 1.0, theta <= friction);
-    return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, max(a1.y, a2.y), q_fw, 0.0, 0.0, 0.0, 0.0, 0.0, 0u);
+    return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, max(a1.y, a2.y), q_fw, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u, 0u, 0u);
 }
 
 // Pass 4: status and measures, one invocation per pose.
@@ -555,7 +684,7 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let st = states[pose];
-    var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u);
+    var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u, 0u, 0u);
     if (st.hit != 0u) {
         r.status = STATUS_COLLISION;
     } else if (st.occluded != 0u) {
@@ -571,6 +700,10 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
             r = measures(poses[pose].b.xyz, st.x_max - st.x_min, p_i, st.sum_n1 / l1, p_j, st.sum_n2 / l2);
         }
     }
+    r.pairs = st.pairs;
+    r.nodes = st.nodes;
+    r.patch_pairs = st.patch_pairs;
+    r.evaluations = 1u;
     results[pose] = r;
 }
 
@@ -623,6 +756,12 @@ fn robust_mean(acc: Accumulator, samples: u32) -> Robust {
     return Robust(f32(acc.ok) / s, f32(acc.fc) / s, acc.fca, acc.q_fs, acc.q_fsp);
 }
 
+// a + b, or the largest u32 when that overflows (work counts of one pose and its samples).
+fn add_saturating(a: u32, b: u32) -> u32 {
+    let s = a + b;
+    return select(s, NONE, s < a);
+}
+
 // Pass 5 (with pose noise only): SPEC §11's means over each pose's samples, written into the
 // pose's own slot. A batch of P poses holds the poses in slots 0..P, then pose p's samples in
 // slots P + p·S .. P + (p + 1)·S.
@@ -635,10 +774,20 @@ fn reduce(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     var acc = Accumulator(0u, 0u, 0u, 0.0, 0.0, 0.0);
+    var own = results[pose];
     for (var j = 0u; j < samples; j++) {
         let slot = nominal + pose * samples + j;
-        acc = accumulate(acc, results[slot], reach[slot] != 0u);
+        let r = results[slot];
+        acc = accumulate(acc, r, reach[slot] != 0u);
+        own.pairs = add_saturating(own.pairs, r.pairs);
+        own.nodes = add_saturating(own.nodes, r.nodes);
+        own.patch_pairs = add_saturating(own.patch_pairs, r.patch_pairs);
+        own.evaluations += 1u;
     }
+    results[pose].pairs = own.pairs;
+    results[pose].nodes = own.nodes;
+    results[pose].patch_pairs = own.patch_pairs;
+    results[pose].evaluations = own.evaluations;
     let m = robust_mean(acc, samples);
     results[pose].p_ok = m.p_ok;
     results[pose].p_fc = m.p_fc;

@@ -6,9 +6,10 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::gpu::{list_adapters, AdapterFilter};
+use crate::map::WorkInfo;
 use crate::poses::Pose;
 use crate::score::gpu::GpuScorer;
-use crate::score::{score_cpu, Noise, PoseResult, Scene, ScoreParams};
+use crate::score::{score_cpu, Noise, PoseResult, Scene, ScoreParams, Work};
 
 /// One engine's timing.
 #[derive(Clone, Debug, Serialize)]
@@ -29,8 +30,13 @@ pub struct BenchRow {
     pub poses_per_s: f64,
     /// Noise samples scored per second at the median (0 without pose noise).
     pub pose_samples_per_s: f64,
-    /// Pose-point pairs per second at the median.
+    /// Pose-point pairs per second at the median (evaluations × points: the pairs a
+    /// scorer without culling would examine).
     pub pairs_per_s: f64,
+    /// What one run took (`map.json`'s `work`).
+    pub work: WorkInfo,
+    /// Pairs the run examined per second at the median.
+    pub examined_pairs_per_s: f64,
     /// This engine's median time over the CPU's.
     pub time_vs_cpu: f64,
     /// Poses whose status differs from the CPU's (boundary cases; should be rare).
@@ -72,23 +78,30 @@ pub fn bench(
     let points = scene.total_points();
     let samples = noise.map_or(0, Noise::samples);
     let evaluated = (poses.len() * (samples + 1)) as f64;
-    let row =
-        |backend: &str, adapter: String, seconds: f64, cpu: f64, mismatches: (usize, usize)| {
-            BenchRow {
-                backend: backend.into(),
-                adapter,
-                poses: poses.len(),
-                noise_samples: samples,
-                points,
-                seconds,
-                poses_per_s: poses.len() as f64 / seconds,
-                pose_samples_per_s: (poses.len() * samples) as f64 / seconds,
-                pairs_per_s: evaluated * points as f64 / seconds,
-                time_vs_cpu: seconds / cpu,
-                status_mismatches: mismatches.0,
-                p_ok_mismatches: mismatches.1,
-            }
-        };
+    let row = |backend: &str,
+               adapter: String,
+               seconds: f64,
+               cpu: f64,
+               mismatches: (usize, usize),
+               results: &[PoseResult]| {
+        let work = WorkInfo::new(&Work::total(results), points);
+        BenchRow {
+            backend: backend.into(),
+            adapter,
+            poses: poses.len(),
+            noise_samples: samples,
+            points,
+            seconds,
+            poses_per_s: poses.len() as f64 / seconds,
+            pose_samples_per_s: (poses.len() * samples) as f64 / seconds,
+            pairs_per_s: evaluated * points as f64 / seconds,
+            work,
+            examined_pairs_per_s: work.pairs_examined as f64 / seconds,
+            time_vs_cpu: seconds / cpu,
+            status_mismatches: mismatches.0,
+            p_ok_mismatches: mismatches.1,
+        }
+    };
     let (cpu_s, reference) =
         time_runs(runs, || Ok(score_cpu(scene, params, poses, noise, &|_| {})))?;
     let mut rows = vec![row(
@@ -97,6 +110,7 @@ pub fn bench(
         cpu_s,
         cpu_s,
         (0, 0),
+        &reference,
     )];
     let mut failures = Vec::new();
     for adapter in list_adapters() {
@@ -131,6 +145,7 @@ pub fn bench(
             seconds,
             cpu_s,
             mismatches,
+            &results,
         ));
     }
     Ok((rows, failures))

@@ -166,6 +166,40 @@ impl NoiseInfo {
         "splitmix64(seed); per sample 6 standard normals (Box-Muller): t = T*g[0..3], r = DEG*pi/180*g[3..6], R_j = exp([r]x) R";
 }
 
+/// What scoring took (`map.json`'s `work`), counted on either backend.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct WorkInfo {
+    /// Pose evaluations (poses and noise samples scored) × points (object and obstacles):
+    /// the pairs a scorer without any culling would examine.
+    pub pairs_total: u64,
+    /// Pose-point pairs the `extremes` pass classified (each at most once per evaluation).
+    pub pairs_examined: u64,
+    /// Bounding-sphere nodes (blocks and their parents) tested by `extremes` and `patches`.
+    pub blocks_tested: u64,
+    /// Pairs the `patches` pass re-read (only nodes that may hold a patch point).
+    pub patch_pairs_examined: u64,
+    /// Poses and noise samples scored.
+    pub evaluations: u64,
+}
+
+impl WorkInfo {
+    /// The counts of `work` against `points` object and obstacle points.
+    pub fn new(work: &crate::score::Work, points: usize) -> Self {
+        WorkInfo {
+            pairs_total: work.evaluations * points as u64,
+            pairs_examined: work.pairs,
+            blocks_tested: work.nodes,
+            patch_pairs_examined: work.patch_pairs,
+            evaluations: work.evaluations,
+        }
+    }
+
+    /// `pairs_examined / pairs_total` (0 when nothing was scored).
+    pub fn examined_fraction(&self) -> f64 {
+        self.pairs_examined as f64 / (self.pairs_total.max(1)) as f64
+    }
+}
+
 /// The inputs and run facts recorded in `map.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct MapInfo {
@@ -207,6 +241,8 @@ pub struct MapInfo {
     pub adapter: String,
     /// Phase timings.
     pub timings_s: Timings,
+    /// What scoring took.
+    pub work: WorkInfo,
     /// The cameras, for a single-view map: their keys sit at the top level of `map.json`.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub views: Option<ViewsInfo>,
@@ -376,6 +412,7 @@ impl GraspMap {
             "throughput": {
                 "poses_per_s": poses as f64 / score_s,
                 "pairs_per_s": poses as f64 * (self.info.points + self.info.obstacle_points) as f64 / score_s,
+                "examined_pairs_per_s": self.info.work.pairs_examined as f64 / score_s,
             },
             "summary": {"counts": counts, "mean": mean, "max": max},
         });

@@ -590,6 +590,10 @@ impl Prepared {
                 score: score_seconds,
                 write: 0.0,
             },
+            work: crate::map::WorkInfo::new(
+                &crate::score::Work::total(&results),
+                c.points.len() + self.obstacle_points,
+            ),
             views: self.views_info(),
             noise: self.inputs.pose_noise.map(|n| NoiseInfo {
                 pose_noise: [n.translation, n.rotation_deg],

@@ -24,6 +24,10 @@ trait Backend {
     fn score(&mut self, scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
         self.score_noisy(scene, params, poses, None)
     }
+    /// Blocks per tree of the hierarchy the backend walks.
+    fn chunk(&self) -> u32 {
+        graspmap::score::scene::DEFAULT_CHUNK_BLOCKS
+    }
     /// Scores `poses` and, with `noise`, their samples (SPEC §11).
     fn score_noisy(
         &mut self,
@@ -69,6 +73,9 @@ impl<const CHUNK: u32, const BATCH: u32> Backend for Gpu<CHUNK, BATCH> {
     fn open() -> Option<Self> {
         open_gpu(CHUNK, BATCH).map(Gpu)
     }
+    fn chunk(&self) -> u32 {
+        CHUNK
+    }
     fn score_noisy(
         &mut self,
         scene: &Scene,
@@ -113,9 +120,66 @@ fn near_boundary(scene: &Scene, params: &ScoreParams, pose: &Pose, eps: f32) -> 
     })
 }
 
-/// The backend's results against the CPU twin: identical statuses but for rare boundary
-/// poses, every measure within 1e-4 (SD and the contacts within 1e-4 m); and every value
-/// in range, never NaN.
+/// A scorer without any culling, the reference of [`check`]: every point of the scene is
+/// classified for every pose in point order (no blocks, no hierarchy, no skipping), then the
+/// CPU's occlusion test and `finish`.
+fn brute_force(scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseResult> {
+    let r = Regions::new(params);
+    let object = scene.normals.len();
+    poses
+        .iter()
+        .map(|pose| {
+            let frame = pose.frame();
+            let t = Transform::new(&frame);
+            let q = |i: usize| t.apply(scene.x[i], scene.y[i], scene.z[i]);
+            let mut ex = cpu::Extremes {
+                collision: false,
+                count: 0,
+                x_max: f32::NEG_INFINITY,
+                x_min: f32::INFINITY,
+                pairs: 0,
+                nodes: 0,
+            };
+            for i in 0..scene.total_points() {
+                let q = q(i);
+                ex.collision |= r.collides(q);
+                if i < object && r.closing(q) {
+                    ex.count += 1;
+                    ex.x_max = ex.x_max.max(q.x);
+                    ex.x_min = ex.x_min.min(q.x);
+                }
+            }
+            let occluded = !ex.collision && cpu::occlusion(&scene.views, &r, &t, &ex);
+            let mut p = cpu::Patches::default();
+            if !ex.collision && !occluded {
+                let (lim1, lim2) = (
+                    ex.x_max - params.contact_depth,
+                    ex.x_min + params.contact_depth,
+                );
+                for i in (0..object).filter(|&i| r.closing(q(i))) {
+                    let (x, n) = (q(i).x, scene.normals[i]);
+                    let nx = frame.c.dot(n);
+                    if x >= lim1 {
+                        p.sum_p1 += scene.point(i);
+                        p.sum_n1 += if nx >= 0.0 { n } else { -n };
+                        p.count1 += 1;
+                    }
+                    if x <= lim2 {
+                        p.sum_p2 += scene.point(i);
+                        p.sum_n2 += if nx <= 0.0 { n } else { -n };
+                        p.count2 += 1;
+                    }
+                }
+            }
+            cpu::finish(params, &frame, &ex, occluded, &p)
+        })
+        .collect()
+}
+
+/// The backend's results against the scorer without culling ([`brute_force`]): identical
+/// statuses but for rare boundary poses, every measure within 1e-4 (SD and the contacts
+/// within 1e-4 m); every value in range, never NaN; and its work counts consistent (no more
+/// pairs examined than the pose has points).
 fn check(
     name: &str,
     scene: &Scene,
@@ -123,8 +187,19 @@ fn check(
     poses: &[Pose],
     got: &[PoseResult],
 ) -> [usize; 6] {
-    let reference = score_cpu(scene, params, poses, None, &|_| {});
+    let reference = brute_force(scene, params, poses);
     assert_eq!(got.len(), reference.len(), "{name}: result count");
+    for (i, g) in got.iter().enumerate() {
+        let e = g.work.evaluations;
+        assert!(
+            e >= 1
+                && g.work.pairs <= e * scene.total_points() as u64
+                && g.work.patch_pairs <= e * scene.normals.len() as u64,
+            "{name}: pose {i}: {:?} with {} points",
+            g.work,
+            scene.total_points()
+        );
+    }
     let mut boundary = 0;
     let mut counts = [0usize; 6];
     for (i, (g, c)) in got.iter().zip(&reference).enumerate() {
@@ -299,23 +374,25 @@ fn all_collision_and_all_empty<B: Backend>(b: &mut B) {
     let scene = Scene::new(&points, &normals, &[]);
     let params = common::params(0.35, 0.001);
     let inside = grid(Vec3::ZERO, 0.11, 256, 4);
-    let counts = check(
-        "all collision",
-        &scene,
-        &params,
-        &inside,
-        &b.score(&scene, &params, &inside),
-    );
+    let got = b.score(&scene, &params, &inside);
+    let counts = check("all collision", &scene, &params, &inside, &got);
     assert_eq!(counts[1], inside.len(), "{counts:?}");
+    // A dense all-collision map stops at the first colliding block: far fewer pairs than
+    // the cloud's, and no patch work at all.
+    let work = graspmap::score::Work::total(&got);
+    let total = inside.len() as u64 * points.len() as u64;
+    assert!(work.pairs * 10 < total, "{work:?} of {total}");
+    assert_eq!(work.patch_pairs, 0, "{work:?}");
     let far = grid(Vec3::ZERO, 1.0, 256, 4);
-    let counts = check(
-        "all empty",
-        &scene,
-        &params,
-        &far,
-        &b.score(&scene, &params, &far),
-    );
+    let got = b.score(&scene, &params, &far);
+    let counts = check("all empty", &scene, &params, &far, &got);
     assert_eq!(counts[2], far.len(), "{counts:?}");
+    // Far from the cloud, a pose tests a few nodes near each tree's root and examines no
+    // point.
+    let work = graspmap::score::Work::total(&got);
+    assert_eq!((work.pairs, work.patch_pairs), (0, 0), "{work:?}");
+    let trees = scene.forest(b.chunk()).trees.len() as u64;
+    assert!(work.nodes <= far.len() as u64 * trees * 3, "{work:?}");
 }
 
 fn obstacles<B: Backend>(b: &mut B) {

@@ -3,7 +3,7 @@
 
 use std::mem::{offset_of, size_of};
 
-use graspmap::score::gpu::{GpuBlock, GpuChunk, GpuParams, GpuPose, GpuResult, GpuState, SHADER};
+use graspmap::score::gpu::{GpuChunk, GpuNode, GpuParams, GpuPose, GpuResult, GpuState, SHADER};
 use graspmap::score::views::Camera;
 use wgpu::naga;
 
@@ -128,22 +128,72 @@ fn gpu_structs_match_their_wgsl_twins() {
             tile_offset
         ]
     );
-    check_layout!(module, GpuChunk, "Chunk", [block_begin, block_end, first]);
-    check_layout!(module, GpuBlock, "Block", [center, radius, len, kind]);
+    check_layout!(
+        module,
+        GpuChunk,
+        "Chunk",
+        [block_begin, block_end, first, root]
+    );
+    check_layout!(
+        module,
+        GpuNode,
+        "Node",
+        [center, radius, right, block, blocks, points, kind]
+    );
     check_layout!(module, GpuPose, "PoseFrame", [c, b, a]);
     check_layout!(
         module,
         GpuState,
         "State",
-        [hit, count, x_max, x_min, sum_p1, count1, sum_n1, occluded, sum_p2, count2, sum_n2]
+        [
+            hit,
+            count,
+            x_max,
+            x_min,
+            sum_p1,
+            count1,
+            sum_n1,
+            occluded,
+            sum_p2,
+            count2,
+            sum_n2,
+            pairs,
+            nodes,
+            patch_pairs
+        ]
     );
     check_layout!(
         module,
         GpuResult,
         "PoseResult",
         [
-            p1, status, n1, width, p2, theta1, n2, theta2, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc,
-            mu_min, q_fw, p_ok, p_fc, fca_mean, q_fs_mean, q_fsp_mean
+            p1,
+            status,
+            n1,
+            width,
+            p2,
+            theta1,
+            n2,
+            theta2,
+            fca,
+            sd,
+            sdw,
+            sdl,
+            pao,
+            q_fs,
+            q_fsp,
+            fc,
+            mu_min,
+            q_fw,
+            p_ok,
+            p_fc,
+            fca_mean,
+            q_fs_mean,
+            q_fsp_mean,
+            pairs,
+            nodes,
+            patch_pairs,
+            evaluations
         ]
     );
 }
@@ -216,6 +266,19 @@ fn status_codes_kinds_and_caps_are_the_cpu_twins() {
     assert_eq!(
         wgsl_const("MU_MIN_CAP").parse::<f32>().unwrap(),
         graspmap::score::measures::MU_MIN_CAP
+    );
+    assert_eq!(
+        wgsl_const("TREE_STACK").parse::<usize>().unwrap(),
+        graspmap::score::scene::TREE_STACK
+    );
+    assert_eq!(
+        wgsl_const("SKIP_SLACK").parse::<f32>().unwrap(),
+        graspmap::score::cpu::SKIP_SLACK
+    );
+    assert_eq!(
+        wgsl_const("NONE").parse::<u32>().unwrap(),
+        u32::MAX,
+        "NONE is the u32 the CPU twin uses for no leaf"
     );
 }
 

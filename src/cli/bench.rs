@@ -102,7 +102,7 @@ pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
         args.runs
     );
     println!(
-        "{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>13} {:>10} {:>8} {:>10}",
+        "{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>13} {:>10} {:>9} {:>12} {:>8} {:>10}",
         "backend",
         "adapter",
         "poses",
@@ -111,12 +111,14 @@ pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
         "poses/s",
         "samples/s",
         "pairs/s",
+        "examined",
+        "nodes/eval",
         "vs cpu",
         "mismatch"
     );
     for r in &rows {
         println!(
-            "{:<7} {:<48} {:>7} {:>7} {:>9.3} {:>11.0} {:>13.0} {:>10.3e} {:>7.2}× {:>10}",
+            "{:<7} {:<48} {:>7} {:>7} {:>9.3} {:>11.0} {:>13.0} {:>10.3e} {:>8.1}% {:>12.1} {:>7.2}× {:>10}",
             r.backend,
             r.adapter,
             r.poses,
@@ -125,6 +127,8 @@ pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
             r.poses_per_s,
             r.pose_samples_per_s,
             r.pairs_per_s,
+            100.0 * r.work.examined_fraction(),
+            r.work.blocks_tested as f64 / r.work.evaluations.max(1) as f64,
             r.time_vs_cpu,
             r.status_mismatches + r.p_ok_mismatches
         );

@@ -5,12 +5,13 @@
 //! side of `reduce` (the means over a pose's noise samples, SPEC §11).
 
 use glam::Vec3;
+use wide::{f32x8, CmpGe, CmpLe, CmpLt};
 
 use super::measures::measures;
 use super::robust::{accumulate, robust_mean, Accumulator, Noise, Robust};
-use super::scene::{Block, Scene};
+use super::scene::{Node, Scene, Tree, BLOCK, KIND_OBJECT, TREE_STACK};
 use super::views::{Camera, Views, FAR, MIN_AXIS_COSINE, TILE};
-use super::{PoseResult, ScoreParams, Status};
+use super::{PoseResult, ScoreParams, Status, Work};
 use crate::poses::{Frame, Pose};
 
 /// A pose frame prepared for transforming points: `q = (c·p − c·o, b·p − b·o, a·p − a·o)`.
@@ -66,6 +67,8 @@ pub struct Regions {
     pub length: f32,
     /// `D_p`.
     pub palm_depth: f32,
+    /// The contact depth δ.
+    pub depth: f32,
 }
 
 impl Regions {
@@ -79,6 +82,7 @@ impl Regions {
             half_palm_width: g.palm_width / 2.0,
             length: g.finger_length,
             palm_depth: g.palm_depth,
+            depth: params.contact_depth,
         }
     }
 
@@ -96,6 +100,22 @@ impl Regions {
             && q.z + r >= -self.palm_depth
             && q.z - r < 0.0;
         fingers || palm
+    }
+
+    /// Whether a sphere at `q` with radius `r` lies between the fingers' inner faces and
+    /// in front of the palm, where no point can be in a finger or the palm.
+    #[inline]
+    pub fn sphere_between_fingers(&self, q: Vec3, r: f32) -> bool {
+        q.z - r >= 0.0 && q.x.abs() + r < self.h
+    }
+
+    /// Whether a sphere at `q` with radius `r` can reach the closing region.
+    #[inline]
+    pub fn sphere_touches_closing(&self, q: Vec3, r: f32) -> bool {
+        q.z + r >= 0.0
+            && q.z - r <= self.length
+            && q.y.abs() - r <= self.half_finger_width
+            && q.x.abs() - r < self.h
     }
 
     /// Whether `q` is in the closing region.
@@ -130,12 +150,17 @@ impl Regions {
 pub struct Extremes {
     /// Some object or obstacle point is in a finger or the palm.
     pub collision: bool,
-    /// Object points in the closing region.
+    /// Object points found in the closing region: 0 exactly when it holds none (points of a
+    /// skipped node are not counted).
     pub count: u32,
     /// Largest `q_x` in the closing region.
     pub x_max: f32,
     /// Smallest `q_x` in the closing region.
     pub x_min: f32,
+    /// Points classified (pose-point pairs examined).
+    pub pairs: u32,
+    /// Hierarchy nodes tested.
+    pub nodes: u32,
 }
 
 /// Pass 2's result: sums over the two contact patches.
@@ -153,98 +178,266 @@ pub struct Patches {
     pub sum_n2: Vec3,
     /// Points in patch−.
     pub count2: u32,
+    /// Points re-read.
+    pub pairs: u32,
+    /// Hierarchy nodes tested.
+    pub nodes: u32,
 }
 
-fn block_center(t: &Transform, block: &Block) -> Vec3 {
-    t.apply(block.center.x, block.center.y, block.center.z)
+/// Relative slack added to a sphere before it is called wholly inside the closing region:
+/// a few f32 ulps of the coordinates, so that rounding in the point transforms can never put
+/// one of its points outside (`SKIP_SLACK` in `shaders/score.wgsl` too).
+pub const SKIP_SLACK: f32 = 1e-6;
+
+/// How far (in metres) f32 rounding may move a transformed point of the pose `t`, a bound
+/// used with [`Regions::sphere_between_fingers`].
+pub fn skip_slack(t: &Transform) -> f32 {
+    SKIP_SLACK * (1.0 + t.offset.length())
 }
 
-/// Pass 1: collisions (object and obstacles) and the closing region's extremes. Stops at
-/// the first block with a collision.
+/// Gripper coordinates of a node's centre.
+fn node_center(t: &Transform, node: &Node) -> Vec3 {
+    t.apply(node.center.x, node.center.y, node.center.z)
+}
+
+/// Whether every point of `node` (centre `q`, radius `r` in gripper coordinates) lies
+/// between the fingers, in front of the palm and strictly between the extremes found so far
+/// less the contact depth: it can change neither a collision, nor the extremes, nor a patch
+/// (and the closing region already holds a point, so its count stays above 0).
+fn skippable(regions: &Regions, ex: &Extremes, q: Vec3, r: f32) -> bool {
+    regions.sphere_between_fingers(q, r)
+        && q.x + r < ex.x_max - regions.depth
+        && q.x - r > ex.x_min + regions.depth
+}
+
+/// Lanes processed together by the CPU leaf loops.
+const WIDE: usize = 8;
+
+/// Classifies a leaf's points into `ex`: a collision, the closing region's count and range.
+/// The CPU processes the block's [`BLOCK`] lanes (NaN past its points, which no region test
+/// accepts) [`WIDE`] at a time, with the same operations in the same order as
+/// [`Transform::apply`], [`Regions::closing`] and [`Regions::collides`], so every lane
+/// gets the scalar answer bit for bit.
+fn extremes_leaf(scene: &Scene, regions: &Regions, t: &Transform, node: &Node, ex: &mut Extremes) {
+    let lanes = &scene.lanes[node.block as usize];
+    let s = f32x8::splat;
+    let (zero, length) = (s(0.0), s(regions.length));
+    let (h, outer) = (s(regions.h), s(regions.outer));
+    let (hfw, hpw, pd) = (
+        s(regions.half_finger_width),
+        s(regions.half_palm_width),
+        s(-regions.palm_depth),
+    );
+    let mut hit = f32x8::splat(0.0);
+    let mut count = 0u32;
+    let mut x_max = s(f32::NEG_INFINITY);
+    let mut x_min = s(f32::INFINITY);
+    for k in (0..BLOCK).step_by(WIDE) {
+        let lane =
+            |a: &[f32; BLOCK]| f32x8::from(<[f32; WIDE]>::try_from(&a[k..k + WIDE]).unwrap());
+        let (x, y, z) = (lane(&lanes.x), lane(&lanes.y), lane(&lanes.z));
+        let qx = s(t.c.x) * x + s(t.c.y) * y + s(t.c.z) * z - s(t.offset.x);
+        let qy = s(t.b.x) * x + s(t.b.y) * y + s(t.b.z) * z - s(t.offset.y);
+        let qz = s(t.a.x) * x + s(t.a.y) * y + s(t.a.z) * z - s(t.offset.z);
+        let (ax, ay) = (qx.abs(), qy.abs());
+        let along = qz.cmp_ge(zero) & qz.cmp_le(length) & ay.cmp_le(hfw);
+        let closing = along & ax.cmp_lt(h);
+        let finger = along & ax.cmp_ge(h) & ax.cmp_le(outer);
+        let palm = qz.cmp_ge(pd) & qz.cmp_lt(zero) & ay.cmp_le(hpw) & ax.cmp_le(outer);
+        hit = hit | finger | palm;
+        count += closing.move_mask().count_ones();
+        x_max = x_max.max(closing.blend(qx, s(f32::NEG_INFINITY)));
+        x_min = x_min.min(closing.blend(qx, s(f32::INFINITY)));
+    }
+    ex.pairs += node.points;
+    ex.collision |= hit.any();
+    if node.kind == KIND_OBJECT {
+        ex.count += count;
+        let a = x_max
+            .to_array()
+            .into_iter()
+            .fold(f32::NEG_INFINITY, f32::max);
+        let b = x_min.to_array().into_iter().fold(f32::INFINITY, f32::min);
+        ex.x_max = ex.x_max.max(a);
+        ex.x_min = ex.x_min.min(b);
+    }
+}
+
+/// Walks down `tree` from its root towards the outermost leaf along the closing axis
+/// (`side` +1: largest `q_x`, −1: smallest), through children that touch the gripper and
+/// are not wholly outside the closing region's x range, and returns that leaf (or
+/// `u32::MAX`).
+fn outermost_leaf(
+    scene: &Scene,
+    regions: &Regions,
+    t: &Transform,
+    tree: &Tree,
+    side: f32,
+    ex: &mut Extremes,
+) -> u32 {
+    let nodes = &scene.forest.nodes;
+    let mut i = tree.root;
+    loop {
+        let node = &nodes[i as usize];
+        ex.nodes += 1;
+        let q = node_center(t, node);
+        if !regions.sphere_touches(q, node.radius) || (q.x.abs() - node.radius >= regions.h) {
+            return u32::MAX;
+        }
+        if node.is_leaf() {
+            return i;
+        }
+        let (left, right) = (&nodes[i as usize + 1], &nodes[node.right as usize]);
+        let reach = |n: &Node| side * node_center(t, n).x + n.radius;
+        i = if reach(left) >= reach(right) {
+            i + 1
+        } else {
+            node.right
+        };
+    }
+}
+
+/// Pass 1: collisions (object and obstacles) and the closing region's extremes. Each object
+/// tree first classifies its two outermost leaves along the closing axis (so that the
+/// extremes are nearly known), then walks the tree depth first, skipping every node that
+/// cannot touch the gripper and every node between the fingers, in front of the palm and
+/// between the extremes less δ ([`skippable`]; so `count` is 0 exactly when the closing
+/// region is empty, not a count of all its points). Stops at the first collision.
 pub fn extremes(scene: &Scene, regions: &Regions, t: &Transform) -> Extremes {
     let mut ex = Extremes {
         collision: false,
         count: 0,
         x_max: f32::NEG_INFINITY,
         x_min: f32::INFINITY,
+        pairs: 0,
+        nodes: 0,
     };
-    for block in &scene.object {
-        if !regions.sphere_touches(block_center(t, block), block.radius) {
-            continue;
+    let nodes = &scene.forest.nodes;
+    let slack = skip_slack(t);
+    let mut stack = [0u32; TREE_STACK];
+    for tree in &scene.forest.trees {
+        let mut seeds = [u32::MAX; 2];
+        if tree.kind == KIND_OBJECT {
+            seeds[0] = outermost_leaf(scene, regions, t, tree, 1.0, &mut ex);
+            seeds[1] = outermost_leaf(scene, regions, t, tree, -1.0, &mut ex);
+            if seeds[1] == seeds[0] {
+                seeds[1] = u32::MAX;
+            }
+            for seed in seeds.into_iter().filter(|&s| s != u32::MAX) {
+                extremes_leaf(scene, regions, t, &nodes[seed as usize], &mut ex);
+            }
         }
-        let (mut hit, mut count, mut x_max, mut x_min) =
-            (false, 0u32, f32::NEG_INFINITY, f32::INFINITY);
-        let range = block.start as usize..(block.start + block.len) as usize;
-        for ((&x, &y), &z) in scene.x[range.clone()]
-            .iter()
-            .zip(&scene.y[range.clone()])
-            .zip(&scene.z[range])
-        {
-            let q = t.apply(x, y, z);
-            let closing = regions.closing(q);
-            hit |= regions.collides(q);
-            count += closing as u32;
-            let qmax = if closing { q.x } else { f32::NEG_INFINITY };
-            let qmin = if closing { q.x } else { f32::INFINITY };
-            x_max = if qmax > x_max { qmax } else { x_max };
-            x_min = if qmin < x_min { qmin } else { x_min };
+        stack[0] = tree.root;
+        let mut n = 1;
+        while n > 0 && !ex.collision {
+            n -= 1;
+            let i = stack[n];
+            let node = &nodes[i as usize];
+            ex.nodes += 1;
+            let q = node_center(t, node);
+            let r = node.radius;
+            if !regions.sphere_touches(q, r) || i == seeds[0] || i == seeds[1] {
+                continue;
+            }
+            if regions.sphere_between_fingers(q, r + slack)
+                && (node.kind != KIND_OBJECT || skippable(regions, &ex, q, r + slack))
+            {
+                continue;
+            }
+            if node.is_leaf() {
+                extremes_leaf(scene, regions, t, node, &mut ex);
+            } else {
+                stack[n] = node.right;
+                stack[n + 1] = i + 1;
+                n += 2;
+            }
         }
-        if hit {
-            ex.collision = true;
-            return ex;
-        }
-        ex.count += count;
-        ex.x_max = ex.x_max.max(x_max);
-        ex.x_min = ex.x_min.min(x_min);
-    }
-    for block in &scene.obstacles {
-        if !regions.sphere_touches(block_center(t, block), block.radius) {
-            continue;
-        }
-        let range = block.start as usize..(block.start + block.len) as usize;
-        if range
-            .into_iter()
-            .any(|i| regions.collides(t.apply(scene.x[i], scene.y[i], scene.z[i])))
-        {
-            ex.collision = true;
+        if ex.collision {
             return ex;
         }
     }
     ex
 }
 
-/// Pass 2: the contact patches `q_x ≥ x_max − δ` and `q_x ≤ x_min + δ` of the closing region.
-pub fn patches(
+/// The lanes of a leaf that may be patch points (closing region, beyond a limit), as bits,
+/// computed [`WIDE`] lanes at a time; [`patches`] then visits them in point order, so its sums
+/// are the scalar ones bit for bit.
+fn patch_lanes(
     scene: &Scene,
     regions: &Regions,
     t: &Transform,
-    ex: &Extremes,
-    depth: f32,
-) -> Patches {
+    node: &Node,
+    lim1: f32,
+    lim2: f32,
+) -> u32 {
+    let lanes = &scene.lanes[node.block as usize];
+    let s = f32x8::splat;
+    let mut bits = 0u32;
+    for k in (0..BLOCK).step_by(WIDE) {
+        let lane =
+            |a: &[f32; BLOCK]| f32x8::from(<[f32; WIDE]>::try_from(&a[k..k + WIDE]).unwrap());
+        let (x, y, z) = (lane(&lanes.x), lane(&lanes.y), lane(&lanes.z));
+        let qx = s(t.c.x) * x + s(t.c.y) * y + s(t.c.z) * z - s(t.offset.x);
+        let qy = s(t.b.x) * x + s(t.b.y) * y + s(t.b.z) * z - s(t.offset.y);
+        let qz = s(t.a.x) * x + s(t.a.y) * y + s(t.a.z) * z - s(t.offset.z);
+        let closing = qz.cmp_ge(s(0.0))
+            & qz.cmp_le(s(regions.length))
+            & qy.abs().cmp_le(s(regions.half_finger_width))
+            & qx.abs().cmp_lt(s(regions.h));
+        let beyond = qx.cmp_ge(s(lim1)) | qx.cmp_le(s(lim2));
+        bits |= ((closing & beyond).move_mask() as u32) << k;
+    }
+    bits
+}
+
+/// Pass 2: the contact patches `q_x ≥ x_max − δ` and `q_x ≤ x_min + δ` of the closing region,
+/// walking the object's trees and skipping every node that cannot reach the closing region or
+/// lies between the two limits.
+pub fn patches(scene: &Scene, regions: &Regions, t: &Transform, ex: &Extremes) -> Patches {
     let mut p = Patches::default();
-    let (lim1, lim2) = (ex.x_max - depth, ex.x_min + depth);
-    for block in &scene.object {
-        let q = block_center(t, block);
-        let r = block.radius;
-        if !regions.sphere_touches(q, r) || (q.x + r < lim1 && q.x - r > lim2) {
-            continue;
-        }
-        for i in block.start as usize..(block.start + block.len) as usize {
-            let q = t.apply(scene.x[i], scene.y[i], scene.z[i]);
-            if !regions.closing(q) {
+    let (lim1, lim2) = (ex.x_max - regions.depth, ex.x_min + regions.depth);
+    let nodes = &scene.forest.nodes;
+    let mut stack = [0u32; TREE_STACK];
+    for tree in scene.forest.trees.iter().filter(|t| t.kind == KIND_OBJECT) {
+        stack[0] = tree.root;
+        let mut n = 1;
+        while n > 0 {
+            n -= 1;
+            let i = stack[n];
+            let node = &nodes[i as usize];
+            p.nodes += 1;
+            let q = node_center(t, node);
+            let r = node.radius;
+            if !regions.sphere_touches_closing(q, r) || (q.x + r < lim1 && q.x - r > lim2) {
                 continue;
             }
-            let n = scene.normals[i];
-            let nx = t.c.dot(n);
-            if q.x >= lim1 {
-                p.sum_p1 += scene.point(i);
-                p.sum_n1 += if nx >= 0.0 { n } else { -n };
-                p.count1 += 1;
+            if !node.is_leaf() {
+                stack[n] = node.right;
+                stack[n + 1] = i + 1;
+                n += 2;
+                continue;
             }
-            if q.x <= lim2 {
-                p.sum_p2 += scene.point(i);
-                p.sum_n2 += if nx <= 0.0 { n } else { -n };
-                p.count2 += 1;
+            p.pairs += node.points;
+            let mut candidates = patch_lanes(scene, regions, t, node, lim1, lim2);
+            while candidates != 0 {
+                let i = node.start as usize + candidates.trailing_zeros() as usize;
+                candidates &= candidates - 1;
+                let q = t.apply(scene.x[i], scene.y[i], scene.z[i]);
+                if !regions.closing(q) {
+                    continue;
+                }
+                let n = scene.normals[i];
+                let nx = t.c.dot(n);
+                if q.x >= lim1 {
+                    p.sum_p1 += scene.point(i);
+                    p.sum_n1 += if nx >= 0.0 { n } else { -n };
+                    p.count1 += 1;
+                }
+                if q.x <= lim2 {
+                    p.sum_p2 += scene.point(i);
+                    p.sum_n2 += if nx <= 0.0 { n } else { -n };
+                    p.count2 += 1;
+                }
             }
         }
     }
@@ -551,15 +744,29 @@ pub fn score_pose(scene: &Scene, params: &ScoreParams, frame: &Frame) -> PoseRes
     let p = if ex.collision || occluded || ex.count == 0 {
         Patches::default()
     } else {
-        patches(scene, &regions, &t, &ex, params.contact_depth)
+        patches(scene, &regions, &t, &ex)
     };
-    finish(params, frame, &ex, occluded, &p)
+    let mut result = finish(params, frame, &ex, occluded, &p);
+    result.work = Work {
+        evaluations: 1,
+        pairs: ex.pairs as u64,
+        nodes: (ex.nodes + p.nodes) as u64,
+        patch_pairs: p.pairs as u64,
+    };
+    result
 }
 
 /// The CPU side of the `reduce` pass: scores every sample of `pose` (a sample outside the
-/// reach cone is not scored and counts 0) and returns their means, without allocating.
-pub fn score_samples(scene: &Scene, params: &ScoreParams, pose: &Pose, noise: &Noise) -> Robust {
+/// reach cone is not scored and counts 0) and returns their means and the samples' work,
+/// without allocating.
+pub fn score_samples(
+    scene: &Scene,
+    params: &ScoreParams,
+    pose: &Pose,
+    noise: &Noise,
+) -> (Robust, Work) {
     let mut acc = Accumulator::default();
+    let mut work = Work::default();
     for perturbation in &noise.perturbations {
         let sample = perturbation.apply(pose);
         let reachable = noise.reachable(params.com, &sample);
@@ -569,6 +776,7 @@ pub fn score_samples(scene: &Scene, params: &ScoreParams, pose: &Pose, noise: &N
             PoseResult::default()
         };
         accumulate(&mut acc, &r, reachable);
+        work.add(&r.work);
     }
-    robust_mean(&acc, noise.samples() as u32)
+    (robust_mean(&acc, noise.samples() as u32), work)
 }

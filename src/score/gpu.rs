@@ -7,9 +7,10 @@ use glam::Vec3;
 
 use super::cpu::Regions;
 use super::robust::{Noise, Robust};
-use super::scene::{Scene, BLOCK};
+use super::scene::{Node, Scene, Tree, BLOCK};
+pub use super::scene::{DEFAULT_CHUNK_BLOCKS, KIND_OBJECT};
 use super::views::{Camera, FAR, MAX_CAMERAS};
-use super::{PoseResult, ScoreParams, Status};
+use super::{PoseResult, ScoreParams, Status, Work};
 use crate::error::{Error, Result};
 use crate::gpu::{AdapterFilter, AdapterSummary, Gpu};
 use crate::poses::Pose;
@@ -56,7 +57,7 @@ pub struct GpuParams {
     pub samples: u32,
 }
 
-/// One dispatch's range of blocks. WGSL twin: `Chunk`.
+/// One dispatch's tree and range of blocks (a [`Tree`]). WGSL twin: `Chunk`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuChunk {
@@ -66,24 +67,45 @@ pub struct GpuChunk {
     pub block_end: u32,
     /// 1 for the first chunk, which resets the pose states.
     pub first: u32,
-    /// Padding to 16 bytes.
-    pub _pad: u32,
+    /// The tree's root node.
+    pub root: u32,
 }
 
-/// A block of points. WGSL twin: `Block`.
+/// A node of the hierarchy (a [`Node`]). WGSL twin: `Node`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuBlock {
+pub struct GpuNode {
     /// Bounding sphere centre.
     pub center: [f32; 3],
     /// Bounding sphere radius.
     pub radius: f32,
-    /// Points in the block.
-    pub len: u32,
+    /// Second child (0 for a leaf).
+    pub right: u32,
+    /// First block.
+    pub block: u32,
+    /// Blocks under the node (1: a leaf).
+    pub blocks: u32,
+    /// Points under the node.
+    pub points: u32,
     /// 0 for object points, 1 for obstacle points.
     pub kind: u32,
-    /// Padding to 32 bytes.
-    pub _pad: [u32; 2],
+    /// Padding to 48 bytes.
+    pub _pad: [u32; 3],
+}
+
+impl GpuNode {
+    fn new(n: &Node) -> Self {
+        GpuNode {
+            center: n.center.to_array(),
+            radius: n.radius,
+            right: n.right,
+            block: n.block,
+            blocks: n.blocks,
+            points: n.points,
+            kind: n.kind,
+            _pad: [0; 3],
+        }
+    }
 }
 
 /// A pose frame; each axis carries `axis · origin` in its last component. WGSL twin: `PoseFrame`.
@@ -124,8 +146,14 @@ pub struct GpuState {
     pub count2: u32,
     /// Sum of flipped patch− normals.
     pub sum_n2: [f32; 3],
-    /// Padding.
-    pub _pad1: u32,
+    /// Pairs classified by `extremes`.
+    pub pairs: u32,
+    /// Nodes tested by `extremes` and `patches`.
+    pub nodes: u32,
+    /// Pairs re-read by `patches`.
+    pub patch_pairs: u32,
+    /// Padding to 96 bytes.
+    pub _pad: [u32; 2],
 }
 
 /// A pose's result. WGSL twin: `PoseResult`.
@@ -178,15 +206,20 @@ pub struct GpuResult {
     pub q_fs_mean: f32,
     /// q_fsp_mean.
     pub q_fsp_mean: f32,
-    /// Padding to 128 bytes.
+    /// Pairs classified by `extremes` (with noise: the pose's and its samples', saturating).
+    pub pairs: u32,
+    /// Nodes tested.
+    pub nodes: u32,
+    /// Pairs re-read by `patches`.
+    pub patch_pairs: u32,
+    /// Evaluations: the pose and its samples.
+    pub evaluations: u32,
+    /// Padding to 144 bytes.
     pub _pad: u32,
 }
 
 /// Invocations per workgroup of every compute entry point of `score.wgsl`.
 pub const WORKGROUP_SIZE: u32 = 64;
-
-/// `Block::kind` of an object point's block (WGSL `KIND_OBJECT`); obstacle blocks are 1.
-pub const KIND_OBJECT: u32 = 0;
 
 /// The status codes `score.wgsl` writes (its `STATUS_*` constants). `unreachable` is never
 /// written by the GPU: the reach cone is decided before scoring.
@@ -210,6 +243,12 @@ impl GpuResult {
                     self.status
                 ))
             })?;
+        let work = Work {
+            evaluations: self.evaluations as u64,
+            pairs: self.pairs as u64,
+            nodes: self.nodes as u64,
+            patch_pairs: self.patch_pairs as u64,
+        };
         let robust = Robust {
             p_ok: self.p_ok,
             p_fc: self.p_fc,
@@ -221,6 +260,7 @@ impl GpuResult {
             return Ok(PoseResult {
                 status,
                 robust,
+                work,
                 ..Default::default()
             });
         }
@@ -244,6 +284,7 @@ impl GpuResult {
             mu_min: self.mu_min,
             q_fw: self.q_fw,
             robust,
+            work,
         })
     }
 }
@@ -263,10 +304,6 @@ fn frame_key(pose: &Pose) -> u32 {
     key
 }
 
-/// Blocks per chunk (one dispatch) by default: an invocation then loops at most
-/// 256 × (BLOCK + 1) times per dispatch, far below the 65 535 iterations after which llvmpipe
-/// silently stops an invocation.
-pub const DEFAULT_CHUNK_BLOCKS: u32 = 256;
 /// Poses per batch by default (one invocation each; results read back per batch).
 pub const DEFAULT_BATCH_POSES: u32 = 32768;
 
@@ -544,22 +581,24 @@ impl GpuScorer {
                 limits.max_storage_buffer_binding_size
             )));
         }
-        let all: Vec<(&super::scene::Block, u32)> = scene
-            .object
-            .iter()
-            .map(|b| (b, KIND_OBJECT))
-            .chain(scene.obstacles.iter().map(|b| (b, KIND_OBJECT + 1)))
-            .collect();
-        let blocks: Vec<GpuBlock> = all
-            .iter()
-            .map(|(b, kind)| GpuBlock {
-                center: b.center.to_array(),
-                radius: b.radius,
-                len: b.len,
-                kind: *kind,
-                _pad: [0; 2],
-            })
-            .collect();
+        let rebuilt;
+        let forest = if scene.forest.chunk == self.chunk_blocks {
+            &scene.forest
+        } else {
+            rebuilt = scene.forest(self.chunk_blocks);
+            &rebuilt
+        };
+        let mut nodes: Vec<GpuNode> = forest.nodes.iter().map(GpuNode::new).collect();
+        if nodes.is_empty() {
+            // A scene without points still needs a non-empty binding.
+            nodes.push(GpuNode::default());
+        }
+        // A scene without points still resets the states in one empty chunk.
+        let trees: Vec<Tree> = if forest.trees.is_empty() {
+            vec![Tree::default()]
+        } else {
+            forest.trees.clone()
+        };
         let device = &self.gpu.device;
         let scene_buffers = self.gpu.checked("uploading the cloud", || {
             let init =
@@ -569,15 +608,9 @@ impl GpuScorer {
                 bytemuck::bytes_of(&gpu_params),
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             );
-            // A scene without blocks still needs a non-empty binding.
-            let block_bytes: Vec<GpuBlock> = if blocks.is_empty() {
-                vec![GpuBlock::default()]
-            } else {
-                blocks.clone()
-            };
             let blocks_buffer = init(
-                "blocks",
-                bytemuck::cast_slice(&block_bytes),
+                "nodes",
+                bytemuck::cast_slice(&nodes),
                 wgpu::BufferUsages::STORAGE,
             );
             let group0 = bind_run(
@@ -588,26 +621,26 @@ impl GpuScorer {
                 &self.buffers,
             );
             let mut chunks = Vec::new();
-            let mut begin = 0usize;
-            while begin < all.len() || (all.is_empty() && chunks.is_empty()) {
-                let end = (begin + self.chunk_blocks as usize).min(all.len());
-                let slots = ((end - begin) * BLOCK).max(BLOCK);
+            for (k, tree) in trees.iter().enumerate() {
+                let (begin, end) = (tree.block_begin, tree.block_end);
+                let slots = ((end - begin) as usize * BLOCK).max(BLOCK);
                 let mut points = vec![[0f32; 4]; slots];
                 let mut normals = vec![[0f32; 4]; slots];
-                for (k, (b, kind)) in all[begin..end].iter().enumerate() {
-                    for j in 0..b.len as usize {
-                        let i = b.start as usize + j;
-                        points[k * BLOCK + j] = [scene.x[i], scene.y[i], scene.z[i], 0.0];
-                        if *kind == 0 {
-                            normals[k * BLOCK + j] = scene.normals[i].extend(0.0).to_array();
+                for (j, index) in (begin..end).enumerate() {
+                    let b = scene.block(index);
+                    for m in 0..b.len as usize {
+                        let i = b.start as usize + m;
+                        points[j * BLOCK + m] = [scene.x[i], scene.y[i], scene.z[i], 0.0];
+                        if tree.kind == KIND_OBJECT {
+                            normals[j * BLOCK + m] = scene.normals[i].extend(0.0).to_array();
                         }
                     }
                 }
                 let chunk = GpuChunk {
-                    block_begin: begin as u32,
-                    block_end: end as u32,
-                    first: (begin == 0) as u32,
-                    _pad: 0,
+                    block_begin: begin,
+                    block_end: end,
+                    first: (k == 0) as u32,
+                    root: tree.root,
                 };
                 let chunk_buffer = init(
                     "chunk",
@@ -642,7 +675,6 @@ impl GpuScorer {
                         },
                     ],
                 }));
-                begin = end.max(begin + 1);
             }
             let mut cameras = [Camera::default(); MAX_CAMERAS];
             cameras[..views.cameras.len()].copy_from_slice(&views.cameras);

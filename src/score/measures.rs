@@ -93,5 +93,6 @@ pub fn measures(
         mu_min: tan1.max(tan2),
         q_fw,
         robust: Default::default(),
+        work: Default::default(),
     }
 }

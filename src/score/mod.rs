@@ -68,7 +68,9 @@ impl Status {
 }
 
 /// Everything SPEC §4–5 says about one pose; every figure is 0 unless `status` is `Ok`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// Two results are equal when their outcomes are: [`PoseResult::work`] (how much culling a
+/// backend managed) is left out of the comparison.
+#[derive(Clone, Copy, Debug, Default)]
 pub struct PoseResult {
     /// The outcome class.
     pub status: Status,
@@ -109,6 +111,73 @@ pub struct PoseResult {
     /// SPEC §11's means over the pose's noise samples; zero unless it was scored with
     /// pose noise.
     pub robust: Robust,
+    /// What scoring the pose (and its noise samples) took; not a measure.
+    pub work: Work,
+}
+
+impl PartialEq for PoseResult {
+    fn eq(&self, other: &Self) -> bool {
+        self.outcome() == other.outcome()
+    }
+}
+
+impl PoseResult {
+    /// Every field but `work`, for comparisons.
+    fn outcome(&self) -> (Status, [f32; 13], [Vec3; 4], Robust) {
+        (
+            self.status,
+            [
+                self.width,
+                self.theta1,
+                self.theta2,
+                self.fca,
+                self.sd,
+                self.sdw,
+                self.sdl,
+                self.pao,
+                self.q_fs,
+                self.q_fsp,
+                self.fc,
+                self.mu_min,
+                self.q_fw,
+            ],
+            [self.p1, self.n1, self.p2, self.n2],
+            self.robust,
+        )
+    }
+}
+
+/// The work of scoring: pose evaluations, the pose-point pairs they examined, and the
+/// hierarchy nodes they tested (`map.json`'s `work`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Work {
+    /// Poses and noise samples scored.
+    pub evaluations: u64,
+    /// Pose-point pairs classified by the `extremes` pass (each pair at most once).
+    pub pairs: u64,
+    /// Bounding-sphere nodes tested by the `extremes` and `patches` passes.
+    pub nodes: u64,
+    /// Pairs re-read by the `patches` pass (only nodes that may touch a patch).
+    pub patch_pairs: u64,
+}
+
+impl Work {
+    /// Adds `other` to these counts.
+    pub fn add(&mut self, other: &Work) {
+        self.evaluations += other.evaluations;
+        self.pairs += other.pairs;
+        self.nodes += other.nodes;
+        self.patch_pairs += other.patch_pairs;
+    }
+
+    /// The total over `results`.
+    pub fn total(results: &[PoseResult]) -> Work {
+        let mut w = Work::default();
+        for r in results {
+            w.add(&r.work);
+        }
+        w
+    }
 }
 
 /// The scoring parameters that are not the points or the poses.
@@ -219,7 +288,9 @@ pub fn score_cpu(
             for (r, pose) in out.iter_mut().zip(chunk) {
                 *r = cpu::score_pose(scene, params, &pose.frame());
                 if let Some(noise) = noise {
-                    r.robust = cpu::score_samples(scene, params, pose, noise);
+                    let (robust, work) = cpu::score_samples(scene, params, pose, noise);
+                    r.robust = robust;
+                    r.work.add(&work);
                 }
             }
             progress(done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len());

@@ -1,5 +1,6 @@
-//! The points a scorer sees, sorted into small spatial blocks so that a pose can skip
-//! every block that cannot touch the gripper.
+//! The points a scorer sees, sorted into small spatial blocks, and a hierarchy of bounding
+//! spheres over the blocks (one tree per chunk of blocks) so that a pose tests few nodes
+//! and skips every subtree that cannot touch the gripper.
 
 use glam::Vec3;
 
@@ -8,6 +9,21 @@ use super::views::Views;
 /// Points per block at most (`BLOCK` in `shaders/score.wgsl` too). 32 culls more tightly
 /// than 64 on the CPU (1.57 s against 1.74 s for the YCB apple map).
 pub const BLOCK: usize = 32;
+
+/// Blocks per tree (one GPU dispatch each) by default: an invocation then loops at most
+/// 511 nodes + 256 × BLOCK points per dispatch, far below the 65 535 iterations after which
+/// llvmpipe silently stops an invocation.
+pub const DEFAULT_CHUNK_BLOCKS: u32 = 256;
+
+/// Entries of a traversal stack (`TREE_STACK` in `shaders/score.wgsl` too): a tree over
+/// `n` blocks is `⌈log₂ n⌉ + 1` levels deep, and a depth-first walk holds at most one entry
+/// per level plus one.
+pub const TREE_STACK: usize = 40;
+
+/// `Node::kind` of object points (`KIND_OBJECT` in `shaders/score.wgsl`); obstacles are 1.
+pub const KIND_OBJECT: u32 = 0;
+/// `Node::kind` of obstacle points.
+pub const KIND_OBSTACLE: u32 = 1;
 
 /// A contiguous run of points with its bounding sphere.
 #[derive(Clone, Copy, Debug)]
@@ -34,12 +50,82 @@ pub struct Scene {
     pub z: Vec<f32>,
     /// Normals of the object's points.
     pub normals: Vec<Vec3>,
+    /// Every block's coordinates in [`BLOCK`] lanes, padded with NaN (which no region
+    /// test accepts), so that a CPU leaf loop has a fixed trip count and vectorises.
+    pub lanes: Vec<Lanes>,
     /// Blocks of object points.
     pub object: Vec<Block>,
     /// Blocks of obstacle points (indices continue after the object's).
     pub obstacles: Vec<Block>,
+    /// The hierarchy over the blocks, one tree per [`DEFAULT_CHUNK_BLOCKS`] blocks.
+    pub forest: Forest,
     /// What the cameras saw (SPEC §10); no cameras: the cloud is complete.
     pub views: Views,
+}
+
+/// One block's coordinates, [`BLOCK`] lanes each; lanes past the block's points hold NaN.
+#[derive(Clone, Copy, Debug)]
+pub struct Lanes {
+    /// x coordinates.
+    pub x: [f32; BLOCK],
+    /// y coordinates.
+    pub y: [f32; BLOCK],
+    /// z coordinates.
+    pub z: [f32; BLOCK],
+}
+
+/// A node of a bounding-sphere hierarchy over a run of consecutive blocks: a leaf is one
+/// block; an internal node's children are the first and second halves of its run.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Node {
+    /// Centre of the bounding sphere of the node's points.
+    pub center: Vec3,
+    /// Radius of that sphere.
+    pub radius: f32,
+    /// Index of the second child (the first is the next node); 0 for a leaf.
+    pub right: u32,
+    /// First block (an index into the object's blocks, then the obstacles').
+    pub block: u32,
+    /// Blocks under the node (1 for a leaf).
+    pub blocks: u32,
+    /// Points under the node.
+    pub points: u32,
+    /// First point under the node.
+    pub start: u32,
+    /// [`KIND_OBJECT`] or [`KIND_OBSTACLE`].
+    pub kind: u32,
+}
+
+impl Node {
+    /// Whether the node is one block.
+    pub fn is_leaf(&self) -> bool {
+        self.blocks == 1
+    }
+}
+
+/// One tree of a [`Forest`]: a run of at most `chunk` consecutive blocks of one kind.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Tree {
+    /// The root node.
+    pub root: u32,
+    /// First block.
+    pub block_begin: u32,
+    /// One past the last block.
+    pub block_end: u32,
+    /// [`KIND_OBJECT`] or [`KIND_OBSTACLE`].
+    pub kind: u32,
+}
+
+/// The hierarchy over a scene's blocks: trees over runs of at most `chunk` blocks, the
+/// object's first, each tree's nodes in depth-first order.
+#[derive(Clone, Debug, Default)]
+pub struct Forest {
+    /// Every tree's nodes.
+    pub nodes: Vec<Node>,
+    /// The trees, in block order.
+    pub trees: Vec<Tree>,
+    /// Blocks per tree at most.
+    pub chunk: u32,
 }
 
 impl Scene {
@@ -51,7 +137,93 @@ impl Scene {
         scene.normals = order.iter().map(|&i| normals[i as usize]).collect();
         let mut order: Vec<u32> = (0..obstacles.len() as u32).collect();
         scene.obstacles = scene.push_blocks(obstacles, &mut order);
+        scene.forest = scene.forest(DEFAULT_CHUNK_BLOCKS);
+        scene.lanes = (0..(scene.object.len() + scene.obstacles.len()) as u32)
+            .map(|b| {
+                let block = scene.block(b);
+                let mut lanes = Lanes {
+                    x: [f32::NAN; BLOCK],
+                    y: [f32::NAN; BLOCK],
+                    z: [f32::NAN; BLOCK],
+                };
+                for k in 0..block.len as usize {
+                    let i = block.start as usize + k;
+                    lanes.x[k] = scene.x[i];
+                    lanes.y[k] = scene.y[i];
+                    lanes.z[k] = scene.z[i];
+                }
+                lanes
+            })
+            .collect();
         scene
+    }
+
+    /// The block at `index` of the object's blocks followed by the obstacles'.
+    pub fn block(&self, index: u32) -> &Block {
+        let i = index as usize;
+        if i < self.object.len() {
+            &self.object[i]
+        } else {
+            &self.obstacles[i - self.object.len()]
+        }
+    }
+
+    /// The hierarchy with trees over at most `chunk` blocks each (a tree never mixes object
+    /// and obstacle blocks).
+    pub fn forest(&self, chunk: u32) -> Forest {
+        let chunk = chunk.max(1);
+        let mut forest = Forest {
+            chunk,
+            ..Forest::default()
+        };
+        let object = self.object.len() as u32;
+        let all = object + self.obstacles.len() as u32;
+        for (begin, end, kind) in [(0, object, KIND_OBJECT), (object, all, KIND_OBSTACLE)] {
+            let mut b = begin;
+            while b < end {
+                let e = (b + chunk).min(end);
+                let root = self.build(&mut forest.nodes, b, e, kind);
+                forest.trees.push(Tree {
+                    root,
+                    block_begin: b,
+                    block_end: e,
+                    kind,
+                });
+                b = e;
+            }
+        }
+        forest
+    }
+
+    /// Appends the subtree over blocks `begin..end` in depth-first order; returns its root.
+    fn build(&self, nodes: &mut Vec<Node>, begin: u32, end: u32, kind: u32) -> u32 {
+        let index = nodes.len() as u32;
+        let start = self.block(begin).start;
+        let last = self.block(end - 1);
+        let stop = last.start + last.len;
+        let (center, radius) = if end - begin == 1 {
+            let b = self.block(begin);
+            (b.center, b.radius)
+        } else {
+            let points: Vec<Vec3> = (start..stop).map(|i| self.point(i as usize)).collect();
+            bounding_sphere(&points)
+        };
+        nodes.push(Node {
+            center,
+            radius,
+            right: 0,
+            block: begin,
+            blocks: end - begin,
+            points: stop - start,
+            start,
+            kind,
+        });
+        if end - begin > 1 {
+            let mid = begin + (end - begin).div_ceil(2);
+            self.build(nodes, begin, mid, kind);
+            nodes[index as usize].right = self.build(nodes, mid, end, kind);
+        }
+        index
     }
 
     /// Number of object and obstacle points.
@@ -77,17 +249,11 @@ impl Scene {
         ranges
             .into_iter()
             .map(|(start, len)| {
-                let run = &order[start..start + len];
-                let (lo, hi) = crate::cloud::bounds(
-                    &run.iter().map(|&i| points[i as usize]).collect::<Vec<_>>(),
-                );
-                let center = (lo + hi) * 0.5;
-                let radius = run
+                let run: Vec<Vec3> = order[start..start + len]
                     .iter()
-                    .map(|&i| points[i as usize].distance(center))
-                    .fold(0.0, f32::max)
-                    * (1.0 + 1e-5)
-                    + 1e-7;
+                    .map(|&i| points[i as usize])
+                    .collect();
+                let (center, radius) = bounding_sphere(&run);
                 Block {
                     center,
                     radius,
@@ -97,6 +263,20 @@ impl Scene {
             })
             .collect()
     }
+}
+
+/// A sphere holding `points`: the centre of their bounding box, and the largest distance
+/// from it, grown a little so that f32 rounding cannot leave a point outside.
+fn bounding_sphere(points: &[Vec3]) -> (Vec3, f32) {
+    let (lo, hi) = crate::cloud::bounds(points);
+    let center = (lo + hi) * 0.5;
+    let radius = points
+        .iter()
+        .map(|p| p.distance(center))
+        .fold(0.0, f32::max)
+        * (1.0 + 1e-5)
+        + 1e-7;
+    (center, radius)
 }
 
 /// Splits `order` at the median of its longest axis until every run has ≤ [`BLOCK`] points.
