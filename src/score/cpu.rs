@@ -9,7 +9,7 @@ use wide::{f32x8, CmpGe, CmpLe, CmpLt};
 
 use super::measures::measures;
 use super::robust::{accumulate, robust_mean, Accumulator, Noise, Robust};
-use super::scene::{Node, Scene, Tree, BLOCK, KIND_OBJECT, TREE_STACK};
+use super::scene::{Lanes, Node, Scene, Tree, BLOCK, KIND_OBJECT, TREE_STACK};
 use super::views::{Camera, Views, FAR, MIN_AXIS_COSINE, TILE};
 use super::{PoseResult, ScoreParams, Status, Work};
 use crate::poses::{Frame, Pose};
@@ -43,6 +43,21 @@ impl Transform {
             self.b.x * x + self.b.y * y + self.b.z * z - self.offset.y,
             self.a.x * x + self.a.y * y + self.a.z * z - self.offset.z,
         )
+    }
+
+    /// Gripper coordinates of the [`WIDE`] lanes of `lanes` from lane `k`: the operations of
+    /// [`Transform::apply`] in its order, so each lane is its scalar answer bit for bit.
+    #[inline(always)]
+    pub fn apply_lanes(&self, lanes: &Lanes, k: usize) -> [f32x8; 3] {
+        let s = f32x8::splat;
+        let lane =
+            |a: &[f32; BLOCK]| f32x8::from(<[f32; WIDE]>::try_from(&a[k..k + WIDE]).unwrap());
+        let (x, y, z) = (lane(&lanes.x), lane(&lanes.y), lane(&lanes.z));
+        [
+            s(self.c.x) * x + s(self.c.y) * y + s(self.c.z) * z - s(self.offset.x),
+            s(self.b.x) * x + s(self.b.y) * y + s(self.b.z) * z - s(self.offset.y),
+            s(self.a.x) * x + s(self.a.y) * y + s(self.a.z) * z - s(self.offset.z),
+        ]
     }
 
     /// Gripper coordinates of the direction `v`.
@@ -211,7 +226,7 @@ fn skippable(regions: &Regions, ex: &Extremes, q: Vec3, r: f32) -> bool {
 }
 
 /// Lanes processed together by the CPU leaf loops.
-const WIDE: usize = 8;
+pub const WIDE: usize = 8;
 
 /// Classifies a leaf's points into `ex`: a collision, the closing region's count and range.
 /// The CPU processes the block's [`BLOCK`] lanes (NaN past its points, which no region test
@@ -233,12 +248,7 @@ fn extremes_leaf(scene: &Scene, regions: &Regions, t: &Transform, node: &Node, e
     let mut x_max = s(f32::NEG_INFINITY);
     let mut x_min = s(f32::INFINITY);
     for k in (0..BLOCK).step_by(WIDE) {
-        let lane =
-            |a: &[f32; BLOCK]| f32x8::from(<[f32; WIDE]>::try_from(&a[k..k + WIDE]).unwrap());
-        let (x, y, z) = (lane(&lanes.x), lane(&lanes.y), lane(&lanes.z));
-        let qx = s(t.c.x) * x + s(t.c.y) * y + s(t.c.z) * z - s(t.offset.x);
-        let qy = s(t.b.x) * x + s(t.b.y) * y + s(t.b.z) * z - s(t.offset.y);
-        let qz = s(t.a.x) * x + s(t.a.y) * y + s(t.a.z) * z - s(t.offset.z);
+        let [qx, qy, qz] = t.apply_lanes(lanes, k);
         let (ax, ay) = (qx.abs(), qy.abs());
         let along = qz.cmp_ge(zero) & qz.cmp_le(length) & ay.cmp_le(hfw);
         let closing = along & ax.cmp_lt(h);
@@ -374,12 +384,7 @@ fn patch_lanes(
     let s = f32x8::splat;
     let mut bits = 0u32;
     for k in (0..BLOCK).step_by(WIDE) {
-        let lane =
-            |a: &[f32; BLOCK]| f32x8::from(<[f32; WIDE]>::try_from(&a[k..k + WIDE]).unwrap());
-        let (x, y, z) = (lane(&lanes.x), lane(&lanes.y), lane(&lanes.z));
-        let qx = s(t.c.x) * x + s(t.c.y) * y + s(t.c.z) * z - s(t.offset.x);
-        let qy = s(t.b.x) * x + s(t.b.y) * y + s(t.b.z) * z - s(t.offset.y);
-        let qz = s(t.a.x) * x + s(t.a.y) * y + s(t.a.z) * z - s(t.offset.z);
+        let [qx, qy, qz] = t.apply_lanes(lanes, k);
         let closing = qz.cmp_ge(s(0.0))
             & qz.cmp_le(s(regions.length))
             & qy.abs().cmp_le(s(regions.half_finger_width))
