@@ -32,7 +32,6 @@ const OCCLUSION_STACK: u32 = 24u;
 const HALF_DIAGONAL: f32 = 0.7072;
 
 const KIND_OBJECT: u32 = 0u;
-const TREE_STACK: u32 = 40u;
 const SKIP_SLACK: f32 = 1e-6;
 const NONE: u32 = 4294967295u;
 
@@ -85,13 +84,13 @@ struct Node {
     center: vec3<f32>,
     radius: f32,
     right: u32,
+    skip: u32,
     block: u32,
     blocks: u32,
     points: u32,
     kind: u32,
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 // Rust twin: score::gpu::GpuPose. Each axis carries `axis · origin` in w.
@@ -300,29 +299,22 @@ fn extremes(@builtin(global_invocation_id) gid: vec3<u32>) {
                 }
             }
         }
-        var stack: array<u32, TREE_STACK>;
-        stack[0] = chunk.root;
-        var n = 1u;
-        while (n > 0u && st.hit == 0u) {
-            n -= 1u;
-            let i = stack[n];
+        var i = chunk.root;
+        let end = nodes[i].skip;
+        while (i < end && st.hit == 0u) {
             let node = nodes[i];
             st.nodes += 1u;
             let q = apply(f, node.center);
             let r = node.radius;
-            if (!sphere_touches(q, r) || i == seeds[0] || i == seeds[1]) {
+            let skip = !sphere_touches(q, r) || i == seeds[0] || i == seeds[1] || (sphere_between_fingers(q, r + slack) && (node.kind != KIND_OBJECT || skippable(st, q, r + slack)));
+            if (!skip && node.blocks != 1u) {
+                i += 1u;
                 continue;
             }
-            if (sphere_between_fingers(q, r + slack) && (node.kind != KIND_OBJECT || skippable(st, q, r + slack))) {
-                continue;
-            }
-            if (node.blocks == 1u) {
+            if (!skip) {
                 extremes_leaf(f, node, &st);
-            } else {
-                stack[n] = node.right;
-                stack[n + 1u] = i + 1u;
-                n += 2u;
             }
+            i = node.skip;
         }
     }
     states[pose] = st;
@@ -580,23 +572,20 @@ fn patches(@builtin(global_invocation_id) gid: vec3<u32>) {
     let f = poses[pose];
     let lim1 = st.x_max - params.depth;
     let lim2 = st.x_min + params.depth;
-    var stack: array<u32, TREE_STACK>;
-    stack[0] = chunk.root;
-    var n = 1u;
-    while (n > 0u) {
-        n -= 1u;
-        let i = stack[n];
+    var i = chunk.root;
+    let end = nodes[i].skip;
+    while (i < end) {
         let node = nodes[i];
         st.nodes += 1u;
         let qc = apply(f, node.center);
         let r = node.radius;
-        if (!sphere_touches_closing(qc, r) || (qc.x + r < lim1 && qc.x - r > lim2)) {
+        let skip = !sphere_touches_closing(qc, r) || (qc.x + r < lim1 && qc.x - r > lim2);
+        if (!skip && node.blocks != 1u) {
+            i += 1u;
             continue;
         }
-        if (node.blocks != 1u) {
-            stack[n] = node.right;
-            stack[n + 1u] = i + 1u;
-            n += 2u;
+        i = node.skip;
+        if (skip) {
             continue;
         }
         st.patch_pairs += node.points;

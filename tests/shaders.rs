@@ -138,7 +138,7 @@ fn gpu_structs_match_their_wgsl_twins() {
         module,
         GpuNode,
         "Node",
-        [center, radius, right, block, blocks, points, kind]
+        [center, radius, right, skip, block, blocks, points, kind]
     );
     check_layout!(module, GpuPose, "PoseFrame", [c, b, a]);
     check_layout!(
@@ -266,10 +266,6 @@ fn status_codes_kinds_and_caps_are_the_cpu_twins() {
     assert_eq!(
         wgsl_const("MU_MIN_CAP").parse::<f32>().unwrap(),
         graspmap::score::measures::MU_MIN_CAP
-    );
-    assert_eq!(
-        wgsl_const("TREE_STACK").parse::<usize>().unwrap(),
-        graspmap::score::scene::TREE_STACK
     );
     assert_eq!(
         wgsl_const("SKIP_SLACK").parse::<f32>().unwrap(),

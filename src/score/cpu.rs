@@ -9,7 +9,7 @@ use wide::{f32x8, CmpGe, CmpLe, CmpLt};
 
 use super::measures::measures;
 use super::robust::{accumulate, robust_mean, Accumulator, Noise, Robust};
-use super::scene::{Lanes, Node, Scene, Tree, BLOCK, KIND_OBJECT, TREE_STACK};
+use super::scene::{Lanes, Node, Scene, Tree, BLOCK, KIND_OBJECT};
 use super::views::{Camera, Views, FAR, MIN_AXIS_COSINE, TILE};
 use super::{PoseResult, ScoreParams, Status, Work};
 use crate::poses::{Frame, Pose};
@@ -309,7 +309,8 @@ fn outermost_leaf(
 
 /// Pass 1: collisions (object and obstacles) and the closing region's extremes. Each object
 /// tree first classifies its two outermost leaves along the closing axis (so that the
-/// extremes are nearly known), then walks the tree depth first, skipping every node that
+/// extremes are nearly known), then walks the tree depth first (stackless: a skipped node
+/// sends the walk to [`Node::skip`]), skipping every node that
 /// cannot touch the gripper and every node between the fingers, in front of the palm and
 /// between the extremes less δ ([`skippable`]; so `count` is 0 exactly when the closing
 /// region is empty, not a count of all its points). Stops at the first collision.
@@ -324,7 +325,6 @@ pub fn extremes(scene: &Scene, regions: &Regions, t: &Transform) -> Extremes {
     };
     let nodes = &scene.forest.nodes;
     let slack = skip_slack(t);
-    let mut stack = [0u32; TREE_STACK];
     for tree in &scene.forest.trees {
         let mut seeds = [u32::MAX; 2];
         if tree.kind == KIND_OBJECT {
@@ -337,30 +337,26 @@ pub fn extremes(scene: &Scene, regions: &Regions, t: &Transform) -> Extremes {
                 extremes_leaf(scene, regions, t, &nodes[seed as usize], &mut ex);
             }
         }
-        stack[0] = tree.root;
-        let mut n = 1;
-        while n > 0 && !ex.collision {
-            n -= 1;
-            let i = stack[n];
+        let mut i = tree.root;
+        let end = nodes[i as usize].skip;
+        while i < end && !ex.collision {
             let node = &nodes[i as usize];
             ex.nodes += 1;
             let q = node_center(t, node);
             let r = node.radius;
-            if !regions.sphere_touches(q, r) || i == seeds[0] || i == seeds[1] {
+            let skip = !regions.sphere_touches(q, r)
+                || i == seeds[0]
+                || i == seeds[1]
+                || (regions.sphere_between_fingers(q, r + slack)
+                    && (node.kind != KIND_OBJECT || skippable(regions, &ex, q, r + slack)));
+            if !skip && !node.is_leaf() {
+                i += 1;
                 continue;
             }
-            if regions.sphere_between_fingers(q, r + slack)
-                && (node.kind != KIND_OBJECT || skippable(regions, &ex, q, r + slack))
-            {
-                continue;
-            }
-            if node.is_leaf() {
+            if !skip {
                 extremes_leaf(scene, regions, t, node, &mut ex);
-            } else {
-                stack[n] = node.right;
-                stack[n + 1] = i + 1;
-                n += 2;
             }
+            i = node.skip;
         }
         if ex.collision {
             return ex;
@@ -402,24 +398,22 @@ pub fn patches(scene: &Scene, regions: &Regions, t: &Transform, ex: &Extremes) -
     let mut p = Patches::default();
     let (lim1, lim2) = (ex.x_max - regions.depth, ex.x_min + regions.depth);
     let nodes = &scene.forest.nodes;
-    let mut stack = [0u32; TREE_STACK];
     for tree in scene.forest.trees.iter().filter(|t| t.kind == KIND_OBJECT) {
-        stack[0] = tree.root;
-        let mut n = 1;
-        while n > 0 {
-            n -= 1;
-            let i = stack[n];
+        let mut i = tree.root;
+        let end = nodes[i as usize].skip;
+        while i < end {
             let node = &nodes[i as usize];
             p.nodes += 1;
             let q = node_center(t, node);
             let r = node.radius;
-            if !regions.sphere_touches_closing(q, r) || (q.x + r < lim1 && q.x - r > lim2) {
+            let skip =
+                !regions.sphere_touches_closing(q, r) || (q.x + r < lim1 && q.x - r > lim2);
+            if !skip && !node.is_leaf() {
+                i += 1;
                 continue;
             }
-            if !node.is_leaf() {
-                stack[n] = node.right;
-                stack[n + 1] = i + 1;
-                n += 2;
+            i = node.skip;
+            if skip {
                 continue;
             }
             p.pairs += node.points;

@@ -81,6 +81,8 @@ pub struct GpuNode {
     pub radius: f32,
     /// Second child (0 for a leaf).
     pub right: u32,
+    /// The node after this node's subtree.
+    pub skip: u32,
     /// First block.
     pub block: u32,
     /// Blocks under the node (1: a leaf).
@@ -90,7 +92,7 @@ pub struct GpuNode {
     /// 0 for object points, 1 for obstacle points.
     pub kind: u32,
     /// Padding to 48 bytes.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 impl GpuNode {
@@ -99,11 +101,12 @@ impl GpuNode {
             center: n.center.to_array(),
             radius: n.radius,
             right: n.right,
+            skip: n.skip,
             block: n.block,
             blocks: n.blocks,
             points: n.points,
             kind: n.kind,
-            _pad: [0; 3],
+            _pad: [0; 2],
         }
     }
 }

@@ -15,11 +15,6 @@ pub const BLOCK: usize = 32;
 /// llvmpipe silently stops an invocation.
 pub const DEFAULT_CHUNK_BLOCKS: u32 = 256;
 
-/// Entries of a traversal stack (`TREE_STACK` in `shaders/score.wgsl` too): a tree over
-/// `n` blocks is `⌈log₂ n⌉ + 1` levels deep, and a depth-first walk holds at most one entry
-/// per level plus one.
-pub const TREE_STACK: usize = 40;
-
 /// `Node::kind` of object points (`KIND_OBJECT` in `shaders/score.wgsl`); obstacles are 1.
 pub const KIND_OBJECT: u32 = 0;
 /// `Node::kind` of obstacle points.
@@ -84,6 +79,9 @@ pub struct Node {
     pub radius: f32,
     /// Index of the second child (the first is the next node); 0 for a leaf.
     pub right: u32,
+    /// Index of the node after this node's subtree (depth-first order): where a walk goes
+    /// when it skips the node, so no walk needs a stack.
+    pub skip: u32,
     /// First block (an index into the object's blocks, then the obstacles').
     pub block: u32,
     /// Blocks under the node (1 for a leaf).
@@ -117,7 +115,8 @@ pub struct Tree {
 }
 
 /// The hierarchy over a scene's blocks: trees over runs of at most `chunk` blocks, the
-/// object's first, each tree's nodes in depth-first order.
+/// object's first, each tree's nodes in depth-first order (a tree with root `r` holds
+/// nodes `r..nodes[r].skip`).
 #[derive(Clone, Debug, Default)]
 pub struct Forest {
     /// Every tree's nodes.
@@ -212,6 +211,7 @@ impl Scene {
             center,
             radius,
             right: 0,
+            skip: 0,
             block: begin,
             blocks: end - begin,
             points: stop - start,
@@ -223,6 +223,7 @@ impl Scene {
             self.build(nodes, begin, mid, kind);
             nodes[index as usize].right = self.build(nodes, mid, end, kind);
         }
+        nodes[index as usize].skip = nodes.len() as u32;
         index
     }
 
