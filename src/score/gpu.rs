@@ -307,11 +307,22 @@ fn frame_key(pose: &Pose) -> u32 {
     key
 }
 
-/// Poses per batch by default (one invocation each; results read back per batch).
-pub const DEFAULT_BATCH_POSES: u32 = 32768;
+/// Slots (poses and noise samples, one invocation each; results read back per batch) per
+/// batch at most by default: about a million evaluations in flight, enough to fill a large
+/// card, clamped to the adapter's binding and dispatch limits (≈ 932 000 on lavapipe).
+pub const DEFAULT_BATCH_POSES: u32 = 1 << 20;
+/// A batch holds at most this many slot-point pairs (but never fewer than
+/// [`MIN_BATCH_SLOTS`] slots), so that a batch of a dense cloud on a slow adapter still ends
+/// well inside the device's wait limit.
+pub const BATCH_PAIRS: u64 = 1 << 34;
+/// Slots per batch at least (unless the batch size asked for is smaller).
+pub const MIN_BATCH_SLOTS: u32 = 32768;
+/// Slots the pose buffers are first made for; they grow to a batch as maps need.
+const INITIAL_SLOTS: u32 = 4096;
 
 struct SceneBuffers {
     params: GpuParams,
+    points: usize,
     params_buffer: wgpu::Buffer,
     blocks_buffer: wgpu::Buffer,
     group0: wgpu::BindGroup,
@@ -520,7 +531,7 @@ impl GpuScorer {
                     pipeline("reduce"),
                 )
             })?;
-        let buffers = PoseBuffers::new(&gpu, batch)?;
+        let buffers = PoseBuffers::new(&gpu, batch.min(INITIAL_SLOTS))?;
         Ok(GpuScorer {
             gpu,
             layout0,
@@ -712,6 +723,7 @@ impl GpuScorer {
             });
             SceneBuffers {
                 params: gpu_params,
+                points: scene.total_points(),
                 params_buffer,
                 blocks_buffer,
                 group0,
@@ -771,12 +783,17 @@ impl GpuScorer {
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PoseResult>> {
         let samples = noise.map_or(0, Noise::samples);
-        let per_batch = (self.batch as usize / (samples + 1)).max(1);
-        self.ensure_capacity((per_batch * (samples + 1)) as u32)?;
-        let scene = self
+        let points = self
             .scene
-            .as_mut()
-            .ok_or_else(|| Error::Gpu("no scene uploaded (call set_scene first)".into()))?;
+            .as_ref()
+            .ok_or_else(|| Error::Gpu("no scene uploaded (call set_scene first)".into()))?
+            .points;
+        let slots = (BATCH_PAIRS / points.max(1) as u64)
+            .clamp(MIN_BATCH_SLOTS as u64, u32::MAX as u64) as u32;
+        let slots = slots.min(self.batch);
+        let per_batch = (slots as usize / (samples + 1)).max(1).min(poses.len().max(1));
+        self.ensure_capacity((per_batch * (samples + 1)) as u32)?;
+        let scene = self.scene.as_mut().expect("checked above");
         let com = Vec3::from(scene.params.com);
         let frame = |p: &Pose| {
             let f = p.frame();
