@@ -8,8 +8,9 @@
 // depth images (SPEC §10) are built on the CPU (src/score/views.rs) and read here as they
 // are. The points arrive in blocks of at most BLOCK points (BLOCK slots each, padded); a
 // hierarchy of bounding spheres (src/score/scene.rs) has one tree per chunk of blocks (one
-// dispatch each, at most 256 blocks by default), and partial results are carried across
-// chunks in `states`, so that no invocation loops more than 511 + 256 × 32 times in a
+// dispatch each, at most 1 024 blocks by default), and partial results are carried across
+// chunks in `states`, so that no invocation loops more than 2 047 + 1 024 × 32 (+ two
+// descents) times in a
 // dispatch (Mesa's llvmpipe silently stops an invocation after 65 535 loop iterations) and
 // no binding outgrows its limit. Twins also of: sphere_between_fingers, sphere_touches_closing, skippable,
 // extremes_leaf, outermost_leaf.

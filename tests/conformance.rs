@@ -369,6 +369,46 @@ fn over_100k_points<B: Backend>(b: &mut B) {
     );
 }
 
+/// The longest walk a dispatch can take: every point of a full GPU tree (1 024 blocks of 32)
+/// lies in the closing region on the plane x = 0, so no node can be skipped (the extremes
+/// are 0 and 0) and every pose examines all 32 768 points. A walk cut short by llvmpipe's
+/// loop limit would examine fewer and could miss the far points that make the patches.
+fn longest_walk<B: Backend>(b: &mut B) {
+    let (ny, nz) = (128, 256);
+    let points: Vec<Vec3> = (0..ny * nz)
+        .map(|k| {
+            let (i, j) = (k % ny, k / ny);
+            Vec3::new(
+                0.0,
+                -0.009 + 0.018 * i as f32 / (ny - 1) as f32,
+                0.001 + 0.050 * j as f32 / (nz - 1) as f32,
+            )
+        })
+        .collect();
+    let normals: Vec<Vec3> = (0..points.len())
+        .map(|k| if k % 2 == 0 { Vec3::X } else { -Vec3::X })
+        .collect();
+    let scene = Scene::new(&points, &normals, &[]);
+    assert_eq!(
+        scene.object.len() as u32,
+        graspmap::score::scene::DEFAULT_CHUNK_BLOCKS,
+        "one full GPU tree"
+    );
+    let params = common::params(0.1, 0.001);
+    let poses: Vec<Pose> = (0..64)
+        .map(|k| Pose {
+            origin: Vec3::new(0.0, 0.0, -0.0001 * k as f32),
+            rotation: Quat::IDENTITY,
+        })
+        .collect();
+    let got = b.score(&scene, &params, &poses);
+    let counts = check("longest walk", &scene, &params, &poses, &got);
+    assert_eq!(counts[3], poses.len(), "both patches are the whole plane: {counts:?}");
+    for r in &got {
+        assert_eq!(r.work.pairs, points.len() as u64, "{:?}", r.work);
+    }
+}
+
 fn all_collision_and_all_empty<B: Backend>(b: &mut B) {
     let (points, normals) = generate(Shape::Box(Vec3::splat(0.2)), 20_000, 0.0, 0);
     let scene = Scene::new(&points, &normals, &[]);
@@ -620,6 +660,8 @@ macro_rules! conformance {
             fn all_collision_and_all_empty_maps() { run(all_collision_and_all_empty) }
             #[test]
             fn obstacles_collide_from_below() { run(obstacles) }
+            #[test]
+            fn the_longest_walk_is_not_cut_short() { run(longest_walk) }
             #[test]
             fn single_views_occlude() { run(single_view) }
             #[test]

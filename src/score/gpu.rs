@@ -596,7 +596,9 @@ impl GpuScorer {
             )));
         }
         let rebuilt;
-        let forest = if scene.forest.chunk == self.chunk_blocks {
+        let forest = if scene.forest.chunk == self.chunk_blocks
+            || scene.forest.trees.iter().all(|t| t.block_end - t.block_begin <= self.chunk_blocks)
+        {
             &scene.forest
         } else {
             rebuilt = scene.forest(self.chunk_blocks);

@@ -10,10 +10,11 @@ use super::views::Views;
 /// than 64 on the CPU (1.57 s against 1.74 s for the YCB apple map).
 pub const BLOCK: usize = 32;
 
-/// Blocks per tree (one GPU dispatch each) by default: an invocation then loops at most
-/// 511 nodes + 256 × BLOCK points per dispatch, far below the 65 535 iterations after which
-/// llvmpipe silently stops an invocation.
-pub const DEFAULT_CHUNK_BLOCKS: u32 = 256;
+/// Blocks per tree on the GPU (one dispatch each) by default: an invocation then loops at
+/// most 2 047 nodes + 1 024 × BLOCK points (+ two descents of ≤ 11 levels) per dispatch,
+/// about half the 65 535 iterations after which llvmpipe silently stops an invocation (a
+/// conformance case walks such a worst case). The CPU has no such limit and walks one tree.
+pub const DEFAULT_CHUNK_BLOCKS: u32 = 1024;
 
 /// `Node::kind` of object points (`KIND_OBJECT` in `shaders/score.wgsl`); obstacles are 1.
 pub const KIND_OBJECT: u32 = 0;
@@ -52,7 +53,8 @@ pub struct Scene {
     pub object: Vec<Block>,
     /// Blocks of obstacle points (indices continue after the object's).
     pub obstacles: Vec<Block>,
-    /// The hierarchy over the blocks, one tree per [`DEFAULT_CHUNK_BLOCKS`] blocks.
+    /// The hierarchy the CPU walks: one tree over the object's blocks, one over the
+    /// obstacles' (the GPU builds its own with [`Scene::forest`]).
     pub forest: Forest,
     /// What the cameras saw (SPEC §10); no cameras: the cloud is complete.
     pub views: Views,
@@ -136,7 +138,7 @@ impl Scene {
         scene.normals = order.iter().map(|&i| normals[i as usize]).collect();
         let mut order: Vec<u32> = (0..obstacles.len() as u32).collect();
         scene.obstacles = scene.push_blocks(obstacles, &mut order);
-        scene.forest = scene.forest(DEFAULT_CHUNK_BLOCKS);
+        scene.forest = scene.forest(u32::MAX);
         scene.lanes = (0..(scene.object.len() + scene.obstacles.len()) as u32)
             .map(|b| {
                 let block = scene.block(b);
@@ -180,7 +182,7 @@ impl Scene {
         for (begin, end, kind) in [(0, object, KIND_OBJECT), (object, all, KIND_OBSTACLE)] {
             let mut b = begin;
             while b < end {
-                let e = (b + chunk).min(end);
+                let e = b.saturating_add(chunk).min(end);
                 let root = self.build(&mut forest.nodes, b, e, kind);
                 forest.trees.push(Tree {
                     root,
