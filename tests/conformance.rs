@@ -403,7 +403,11 @@ fn longest_walk<B: Backend>(b: &mut B) {
         .collect();
     let got = b.score(&scene, &params, &poses);
     let counts = check("longest walk", &scene, &params, &poses, &got);
-    assert_eq!(counts[3], poses.len(), "both patches are the whole plane: {counts:?}");
+    assert_eq!(
+        counts[3],
+        poses.len(),
+        "both patches are the whole plane: {counts:?}"
+    );
     for r in &got {
         assert_eq!(r.work.pairs, points.len() as u64, "{:?}", r.work);
     }

@@ -406,8 +406,7 @@ pub fn patches(scene: &Scene, regions: &Regions, t: &Transform, ex: &Extremes) -
             p.nodes += 1;
             let q = node_center(t, node);
             let r = node.radius;
-            let skip =
-                !regions.sphere_touches_closing(q, r) || (q.x + r < lim1 && q.x - r > lim2);
+            let skip = !regions.sphere_touches_closing(q, r) || (q.x + r < lim1 && q.x - r > lim2);
             if !skip && !node.is_leaf() {
                 i += 1;
                 continue;

@@ -597,7 +597,11 @@ impl GpuScorer {
         }
         let rebuilt;
         let forest = if scene.forest.chunk == self.chunk_blocks
-            || scene.forest.trees.iter().all(|t| t.block_end - t.block_begin <= self.chunk_blocks)
+            || scene
+                .forest
+                .trees
+                .iter()
+                .all(|t| t.block_end - t.block_begin <= self.chunk_blocks)
         {
             &scene.forest
         } else {
@@ -793,7 +797,9 @@ impl GpuScorer {
         let slots = (BATCH_PAIRS / points.max(1) as u64)
             .clamp(MIN_BATCH_SLOTS as u64, u32::MAX as u64) as u32;
         let slots = slots.min(self.batch);
-        let per_batch = (slots as usize / (samples + 1)).max(1).min(poses.len().max(1));
+        let per_batch = (slots as usize / (samples + 1))
+            .max(1)
+            .min(poses.len().max(1));
         self.ensure_capacity((per_batch * (samples + 1)) as u32)?;
         let scene = self.scene.as_mut().expect("checked above");
         let com = Vec3::from(scene.params.com);
