@@ -89,6 +89,30 @@ impl Error {
     }
 }
 
+/// `text` with every option named in backticks (`` `camera_pixel` ``, as the library's
+/// messages name options) written as its command-line flag (`--camera-pixel`) where
+/// `is_flag` knows that flag; other backticked words stay as they are.
+pub fn with_flags(text: &str, is_flag: impl Fn(&str) -> bool) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(open) = rest.find('`') {
+        let Some(len) = rest[open + 1..].find('`') else {
+            break;
+        };
+        let word = &rest[open + 1..open + 1 + len];
+        let flag = flag_name(word);
+        out.push_str(&rest[..open]);
+        if flag.starts_with("--") && is_flag(&flag) {
+            out.push_str(&flag);
+        } else {
+            out.push_str(&rest[open..open + len + 2]);
+        }
+        rest = &rest[open + len + 2..];
+    }
+    out.push_str(rest);
+    out
+}
+
 /// The option `name` of [`Error::Invalid`] as a command-line flag: `contact_depth` →
 /// `--contact-depth`; a name that is not one option's (it holds a space or capitals) is
 /// kept as it is.
@@ -101,5 +125,24 @@ pub fn flag_name(name: &str) -> String {
         format!("--{}", name.replace('_', "-"))
     } else {
         name.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn backticked_options_become_flags_and_other_words_stay() {
+        let known = |f: &str| f == "--camera-pixel" || f == "--pose-noise";
+        assert_eq!(
+            with_flags(
+                "give `camera_pixel` or `pose_noise`; `status` is a column",
+                known
+            ),
+            "give --camera-pixel or --pose-noise; `status` is a column"
+        );
+        assert_eq!(with_flags("an odd ` backtick", known), "an odd ` backtick");
+        assert_eq!(with_flags("`Camera Pixel`", known), "`Camera Pixel`");
     }
 }

@@ -29,7 +29,7 @@ fn describe(e: &anyhow::Error) -> String {
             text = text.replace(&cause.to_string(), &flagged);
         }
     }
-    text
+    cli::with_flags(&text)
 }
 
 fn run() -> anyhow::Result<ExitCode> {

@@ -276,7 +276,7 @@ impl GraspMap {
             return Err(Error::invalid(
                 "measure",
                 format!(
-                    "{measure} is a mean over pose-noise samples (SPEC §11): give --pose-noise"
+                    "{measure} is a mean over pose-noise samples (SPEC §11): give `pose_noise`"
                 ),
             ));
         }

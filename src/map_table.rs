@@ -151,7 +151,7 @@ impl MapTable {
             .filter(|c| c.len() == self.len())
             .ok_or_else(|| {
                 let hint = if crate::map::ROBUST_COLUMNS.contains(&name) {
-                    " (the map was made without --pose-noise)"
+                    " (the map was made without `pose_noise`)"
                 } else {
                     ""
                 };

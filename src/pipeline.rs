@@ -238,7 +238,7 @@ fn prepare_loaded(inputs: &Inputs, mut cloud: Cloud, start: Instant) -> Result<P
     if inputs.complete == Completion::Mirror && cameras.is_empty() {
         return Err(Error::invalid(
             "complete",
-            "mirror completion needs the camera that saw the cloud (--camera)",
+            "mirror completion needs the camera that saw the cloud (`camera`)",
         ));
     }
     let mut view_positions = cameras.clone();
@@ -327,7 +327,7 @@ fn prepare_loaded(inputs: &Inputs, mut cloud: Cloud, start: Instant) -> Result<P
             return Err(Error::BadCloud {
                 path: inputs.cloud.clone(),
                 message: format!(
-                    "its points give no usable default angular pixel ({bad}); give --camera-pixel"
+                    "its points give no usable default angular pixel ({bad}); give `camera_pixel`"
                 ),
             });
         }

@@ -223,7 +223,7 @@ fn slurm_and_kubernetes_variables_pick_the_shard() {
     );
     assert!(Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "3")]), None)
         .unwrap_err()
-        .contains("--shards"));
+        .contains("`shards`"));
     assert!(Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "4")]), Some(4)).is_err());
     assert!(Shard::from_env(env(&[]), Some(4))
         .unwrap_err()

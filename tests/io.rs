@@ -293,7 +293,7 @@ fn millimetres_scale_and_metre_files_of_metres_size_warn() {
     );
     let as_m = load(&path, &LoadOptions::default()).unwrap();
     assert!(
-        as_m.warnings.iter().any(|w| w.contains("--units mm")),
+        as_m.warnings.iter().any(|w| w.contains("`units` mm")),
         "{:?}",
         as_m.warnings
     );

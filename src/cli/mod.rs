@@ -354,8 +354,31 @@ pub(crate) fn evaluations_per_pose(s: &ScoringArgs) -> f64 {
 /// Prints the cloud's warnings to stderr.
 pub(crate) fn warn_all(warnings: &[String]) {
     for w in warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", with_flags(w));
     }
+}
+
+/// A library message with the options it names in backticks written as this command
+/// line's flags (`` `camera_pixel` `` → `--camera-pixel`).
+pub(crate) fn with_flags(text: &str) -> String {
+    static FLAGS: std::sync::OnceLock<std::collections::HashSet<String>> =
+        std::sync::OnceLock::new();
+    let flags = FLAGS.get_or_init(|| {
+        fn walk(c: &clap::Command, out: &mut std::collections::HashSet<String>) {
+            for a in c.get_arguments() {
+                if let Some(long) = a.get_long() {
+                    out.insert(format!("--{long}"));
+                }
+            }
+            for sub in c.get_subcommands() {
+                walk(sub, out);
+            }
+        }
+        let mut out = std::collections::HashSet::new();
+        walk(&<Cli as clap::CommandFactory>::command(), &mut out);
+        out
+    });
+    graspmap::error::with_flags(text, |f| flags.contains(f))
 }
 
 /// A progress bar over `total` items, hidden when quiet or when the work is short.

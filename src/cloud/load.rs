@@ -116,7 +116,7 @@ fn scaled(path: &Path, mut raw: RawCloud, units: Units) -> Result<(RawCloud, Vec
         let extent = (hi - lo).max_element();
         if units == Units::M && extent > 2.0 {
             warnings.push(format!(
-                "{}: the cloud is {extent:.1} units across; if it is in millimetres, pass --units mm",
+                "{}: the cloud is {extent:.1} units across; if it is in millimetres, pass `units` mm",
                 path.display()
             ));
         }
@@ -174,7 +174,7 @@ pub fn from_raw(name: &Path, raw: RawCloud, options: &LoadOptions) -> Result<Clo
         Some(0) => return Err(Error::invalid("sample", "needs at least one point")),
         Some(n) => {
             if raw.faces.is_empty() {
-                return Err(bad("--sample needs a mesh (faces), and this file has none"));
+                return Err(bad("`sample` needs a mesh (faces), and this file has none"));
             }
             let (p, n) = sample_surface(&raw.positions, &raw.faces, n, options.seed);
             (p, Some(n), true)
@@ -203,7 +203,7 @@ pub fn from_raw(name: &Path, raw: RawCloud, options: &LoadOptions) -> Result<Clo
             0,
         ),
         (NormalsMode::File, None) => {
-            return Err(bad("--normals file, but the file has no normals"))
+            return Err(bad("`normals` file, but the file has no normals"))
         }
         (_, Some(mut normals)) => {
             let bad_idx: Vec<usize> = normals

@@ -591,7 +591,7 @@ impl GpuScorer {
                 .min(limits.max_buffer_size)
         {
             return Err(Error::Gpu(format!(
-                "the cameras' depth images take {image_bytes} bytes, more than this adapter binds at once ({}); choose a larger --camera-pixel",
+                "the cameras' depth images take {image_bytes} bytes, more than this adapter binds at once ({}); choose a larger `camera_pixel`",
                 limits.max_storage_buffer_binding_size
             )));
         }

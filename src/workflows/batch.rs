@@ -247,12 +247,12 @@ impl Shard {
             Shard {
                 index,
                 count: shards.ok_or(
-                    "JOB_COMPLETION_INDEX is set: give the Indexed Job's completions as --shards N",
+                    "JOB_COMPLETION_INDEX is set: give the Indexed Job's completions as `shards` N",
                 )?,
             }
         } else {
             return Err(
-                "--shard auto needs a Slurm job array (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX)"
+                "`shard` auto needs a Slurm job array (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX)"
                     .into(),
             );
         };
