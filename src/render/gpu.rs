@@ -23,16 +23,11 @@ pub struct GpuRenderer {
 }
 
 fn storage(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
+    crate::gpu::buffer_entry(
         binding,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
+        wgpu::ShaderStages::VERTEX_FRAGMENT,
+        wgpu::BufferBindingType::Storage { read_only: true },
+    )
 }
 
 impl GpuRenderer {
@@ -48,16 +43,11 @@ impl GpuRenderer {
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("render"),
                 entries: &[
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 0,
-                        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                        ty: wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Uniform,
-                            has_dynamic_offset: false,
-                            min_binding_size: None,
-                        },
-                        count: None,
-                    },
+                    crate::gpu::buffer_entry(
+                        0,
+                        wgpu::ShaderStages::VERTEX_FRAGMENT,
+                        wgpu::BufferBindingType::Uniform,
+                    ),
                     storage(1),
                     storage(2),
                     storage(3),
@@ -179,32 +169,17 @@ impl GpuRenderer {
                 bytemuck::cast_slice(&n4),
                 wgpu::BufferUsages::STORAGE,
             );
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("render"),
-                layout: &self.layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: uniform.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: field_buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: lut_buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: point_buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: normal_buffer.as_entire_binding(),
-                    },
+            let group = self.gpu.bind_buffers(
+                "render",
+                &self.layout,
+                &[
+                    &uniform,
+                    &field_buffer,
+                    &lut_buffer,
+                    &point_buffer,
+                    &normal_buffer,
                 ],
-            });
+            );
             let size = wgpu::Extent3d {
                 width: w,
                 height: h,

@@ -375,20 +375,11 @@ fn bind_run(
     blocks: &wgpu::Buffer,
     b: &PoseBuffers,
 ) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry<'_>> =
-        [params, blocks, &b.poses, &b.states, &b.results, &b.reach]
-            .iter()
-            .enumerate()
-            .map(|(i, buffer)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: buffer.as_entire_binding(),
-            })
-            .collect();
-    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("score: run"),
+    gpu.bind_buffers(
+        "score: run",
         layout,
-        entries: &entries,
-    })
+        &[params, blocks, &b.poses, &b.states, &b.results, &b.reach],
+    )
 }
 
 /// A GPU scorer that keeps its device, pipelines and pose buffers between calls.
@@ -409,29 +400,19 @@ pub struct GpuScorer {
 }
 
 fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
+    crate::gpu::buffer_entry(
         binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
+        wgpu::ShaderStages::COMPUTE,
+        wgpu::BufferBindingType::Storage { read_only },
+    )
 }
 
 fn uniform(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
+    crate::gpu::buffer_entry(
         binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
+        wgpu::ShaderStages::COMPUTE,
+        wgpu::BufferBindingType::Uniform,
+    )
 }
 
 /// Runs `pipeline` over `n` poses once per chunk of blocks.
@@ -619,7 +600,6 @@ impl GpuScorer {
         } else {
             forest.trees.clone()
         };
-        let device = &self.gpu.device;
         let scene_buffers = self.gpu.checked("uploading the cloud", || {
             let init =
                 |label: &str, contents: &[u8], usage| self.gpu.buffer_init(label, contents, usage);
@@ -677,24 +657,11 @@ impl GpuScorer {
                     bytemuck::cast_slice(&normals),
                     wgpu::BufferUsages::STORAGE,
                 );
-                chunks.push(device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("score: chunk"),
-                    layout: &self.layout1,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: chunk_buffer.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: points_buffer.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: normals_buffer.as_entire_binding(),
-                        },
-                    ],
-                }));
+                chunks.push(self.gpu.bind_buffers(
+                    "score: chunk",
+                    &self.layout1,
+                    &[&chunk_buffer, &points_buffer, &normals_buffer],
+                ));
             }
             let mut cameras = [Camera::default(); MAX_CAMERAS];
             cameras[..views.cameras.len()].copy_from_slice(&views.cameras);
@@ -713,20 +680,11 @@ impl GpuScorer {
                 bytemuck::cast_slice(images),
                 wgpu::BufferUsages::STORAGE,
             );
-            let views = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("score: views"),
-                layout: &self.layout2,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: cameras_buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: images_buffer.as_entire_binding(),
-                    },
-                ],
-            });
+            let views = self.gpu.bind_buffers(
+                "score: views",
+                &self.layout2,
+                &[&cameras_buffer, &images_buffer],
+            );
             SceneBuffers {
                 params: gpu_params,
                 points: scene.total_points(),
