@@ -93,7 +93,7 @@ impl Regions {
         Regions {
             h: g.opening / 2.0,
             outer: g.opening / 2.0 + g.finger_thickness,
-            half_finger_width: g.finger_width / 2.0,
+            half_finger_width: super::measures::Derived::new(params).half_finger_width,
             half_palm_width: g.palm_width / 2.0,
             length: g.finger_length,
             palm_depth: g.palm_depth,

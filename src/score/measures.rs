@@ -8,6 +8,29 @@ use super::{PoseResult, ScoreParams, Status};
 /// `mu_min` when a contact line is perpendicular to a normal (tan 90°).
 pub const MU_MIN_CAP: f32 = 1e6;
 
+/// The values SPEC §5's measures derive from the parameters, computed here once for both
+/// twins: the CPU's [`measures`] and the GPU's `Params` (`score::gpu::GpuParams`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Derived {
+    /// The friction angle `atan μ`.
+    pub friction: f32,
+    /// `W_f / 2`, SDW's scale.
+    pub half_finger_width: f32,
+    /// `L / 2`, SDL's scale.
+    pub half_feature: f32,
+}
+
+impl Derived {
+    /// The derived values of `params`.
+    pub fn new(params: &ScoreParams) -> Self {
+        Derived {
+            friction: params.mu.atan(),
+            half_finger_width: params.gripper.finger_width / 2.0,
+            half_feature: params.largest_feature / 2.0,
+        }
+    }
+}
+
 /// The angle between the line `u` and the normal line `n` (both unit), in [0, π/2], and
 /// its tangent: `atan2(|u × n|, |u · n|)` is exact where `acos(|u · n|)` loses digits.
 pub fn line_angle(u: Vec3, n: Vec3) -> (f32, f32) {
@@ -35,7 +58,11 @@ pub fn measures(
     let line = p_j - p_i;
     let dist = line.length();
     let u = line / dist;
-    let friction = params.mu.atan();
+    let Derived {
+        friction,
+        half_finger_width: half_w,
+        half_feature: half_l,
+    } = Derived::new(params);
     let (theta1, tan1) = line_angle(u, n_i);
     let (theta2, tan2) = line_angle(u, n_j);
     let theta = theta1.max(theta2);
@@ -45,13 +72,11 @@ pub fn measures(
         0.0
     };
     let sd = (params.com - p_i).cross(params.com - p_j).length() / dist;
-    let half_w = params.gripper.finger_width / 2.0;
     let sdw = if sd <= half_w {
         (half_w - sd) / half_w
     } else {
         0.0
     };
-    let half_l = params.largest_feature / 2.0;
     let sdl = if sd <= half_l {
         (half_l - sd) / half_l
     } else {

@@ -12,6 +12,7 @@ pub use layout::{
 };
 
 use super::cpu::Regions;
+use super::measures::Derived;
 use super::robust::Noise;
 use super::scene::{Scene, Tree, BLOCK};
 pub use super::scene::{DEFAULT_CHUNK_BLOCKS, KIND_OBJECT};
@@ -271,6 +272,7 @@ impl GpuScorer {
     pub fn set_scene(&mut self, scene: &Scene, params: &ScoreParams) -> Result<()> {
         params.validate()?;
         let r = Regions::new(params);
+        let derived = Derived::new(params);
         let gpu_params = GpuParams {
             h: r.h,
             outer: r.outer,
@@ -278,10 +280,10 @@ impl GpuScorer {
             half_palm_width: r.half_palm_width,
             length: r.length,
             palm_depth: r.palm_depth,
-            friction: params.mu.atan(),
+            friction: derived.friction,
             depth: params.contact_depth,
             com: params.com.to_array(),
-            half_feature: params.largest_feature / 2.0,
+            half_feature: derived.half_feature,
             peduncle: params.peduncle.to_array(),
             pose_count: 0,
             camera_count: scene.views.cameras.len() as u32,
