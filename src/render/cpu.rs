@@ -1,5 +1,8 @@
 //! The CPU twin of `shaders/render.wgsl`: the same sphere ray cast per pixel centre and the
-//! same point splats with a depth test, so that it draws the picture the GPU draws.
+//! same point splats with a depth test, so that it draws the picture the GPU draws; its
+//! entry points and helpers carry the WGSL names (`sphere_fragment`, `point_vertex`,
+//! `point_fragment`, `field_at`, `depth_of`, `sphere_hit`, `project`, `shade_sphere`,
+//! `shade_point`, `lut_index`).
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -7,6 +10,36 @@ use rayon::prelude::*;
 use super::colormap::lut_index;
 use super::field::Field;
 use super::view::{to_byte, GpuView};
+
+/// The sphere's colour and depth at the pixel centre `(px, py)`, or `None` off the sphere.
+/// WGSL twin: `sphere_fragment`.
+pub fn sphere_fragment(
+    view: &GpuView,
+    field: &Field,
+    lut: &[[f32; 3]],
+    px: f32,
+    py: f32,
+) -> Option<([f32; 3], f32)> {
+    let (offset, normal, d) = view.sphere_hit(px, py)?;
+    let base = match field.field_at(offset / view.radius) {
+        Some(v) => lut[lut_index(v)],
+        None => view.grey,
+    };
+    Some((view.shade_sphere(base, normal), d))
+}
+
+/// A point's splat: its centre in pixels, its depth and its shaded colour. WGSL twin:
+/// `point_vertex`.
+pub fn point_vertex(view: &GpuView, p: Vec3, n: Vec3) -> (f32, f32, f32, [f32; 3]) {
+    let (cx, cy, d) = view.project(p);
+    (cx, cy, d, view.shade_point(n))
+}
+
+/// Whether the pixel `(dx, dy)` from a splat's centre lies on its disc. WGSL twin:
+/// `point_fragment`.
+pub fn point_fragment(view: &GpuView, dx: f32, dy: f32) -> bool {
+    dx * dx + dy * dy <= view.splat_px * view.splat_px
+}
 
 /// One view as RGBA bytes, `width × height`.
 pub fn draw(
@@ -26,20 +59,17 @@ pub fn draw(
         .for_each(|(y, (row, zrow))| {
             for x in 0..w {
                 row[x] = view.background;
-                if let Some((offset, normal, d)) = view.sphere_hit(x as f32 + 0.5, y as f32 + 0.5) {
-                    let base = match field.at(offset / view.radius) {
-                        Some(v) => lut[lut_index(v)],
-                        None => view.grey,
-                    };
-                    row[x] = view.shade_sphere(base, normal);
+                if let Some((c, d)) =
+                    sphere_fragment(view, field, lut, x as f32 + 0.5, y as f32 + 0.5)
+                {
+                    row[x] = c;
                     zrow[x] = d;
                 }
             }
         });
     let r = view.splat_px;
     for (p, n) in points.iter().zip(normals) {
-        let (cx, cy, d) = view.project(*p);
-        let shaded = view.shade_point(*n);
+        let (cx, cy, d, shaded) = point_vertex(view, *p, *n);
         let (x0, x1) = (
             ((cx - r - 1.0).floor().max(0.0)) as usize,
             ((cx + r + 1.0).ceil().min(w as f32)) as usize,
@@ -52,7 +82,7 @@ pub fn draw(
             for x in x0..x1 {
                 let (dx, dy) = (x as f32 + 0.5 - cx, y as f32 + 0.5 - cy);
                 let k = y * w + x;
-                if dx * dx + dy * dy <= r * r && d < depth[k] {
+                if point_fragment(view, dx, dy) && d < depth[k] {
                     depth[k] = d;
                     color[k] = shaded;
                 }

@@ -170,7 +170,7 @@ impl Field {
 
     /// The field at a unit direction, bilinear between cells (longitude wraps): `Some(value)`,
     /// or `None` where it is grey. WGSL twin: `field_at` in `shaders/render.wgsl`.
-    pub fn at(&self, u: Vec3) -> Option<f32> {
+    pub fn field_at(&self, u: Vec3) -> Option<f32> {
         let lon = u.y.atan2(u.x);
         let lat = u.z.clamp(-1.0, 1.0).asin();
         let fx = (lon + PI) / (2.0 * PI) * FIELD_WIDTH as f32 - 0.5;

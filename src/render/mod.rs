@@ -308,7 +308,7 @@ fn draw_bar(rgba: &mut [u8], width: usize, bar: &Rect, lut: &[[f32; 3]], measure
 
 /// The colour of the field at a direction, unlit (grey where no pose is ok).
 pub fn flat_color(field: &Field, lut: &[[f32; 3]], d: Vec3) -> [u8; 3] {
-    match field.at(d) {
+    match field.field_at(d) {
         Some(v) => lut[lut_index(v)].map(to_byte),
         None => NO_DATA.map(to_byte),
     }

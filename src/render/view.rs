@@ -109,12 +109,12 @@ impl GpuView {
             let p = lateral - view * h;
             (p, p / self.radius)
         };
-        Some((offset, normal, self.depth(offset)))
+        Some((offset, normal, self.depth_of(offset)))
     }
 
     /// Depth in [0, 1] of a point at `offset` from the centre, nearer is smaller.
     /// WGSL twin: `depth_of`.
-    pub fn depth(&self, offset: Vec3) -> f32 {
+    pub fn depth_of(&self, offset: Vec3) -> f32 {
         (offset.dot(Vec3::from(self.view)) / (2.2 * self.radius) + 0.5).clamp(0.0, 1.0)
     }
 
@@ -126,7 +126,7 @@ impl GpuView {
         (
             (x + 1.0) * 0.5 * self.width,
             (1.0 - y) * 0.5 * self.height,
-            self.depth(offset),
+            self.depth_of(offset),
         )
     }
 
