@@ -8,6 +8,8 @@
 const PI: f32 = 3.14159265358979;
 const FIELD_WIDTH: i32 = 720;
 const FIELD_HEIGHT: i32 = 360;
+const SPLAT_MIN_PX: f32 = 1.0;
+const SPLAT_MAX_PX: f32 = 24.0;
 
 // Rust twin: render::view::GpuView.
 struct View {
@@ -18,7 +20,7 @@ struct View {
     up: vec3<f32>,
     half_height: f32,
     view: vec3<f32>,
-    splat_px: f32,
+    pixels_per_m: f32,
     light: vec3<f32>,
     cut: u32,
     background: vec3<f32>,
@@ -130,6 +132,12 @@ struct PointOut {
     @builtin(position) pos: vec4<f32>,
     @location(0) @interpolate(flat) center: vec2<f32>,
     @location(1) @interpolate(flat) color: vec3<f32>,
+    @location(2) @interpolate(flat) radius: f32,
+}
+
+// A disc's radius in pixels for a point disc of `radius` metres (points[k].w).
+fn splat_px(radius: f32) -> f32 {
+    return clamp(radius * cam.pixels_per_m, SPLAT_MIN_PX, SPLAT_MAX_PX);
 }
 
 fn project(p: vec3<f32>) -> vec3<f32> {
@@ -146,15 +154,16 @@ fn point_vertex(@builtin(vertex_index) v: u32, @builtin(instance_index) k: u32) 
         vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
         vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
     )[v];
-    let pixel = s.xy + corner * (cam.splat_px + 1.0);
+    let r = splat_px(points[k].w);
+    let pixel = s.xy + corner * (r + 1.0);
     let ndc = vec2<f32>(pixel.x / cam.width * 2.0 - 1.0, 1.0 - pixel.y / cam.height * 2.0);
-    return PointOut(vec4<f32>(ndc, s.z, 1.0), s.xy, shade_point(normals[k].xyz));
+    return PointOut(vec4<f32>(ndc, s.z, 1.0), s.xy, shade_point(normals[k].xyz), r);
 }
 
 @fragment
 fn point_fragment(in: PointOut) -> @location(0) vec4<f32> {
     let d = in.pos.xy - in.center;
-    if (dot(d, d) > cam.splat_px * cam.splat_px) {
+    if (dot(d, d) > in.radius * in.radius) {
         discard;
     }
     return vec4<f32>(in.color, 1.0);

@@ -24,6 +24,7 @@ fn synthetic(f: impl Fn(Vec3) -> Option<f32>, points: Vec<Vec3>, normals: Vec<Ve
         values: values.collect(),
         com: Vec3::ZERO,
         radius: 0.05,
+        radii: graspmap::render::scene::splat_radii(&points),
         points,
         normals,
         rolls: 1,
@@ -341,4 +342,45 @@ fn map_writes_a_picture_and_figures_write_every_file_they_name() {
             "figures named {f} but did not write it"
         );
     }
+}
+
+/// A scan's sparse rows get discs as large as their spacing: a plane through the centre,
+/// sampled every 1 mm on the left and every 3 mm on the right, shows the object's colour at
+/// every pixel of its sparse half (discs sized for the dense half would leave the sphere
+/// showing between them).
+#[test]
+fn point_discs_follow_the_local_spacing_so_sparse_rows_leave_no_holes() {
+    let mut points = Vec::new();
+    for (x0, x1, step) in [(-0.02f32, 0.0f32, 0.001f32), (0.0, 0.02, 0.003)] {
+        let n = ((x1 - x0) / step).round() as i32;
+        for i in 0..=n {
+            for k in -((0.02 / step) as i32)..=((0.02 / step) as i32) {
+                points.push(Vec3::new(x0 + i as f32 * step, 0.0, k as f32 * step));
+            }
+        }
+    }
+    let normals = vec![-Vec3::Y; points.len()];
+    let scene = synthetic(|_| None, points, normals);
+    let radii = &scene.radii;
+    let (dense, sparse) = (radii[0], radii[radii.len() - 1]);
+    assert!(sparse > 2.5 * dense, "{dense} {sparse}");
+    let options = RenderOptions {
+        cut: true,
+        ..front(Projection::Sphere)
+    };
+    let p = render::render(&scene, &options, Backend::Cpu, None).unwrap();
+    let r = p.views[0];
+    // The sparse half spans x in (0, 0.02) m: pixels well inside it.
+    let per_m = r.h as f32 / (2.0 * 0.05 * 1.12);
+    let (cx, cy) = (r.x as f32 + r.w as f32 / 2.0, r.y as f32 + r.h as f32 / 2.0);
+    let mut holes = 0;
+    for px in (cx + 0.003 * per_m) as usize..(cx + 0.017 * per_m) as usize {
+        for py in (cy - 0.015 * per_m) as usize..(cy + 0.015 * per_m) as usize {
+            let c = p.pixel(px, py);
+            if (c[0] as i32 - c[2] as i32) < 15 {
+                holes += 1;
+            }
+        }
+    }
+    assert_eq!(holes, 0, "sphere pixels between the sparse discs");
 }

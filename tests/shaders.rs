@@ -313,7 +313,7 @@ fn the_render_view_and_field_match_their_rust_twins() {
             up,
             half_height,
             view,
-            splat_px,
+            pixels_per_m,
             light,
             cut,
             background,
@@ -325,6 +325,14 @@ fn the_render_view_and_field_match_their_rust_twins() {
     assert_eq!(
         const_in(RENDER, "FIELD_WIDTH").parse::<usize>().unwrap(),
         FIELD_WIDTH
+    );
+    assert_eq!(
+        const_in(RENDER, "SPLAT_MIN_PX").parse::<f32>().unwrap(),
+        graspmap::render::view::SPLAT_MIN_PX
+    );
+    assert_eq!(
+        const_in(RENDER, "SPLAT_MAX_PX").parse::<f32>().unwrap(),
+        graspmap::render::view::SPLAT_MAX_PX
     );
     assert_eq!(
         const_in(RENDER, "FIELD_HEIGHT").parse::<usize>().unwrap(),

@@ -19,7 +19,7 @@ use glam::Vec3;
 
 pub use centroid::ComSource;
 pub use load::{from_raw, load, load_obstacles, LoadOptions, NormalsMode, Units};
-pub use normals::{estimate_normals, median_spacing};
+pub use normals::{estimate_normals, median_spacing, neighbour_distances};
 pub use sample::sample_surface;
 
 use crate::error::{Error, Result};

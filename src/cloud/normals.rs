@@ -99,6 +99,30 @@ pub(super) fn smallest_eigenvector(m: DMat3) -> DVec3 {
     DVec3::new(v[0][j], v[1][j], v[2][j]).normalize_or(DVec3::Z)
 }
 
+/// Each point's distance to its `k`-th nearest other point (the farthest there is when the
+/// cloud has no `k` others; 0 for a lone point): the local spacing of the cloud.
+pub fn neighbour_distances(points: &[Vec3], k: usize) -> Vec<f32> {
+    use kiddo::{ImmutableKdTree, SquaredEuclidean};
+    use rayon::prelude::*;
+    if points.len() < 2 {
+        return vec![0.0; points.len()];
+    }
+    let coords: Vec<[f32; 3]> = points.iter().map(|p| p.to_array()).collect();
+    let tree: ImmutableKdTree<f32, 3> =
+        ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
+    let n = std::num::NonZero::new((k + 1).min(points.len())).expect("at least 2");
+    coords
+        .par_iter()
+        .map(|c| {
+            let nn = tree
+                .query(c)
+                .nearest_n::<SquaredEuclidean<f32>>(n)
+                .execute();
+            nn.iter().map(|n| n.distance).fold(0.0f32, f32::max).sqrt()
+        })
+        .collect()
+}
+
 /// The median nearest-neighbour spacing of `points` (over at most 20 000 of them, evenly
 /// strided, so that large clouds stay quick).
 pub fn median_spacing(points: &[Vec3]) -> f32 {

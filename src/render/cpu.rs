@@ -28,17 +28,22 @@ pub fn sphere_fragment(
     Some((view.shade_sphere(base, normal), d))
 }
 
-/// A point's splat: its centre in pixels, its depth and its shaded colour. WGSL twin:
-/// `point_vertex`.
-pub fn point_vertex(view: &GpuView, p: Vec3, n: Vec3) -> (f32, f32, f32, [f32; 3]) {
+/// A point's splat: its centre in pixels, its depth, its disc radius in pixels (from its
+/// radius in metres) and its shaded colour. WGSL twin: `point_vertex`.
+pub fn point_vertex(
+    view: &GpuView,
+    p: Vec3,
+    n: Vec3,
+    radius: f32,
+) -> (f32, f32, f32, f32, [f32; 3]) {
     let (cx, cy, d) = view.project(p);
-    (cx, cy, d, view.shade_point(n))
+    (cx, cy, d, view.splat_px(radius), view.shade_point(n))
 }
 
-/// Whether the pixel `(dx, dy)` from a splat's centre lies on its disc. WGSL twin:
-/// `point_fragment`.
-pub fn point_fragment(view: &GpuView, dx: f32, dy: f32) -> bool {
-    dx * dx + dy * dy <= view.splat_px * view.splat_px
+/// Whether the pixel `(dx, dy)` from a splat's centre lies on its disc of `r` pixels. WGSL
+/// twin: `point_fragment`.
+pub fn point_fragment(dx: f32, dy: f32, r: f32) -> bool {
+    dx * dx + dy * dy <= r * r
 }
 
 /// One view as RGBA bytes, `width × height`.
@@ -48,6 +53,7 @@ pub fn draw(
     lut: &[[f32; 3]],
     points: &[Vec3],
     normals: &[Vec3],
+    radii: &[f32],
 ) -> Vec<u8> {
     let (w, h) = (view.width as usize, view.height as usize);
     let mut color = vec![[0f32; 3]; w * h];
@@ -67,9 +73,8 @@ pub fn draw(
                 }
             }
         });
-    let r = view.splat_px;
-    for (p, n) in points.iter().zip(normals) {
-        let (cx, cy, d, shaded) = point_vertex(view, *p, *n);
+    for ((p, n), radius) in points.iter().zip(normals).zip(radii) {
+        let (cx, cy, d, r, shaded) = point_vertex(view, *p, *n, *radius);
         let (x0, x1) = (
             ((cx - r - 1.0).floor().max(0.0)) as usize,
             ((cx + r + 1.0).ceil().min(w as f32)) as usize,
@@ -82,7 +87,7 @@ pub fn draw(
             for x in x0..x1 {
                 let (dx, dy) = (x as f32 + 0.5 - cx, y as f32 + 0.5 - cy);
                 let k = y * w + x;
-                if point_fragment(view, dx, dy) && d < depth[k] {
+                if point_fragment(dx, dy, r) && d < depth[k] {
                     depth[k] = d;
                     color[k] = shaded;
                 }

@@ -130,6 +130,7 @@ impl GpuRenderer {
         lut: &[[f32; 3]],
         points: &[Vec3],
         normals: &[Vec3],
+        radii: &[f32],
     ) -> Result<Vec<u8>> {
         let (w, h) = (view.width as u32, view.height as u32);
         let device = &self.gpu.device;
@@ -138,7 +139,11 @@ impl GpuRenderer {
             let init =
                 |label: &str, contents: &[u8], usage| self.gpu.buffer_init(label, contents, usage);
             let lut4: Vec<[f32; 4]> = lut.iter().map(|c| [c[0], c[1], c[2], 1.0]).collect();
-            let mut p4: Vec<[f32; 4]> = points.iter().map(|p| p.extend(1.0).to_array()).collect();
+            let mut p4: Vec<[f32; 4]> = points
+                .iter()
+                .zip(radii)
+                .map(|(p, r)| p.extend(*r).to_array())
+                .collect();
             let mut n4: Vec<[f32; 4]> = normals.iter().map(|n| n.extend(0.0).to_array()).collect();
             if p4.is_empty() {
                 p4.push([0.0; 4]);

@@ -229,8 +229,6 @@ pub fn render(
                 engine_name = r.adapter().name.clone();
             }
             for (rect, &(az, el)) in views.iter().zip(&options.views) {
-                let pixels_per_m = rect.h as f32 / (2.0 * scene.radius * 1.12);
-                let splat = (scene.splat_radius() * pixels_per_m).clamp(1.0, 6.0);
                 let cam = GpuView::new(
                     scene.com,
                     scene.radius,
@@ -239,12 +237,25 @@ pub fn render(
                     rect.w as u32,
                     rect.h as u32,
                     options.cut,
-                    splat,
                     options.background,
                 );
                 let pixels = match &eng {
-                    Engine::Cpu => cpu::draw(&cam, &field, &lut, &scene.points, &scene.normals),
-                    Engine::Gpu(r) => r.draw(&cam, &field, &lut, &scene.points, &scene.normals)?,
+                    Engine::Cpu => cpu::draw(
+                        &cam,
+                        &field,
+                        &lut,
+                        &scene.points,
+                        &scene.normals,
+                        &scene.radii,
+                    ),
+                    Engine::Gpu(r) => r.draw(
+                        &cam,
+                        &field,
+                        &lut,
+                        &scene.points,
+                        &scene.normals,
+                        &scene.radii,
+                    )?,
                 };
                 blit(&mut rgba, w, rect, &pixels);
             }

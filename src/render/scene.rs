@@ -24,11 +24,27 @@ pub struct MapScene {
     pub points: Vec<Vec3>,
     /// Their normals.
     pub normals: Vec<Vec3>,
+    /// Each point's disc radius in metres ([`splat_radii`]).
+    pub radii: Vec<f32>,
     /// Rolls per direction (for captions).
     pub rolls: usize,
 }
 
 pub use crate::map::measure_reader;
+
+/// Neighbours whose distance sets a point's disc: the 4th nearest, so that a disc reaches
+/// past its neighbours on a grid (the diagonal gap is 0.71 of the spacing).
+pub const SPLAT_NEIGHBOUR: usize = 4;
+
+/// Each point's disc radius in metres: 0.75 × its distance to its [`SPLAT_NEIGHBOUR`]-th
+/// nearest neighbour, so discs follow the local point spacing (a scan's sparse grazing rows
+/// get larger discs) and the sphere behind never shows between them.
+pub fn splat_radii(points: &[Vec3]) -> Vec<f32> {
+    crate::cloud::neighbour_distances(points, SPLAT_NEIGHBOUR)
+        .into_iter()
+        .map(|d| 0.75 * d)
+        .collect()
+}
 
 impl MapScene {
     /// The scene of a map in memory, for `measure` on shell `shell`.
@@ -160,17 +176,8 @@ impl MapScene {
             radius,
             points: points.to_vec(),
             normals: normals.to_vec(),
+            radii: splat_radii(points),
             rolls,
         })
-    }
-
-    /// A point splat's radius in metres: about the points' spacing on the object.
-    pub fn splat_radius(&self) -> f32 {
-        let r = self
-            .points
-            .iter()
-            .map(|p| p.distance(self.com))
-            .fold(0.0f32, f32::max);
-        0.9 * (4.0 * std::f32::consts::PI * r * r / self.points.len().max(1) as f32).sqrt()
     }
 }

@@ -3,6 +3,11 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
+/// The smallest point disc, in pixels (`SPLAT_MIN_PX` in `shaders/render.wgsl` too).
+pub const SPLAT_MIN_PX: f32 = 1.0;
+/// The largest point disc, in pixels (`SPLAT_MAX_PX` in `shaders/render.wgsl` too).
+pub const SPLAT_MAX_PX: f32 = 24.0;
+
 /// The base colour of the object's points.
 pub const OBJECT_COLOR: [f32; 3] = [0.86, 0.78, 0.66];
 
@@ -25,8 +30,9 @@ pub struct GpuView {
     pub half_height: f32,
     /// View direction, from the camera into the scene.
     pub view: [f32; 3],
-    /// Radius of a point splat in pixels.
-    pub splat_px: f32,
+    /// Pixels per metre in this view (a point's disc is its radius in metres times this,
+    /// clamped to [`SPLAT_MIN_PX`, `SPLAT_MAX_PX`]).
+    pub pixels_per_m: f32,
     /// Unit direction towards the light.
     pub light: [f32; 3],
     /// 1 to remove the half of the sphere facing the camera.
@@ -57,7 +63,6 @@ impl GpuView {
         width: u32,
         height: u32,
         cut: bool,
-        splat_px: f32,
         background: [f32; 3],
     ) -> Self {
         let (az, el) = (az.to_radians(), el.clamp(-89.9, 89.9).to_radians());
@@ -76,7 +81,7 @@ impl GpuView {
             up: up.to_array(),
             half_height,
             view: view.to_array(),
-            splat_px,
+            pixels_per_m: height as f32 / (2.0 * half_height),
             light: light.to_array(),
             cut: cut as u32,
             background,
@@ -128,6 +133,11 @@ impl GpuView {
             (1.0 - y) * 0.5 * self.height,
             self.depth_of(offset),
         )
+    }
+
+    /// A disc's radius in pixels for a point disc of `radius` metres. WGSL twin: `splat_px`.
+    pub fn splat_px(&self, radius: f32) -> f32 {
+        (radius * self.pixels_per_m).clamp(SPLAT_MIN_PX, SPLAT_MAX_PX)
     }
 
     /// Lit colour of the sphere with surface colour `base` and camera-facing normal `n`.
