@@ -9,6 +9,10 @@ use glam::Vec3;
 use super::{lzf, PcdData, RawCloud};
 use crate::error::{Error, Result};
 
+/// Values per point (the sum of the fields' COUNTs) a PCD header may declare: far more than
+/// any descriptor PCL writes (FPFH 33, VFH 308), and a bound on what one point allocates.
+const MAX_VALUES_PER_POINT: usize = 1 << 16;
+
 struct Field {
     name: String,
     size: usize,
@@ -198,7 +202,19 @@ pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
     };
     let normal = ["normal_x", "normal_y", "normal_z"].map(find);
     let has_normals = normal.iter().all(Option::is_some);
-    let per_point: usize = fields.iter().map(|f| f.count).sum();
+    let per_point = fields
+        .iter()
+        .try_fold(0usize, |sum, f| sum.checked_add(f.count))
+        .unwrap_or(usize::MAX);
+    if per_point > MAX_VALUES_PER_POINT {
+        return Err(Error::parse(
+            path,
+            "header",
+            format!(
+                "COUNT gives a point {per_point} values, more than the {MAX_VALUES_PER_POINT} this reader takes"
+            ),
+        ));
+    }
     let mut cloud = RawCloud {
         viewpoint,
         ..Default::default()
@@ -247,13 +263,13 @@ pub(super) fn read(path: &Path, data: &[u8]) -> Result<RawCloud> {
                 })
         };
         let (packed, unpacked) = (word(pos)?, word(pos + 4)?);
-        if unpacked != n * stride {
+        if Some(unpacked) != n.checked_mul(stride) {
             return Err(Error::parse(
                 path,
                 "compressed data",
                 format!(
                     "{unpacked} bytes uncompressed, but {n} points of {stride} bytes are {}",
-                    n * stride
+                    n as u128 * stride as u128
                 ),
             ));
         }
