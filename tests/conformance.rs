@@ -132,14 +132,7 @@ fn brute_force(scene: &Scene, params: &ScoreParams, poses: &[Pose]) -> Vec<PoseR
             let frame = pose.frame();
             let t = Transform::new(&frame);
             let q = |i: usize| t.apply(scene.x[i], scene.y[i], scene.z[i]);
-            let mut ex = cpu::Extremes {
-                collision: false,
-                count: 0,
-                x_max: f32::NEG_INFINITY,
-                x_min: f32::INFINITY,
-                pairs: 0,
-                nodes: 0,
-            };
+            let mut ex = cpu::Extremes::new();
             for i in 0..scene.total_points() {
                 let q = q(i);
                 ex.collision |= r.collides(q);

@@ -178,6 +178,26 @@ pub struct Extremes {
     pub nodes: u32,
 }
 
+impl Extremes {
+    /// Nothing seen yet: no collision, an empty closing region.
+    pub fn new() -> Self {
+        Extremes {
+            collision: false,
+            count: 0,
+            x_max: f32::NEG_INFINITY,
+            x_min: f32::INFINITY,
+            pairs: 0,
+            nodes: 0,
+        }
+    }
+}
+
+impl Default for Extremes {
+    fn default() -> Self {
+        Extremes::new()
+    }
+}
+
 /// Pass 2's result: sums over the two contact patches.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Patches {
@@ -315,14 +335,7 @@ fn outermost_leaf(
 /// between the extremes less δ ([`skippable`]; so `count` is 0 exactly when the closing
 /// region is empty, not a count of all its points). Stops at the first collision.
 pub fn extremes(scene: &Scene, regions: &Regions, t: &Transform) -> Extremes {
-    let mut ex = Extremes {
-        collision: false,
-        count: 0,
-        x_max: f32::NEG_INFINITY,
-        x_min: f32::INFINITY,
-        pairs: 0,
-        nodes: 0,
-    };
+    let mut ex = Extremes::new();
     let nodes = &scene.forest.nodes;
     let slack = skip_slack(t);
     for tree in &scene.forest.trees {
