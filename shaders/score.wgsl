@@ -594,21 +594,17 @@ fn patches(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var j = 0u; j < node.points; j++) {
             let p = points[base + j].xyz;
             let q = apply(f, p);
-            if (!closing(q)) {
-                continue;
-            }
+            let inside = closing(q);
             let nn = normals[base + j].xyz;
             let nx = dot(f.c.xyz, nn);
-            if (q.x >= lim1) {
-                st.sum_p1 += p;
-                st.sum_n1 += select(-nn, nn, nx >= 0.0);
-                st.count1 += 1u;
-            }
-            if (q.x <= lim2) {
-                st.sum_p2 += p;
-                st.sum_n2 += select(-nn, nn, nx <= 0.0);
-                st.count2 += 1u;
-            }
+            let one = inside && q.x >= lim1;
+            let two = inside && q.x <= lim2;
+            st.sum_p1 += select(vec3<f32>(0.0), p, one);
+            st.sum_n1 += select(vec3<f32>(0.0), select(-nn, nn, nx >= 0.0), one);
+            st.count1 += select(0u, 1u, one);
+            st.sum_p2 += select(vec3<f32>(0.0), p, two);
+            st.sum_n2 += select(vec3<f32>(0.0), select(-nn, nn, nx <= 0.0), two);
+            st.count2 += select(0u, 1u, two);
         }
     }
     states[pose] = st;
