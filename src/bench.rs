@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::gpu::{list_adapters, AdapterFilter};
-use crate::map::WorkInfo;
+use crate::map::{WorkInfo, MEASURES};
 use crate::poses::Pose;
 use crate::score::gpu::GpuScorer;
 use crate::score::{score_cpu, Noise, PoseResult, Scene, ScoreParams, Work};
@@ -43,6 +43,25 @@ pub struct BenchRow {
     pub status_mismatches: usize,
     /// Poses whose `p_ok` differs from the CPU's (samples on a boundary; should be rare).
     pub p_ok_mismatches: usize,
+    /// The largest difference from the CPU's value of any `map.json` measure (absolute, or
+    /// relative above 1), over the poses of the same status (0 for the CPU's own row).
+    pub max_measure_difference: f64,
+}
+
+/// The largest difference of any [`MEASURES`] value between two result lists, over poses
+/// of the same status: absolute up to 1, relative above (so that `mu_min`'s large tangents
+/// compare by their digits).
+pub fn max_measure_difference(a: &[PoseResult], b: &[PoseResult]) -> f64 {
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| x.status == y.status)
+        .flat_map(|(x, y)| {
+            MEASURES.iter().map(move |(_, read)| {
+                let (u, v) = (read(x) as f64, read(y) as f64);
+                (u - v).abs() / u.abs().max(v.abs()).max(1.0)
+            })
+        })
+        .fold(0.0, f64::max)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -82,7 +101,7 @@ pub fn bench(
                adapter: String,
                seconds: f64,
                cpu: f64,
-               mismatches: (usize, usize),
+               mismatches: (usize, usize, f64),
                results: &[PoseResult]| {
         let work = WorkInfo::new(&Work::total(results), points);
         BenchRow {
@@ -100,6 +119,7 @@ pub fn bench(
             time_vs_cpu: seconds / cpu,
             status_mismatches: mismatches.0,
             p_ok_mismatches: mismatches.1,
+            max_measure_difference: mismatches.2,
         }
     };
     let (cpu_s, reference) =
@@ -109,7 +129,7 @@ pub fn bench(
         format!("{} threads", rayon::current_num_threads()),
         cpu_s,
         cpu_s,
-        (0, 0),
+        (0, 0, 0.0),
         &reference,
     )];
     let mut failures = Vec::new();
@@ -135,6 +155,7 @@ pub fn bench(
         let mismatches = (
             count(|a, b| a.status != b.status),
             count(|a, b| a.robust.p_ok != b.robust.p_ok),
+            max_measure_difference(&results, &reference),
         );
         rows.push(row(
             "gpu",
@@ -228,4 +249,36 @@ pub fn soak(calls: usize, every: usize, mark: &mut dyn FnMut(&SoakMark)) -> Resu
         }
     }
     Ok(marks)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::Status;
+
+    #[test]
+    fn measure_differences_are_absolute_up_to_one_and_relative_above() {
+        let ok = PoseResult {
+            status: Status::Ok,
+            q_fs: 0.5,
+            mu_min: 1000.0,
+            ..PoseResult::default()
+        };
+        let q_fs = PoseResult { q_fs: 0.25, ..ok };
+        let mu = PoseResult {
+            mu_min: 1001.0,
+            ..ok
+        };
+        let collision = PoseResult {
+            status: Status::Collision,
+            q_fs: 0.0,
+            width: 9.0,
+            ..ok
+        };
+        assert_eq!(max_measure_difference(&[ok], &[ok]), 0.0);
+        assert_eq!(max_measure_difference(&[ok], &[q_fs]), 0.25);
+        assert_eq!(max_measure_difference(&[mu], &[ok]), 1.0 / 1001.0);
+        // Poses of different statuses are the mismatch count's business, not this one's.
+        assert_eq!(max_measure_difference(&[ok, ok], &[collision, q_fs]), 0.25);
+    }
 }

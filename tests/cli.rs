@@ -423,6 +423,8 @@ fn bench_and_devices_report_every_backend() {
     for r in &rows[1..] {
         assert_eq!(r["backend"], "gpu");
         assert_eq!(r["status_mismatches"], 0);
+        // The GPU's measures agree with the CPU's (f32 rounding and atan2 apart).
+        assert!(r["max_measure_difference"].as_f64().unwrap() < 1e-4, "{r}");
         assert!(r["seconds"].as_f64().unwrap() > 0.0);
     }
     if common::gpu_required() {

@@ -102,7 +102,7 @@ pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
         args.runs
     );
     println!(
-        "{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>13} {:>10} {:>9} {:>12} {:>8} {:>10}",
+        "{:<7} {:<48} {:>7} {:>7} {:>9} {:>11} {:>13} {:>10} {:>9} {:>12} {:>8} {:>10} {:>9}",
         "backend",
         "adapter",
         "poses",
@@ -114,11 +114,12 @@ pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
         "examined",
         "nodes/eval",
         "vs cpu",
-        "mismatch"
+        "mismatch",
+        "max Δ"
     );
     for r in &rows {
         println!(
-            "{:<7} {:<48} {:>7} {:>7} {:>9.3} {:>11.0} {:>13.0} {:>10.3e} {:>8.1}% {:>12.1} {:>7.2}× {:>10}",
+            "{:<7} {:<48} {:>7} {:>7} {:>9.3} {:>11.0} {:>13.0} {:>10.3e} {:>8.1}% {:>12.1} {:>7.2}× {:>10} {:>9.1e}",
             r.backend,
             r.adapter,
             r.poses,
@@ -130,7 +131,8 @@ pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
             100.0 * r.work.examined_fraction(),
             r.work.blocks_tested as f64 / r.work.evaluations.max(1) as f64,
             r.time_vs_cpu,
-            r.status_mismatches + r.p_ok_mismatches
+            r.status_mismatches + r.p_ok_mismatches,
+            r.max_measure_difference
         );
     }
     for f in failures {
