@@ -22,7 +22,14 @@ pub struct Gripper {
     pub palm_depth: f32,
     /// Palm size along y (`W_p`).
     pub palm_width: f32,
+    /// Closing force of each finger in newtons (SPEC §13, for the physics trials); absent
+    /// means [`DEFAULT_FORCE`]. The map's measures do not depend on it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<f32>,
 }
+
+/// The closing force, newtons, of a gripper whose TOML has no `force` key (SPEC §13).
+pub const DEFAULT_FORCE: f32 = 20.0;
 
 /// The built-in grippers: name and parameters.
 pub const PRESETS: &[(&str, Gripper)] = &[(
@@ -34,6 +41,7 @@ pub const PRESETS: &[(&str, Gripper)] = &[(
         finger_length: 0.060,
         palm_depth: 0.030,
         palm_width: 0.040,
+        force: None,
     },
 )];
 
@@ -95,7 +103,18 @@ impl Gripper {
                 return Err((key, format!("must be a finite length > 0, got {v}")));
             }
         }
-        Ok(())
+        match self.force {
+            Some(f) if !(f.is_finite() && f > 0.0) => Err((
+                "force",
+                format!("must be a finite force > 0 (newtons), got {f}"),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// The closing force in newtons: the TOML's `force`, else [`DEFAULT_FORCE`].
+    pub fn force(&self) -> f32 {
+        self.force.unwrap_or(DEFAULT_FORCE)
     }
 
     /// The parameters with their names.

@@ -176,6 +176,48 @@ fn gripper_show_prints_toml_that_reads_back() {
 }
 
 #[test]
+fn a_gripper_force_is_kept_and_recorded_but_changes_no_measure() {
+    let dir = common::tempdir();
+    let jaw = ok(&["gripper", "--show", "jaw-100"]);
+    assert!(!jaw.contains("force"), "jaw-100 has the default force: {jaw}");
+    let path = dir.path().join("strong.toml");
+    std::fs::write(&path, format!("{jaw}force = 35.0\n")).unwrap();
+    let shown = ok(&["gripper", "--show", path.to_str().unwrap()]);
+    assert!(shown.contains("force = 35"), "{shown}");
+    let g = graspmap::Gripper::from_toml_file(&path).unwrap();
+    assert_eq!((g.force(), graspmap::Gripper::default().force()), (35.0, 20.0));
+    let cloud = dir.path().join("apple.ply");
+    ok(&["gen", "apple", "--points", "1500", "--out", cloud.to_str().unwrap()]);
+    let map = |name: &str, gripper: &str| {
+        let out = dir.path().join(name);
+        ok(&[
+            "map",
+            cloud.to_str().unwrap(),
+            "--directions",
+            "32",
+            "--rolls",
+            "2",
+            "--backend",
+            "cpu",
+            "--gripper",
+            gripper,
+            "--no-render",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap())
+                .unwrap();
+        (std::fs::read(out.join("map.csv")).unwrap(), json)
+    };
+    let (plain, plain_json) = map("plain", "jaw-100");
+    let (strong, strong_json) = map("strong", path.to_str().unwrap());
+    assert_eq!(plain, strong, "the force changes no status or measure");
+    assert!(plain_json["gripper"].get("force").is_none());
+    assert_eq!(strong_json["gripper"]["force"], 35.0);
+}
+
+#[test]
 fn info_and_demo_run() {
     let dir = common::tempdir();
     let cloud = dir.path().join("cube.pcd");
@@ -260,6 +302,7 @@ fn bad_input_fails_cleanly_without_a_map() {
         ("negative.toml", "opening = 0.1\nfinger_width = 0.02\nfinger_thickness = 0.01\nfinger_length = -0.06\npalm_depth = 0.03\npalm_width = 0.04\n", "finger_length"),
         ("zero.toml", "opening = 0\nfinger_width = 0.02\nfinger_thickness = 0.01\nfinger_length = 0.06\npalm_depth = 0.03\npalm_width = 0.04\n", "opening"),
         ("unknown.toml", "opening = 0.1\nfinger_width = 0.02\nfinger_thickness = 0.01\nfinger_length = 0.06\npalm_depth = 0.03\npalm_width = 0.04\nthumb = 1\n", "thumb"),
+        ("force.toml", "opening = 0.1\nfinger_width = 0.02\nfinger_thickness = 0.01\nfinger_length = 0.06\npalm_depth = 0.03\npalm_width = 0.04\nforce = 0\n", "key force"),
     ] {
         let g = write(name, body);
         fails(&["map", c, "--gripper", &g, "--out", o], &out, &[name, needle]);
