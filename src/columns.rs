@@ -10,3 +10,7 @@ pub const COLUMNS: [&str; 43] = [
 
 /// The columns SPEC §11 adds after [`COLUMNS`] when the map has pose noise.
 pub const ROBUST_COLUMNS: [&str; 5] = ["p_ok", "p_fc", "fca_mean", "q_fs_mean", "q_fsp_mean"];
+
+/// The outcome columns of an empirical map (SPEC §13: `graspmap-sim --poses all` writes its
+/// map folder with them), drawn and compared as measures of a map folder.
+pub const OUTCOME_COLUMNS: [&str; 2] = ["held", "stable"];

@@ -11,7 +11,7 @@ use crate::poses::{Pose, PoseSet};
 use crate::score::{PoseResult, Status};
 use crate::table::{Column, Table};
 
-pub use crate::columns::{COLUMNS, ROBUST_COLUMNS};
+pub use crate::columns::{COLUMNS, OUTCOME_COLUMNS, ROBUST_COLUMNS};
 
 /// Reads one figure of a result.
 pub type Measure = fn(&PoseResult) -> f32;

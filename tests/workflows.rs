@@ -92,13 +92,14 @@ fn validation_gives_the_exact_eq6_percentage_with_ties_agreeing() {
     }
     let trials_path = dir.path().join("trials.csv");
     std::fs::write(&trials_path, &text).unwrap();
-    let (poses, grades, _) = validate::read_trials(&trials_path).unwrap();
+    let (trials, _) = validate::read_trials(&trials_path).unwrap();
+    let grades = trials.grades.clone().unwrap();
     assert_eq!(
         grades.iter().map(|g| g.q_phys()).collect::<Vec<_>>(),
         vec![0.0, 1.0, 1.0, 0.9, 0.8, 0.2, 0.0]
     );
     let prepared = graspmap::prepare(&Inputs::new(&cloud)).unwrap();
-    let (map, v) = validate::validate(&prepared, poses, &grades, "fca", 0.1, &trials_path).unwrap();
+    let (map, v) = validate::validate(&prepared, &trials, "fca", 0.1, &trials_path).unwrap();
     assert!(
         (map.results[2].fca - 1.0).abs() < 1e-6,
         "{}",
@@ -648,4 +649,93 @@ fn the_sweep_table_escapes_what_needs_escaping() {
         .map(|r| r.unwrap()[0].to_string())
         .collect();
     assert_eq!(read, names);
+}
+
+#[test]
+fn validation_of_executed_trials_ranks_measures_as_counted_by_hand() {
+    let dir = common::tempdir();
+    let cloud = write_cloud(dir.path(), "apple.ply", Shape::Apple, 2000);
+    let map = map_of(&cloud, None, 48, 2);
+    // A hand-made outcome: every third pose, and the poses of high FCA, held; every
+    // seventh blocked (not executed as mapped).
+    let held: Vec<bool> = (0..map.results.len())
+        .map(|i| i % 3 == 0 || map.results[i].fca > 0.6)
+        .collect();
+    let blocked: Vec<bool> = (0..map.results.len()).map(|i| i % 7 == 3).collect();
+    let mut text = String::from("pose,px,py,pz,qx,qy,qz,qw,held,stable,blocked\n");
+    for (i, p) in map.poses.poses.iter().enumerate() {
+        let (o, q) = (p.origin, p.rotation);
+        text += &format!(
+            "{i},{},{},{},{},{},{},{},{},{},{}\n",
+            o.x, o.y, o.z, q.x, q.y, q.z, q.w, held[i] as u8, held[i] as u8, blocked[i] as u8
+        );
+    }
+    let trials = dir.path().join("trials.csv");
+    std::fs::write(&trials, &text).unwrap();
+    let out = dir.path().join("v");
+    let printed = graspmap(&[
+        "validate",
+        cloud.to_str().unwrap(),
+        "--trials",
+        trials.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(printed.contains("executed ok"), "{printed}");
+    assert!(
+        !out.join("validation.png").exists(),
+        "no grades, no Eq. 6 plot"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap())
+            .unwrap();
+    assert!(v.get("correlated").is_none(), "{v}");
+    let o = &v["outcomes"];
+    // By hand: the executed ok trials, FCA's pairwise AUC and its top k.
+    let rows: Vec<usize> = (0..held.len())
+        .filter(|&i| !blocked[i] && map.results[i].status == Status::Ok)
+        .collect();
+    assert_eq!(o["executed_ok"], rows.len());
+    assert_eq!(o["blocked"], blocked.iter().filter(|&&b| b).count());
+    let random = rows.iter().filter(|&&i| held[i]).count() as f64 / rows.len() as f64;
+    assert!((o["random_ok"].as_f64().unwrap() - random).abs() < 1e-12);
+    let fca = |i: usize| map.results[i].fca;
+    let (mut wins, mut pairs) = (0.0, 0.0);
+    for &i in &rows {
+        for &j in &rows {
+            if held[i] && !held[j] {
+                pairs += 1.0;
+                wins += if fca(i) > fca(j) {
+                    1.0
+                } else if fca(i) == fca(j) {
+                    0.5
+                } else {
+                    0.0
+                };
+            }
+        }
+    }
+    let auc = o["held"]["fca"]["auc"].as_f64().unwrap();
+    assert!(
+        (auc - wins / pairs).abs() < 1e-9,
+        "{auc} vs {}",
+        wins / pairs
+    );
+    assert!(auc > 0.5, "FCA > 0.6 is held by construction: {auc}");
+    let mut ranked = rows.clone();
+    ranked.sort_by(|&a, &b| fca(b).total_cmp(&fca(a)).then(a.cmp(&b)));
+    for k in [1usize, 5, 10, 20] {
+        let by_hand = ranked[..k].iter().filter(|&&i| held[i]).count() as f64 / k as f64;
+        let got = o["held"]["fca"]["top"][k.to_string()].as_f64().unwrap();
+        assert!((got - by_hand).abs() < 1e-12, "top {k}: {got} vs {by_hand}");
+    }
+    // The output trials carry the outcome beside the rescored status and measures.
+    let rows_out = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    assert!(rows_out.starts_with("trial,px,py,pz,qx,qy,qz,qw,held,stable,blocked,status,"));
+    // A trials file with neither outcome nor grades names what it needs.
+    std::fs::write(&trials, "px,py,pz,qx,qy,qz,qw\n0,0,0,0,0,0,1\n").unwrap();
+    let e = validate::read_trials(&trials).unwrap_err().to_string();
+    assert!(e.contains("held") && e.contains("q_dmg"), "{e}");
 }

@@ -16,6 +16,10 @@ pub(crate) struct CompareArgs {
     /// The measure compared.
     #[arg(long, default_value = "q_fs")]
     pub measure: String,
+    /// The second map's column compared with --measure (held or stable of an empirical map
+    /// folder, as graspmap-sim --poses all writes it) [default: --measure].
+    #[arg(long, value_name = "MEASURE")]
+    pub measure_b: Option<String>,
     /// Eq. 6's tolerance.
     #[arg(long, default_value_t = 0.1)]
     pub tolerance: f32,
@@ -27,13 +31,14 @@ pub(crate) struct CompareArgs {
 /// Runs `graspmap compare`.
 pub(super) fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
     let a = MapTable::read(&args.map_a)?;
+    let measure_b = args.measure_b.as_deref().unwrap_or(&args.measure);
     let b_is_map = args.map_b.is_dir()
-        || MapTable::read(&args.map_b).is_ok_and(|t| t.column(&args.measure).is_ok());
+        || MapTable::read(&args.map_b).is_ok_and(|t| t.column(measure_b).is_ok());
     let com = a.com()?;
     let (comparison, b_values) = if b_is_map {
         let b = MapTable::read(&args.map_b)?;
-        let c = compare::compare_maps(&a, &b, &args.measure, args.tolerance)?;
-        let v = compare::values(&b, &args.measure)?;
+        let c = compare::compare_columns(&a, &b, &args.measure, measure_b, args.tolerance)?;
+        let v = compare::values(&b, measure_b)?;
         (
             c,
             b.status
@@ -55,8 +60,13 @@ pub(super) fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
     };
     if !quiet {
         println!(
-            "{} poses compared on {}",
-            comparison.poses, comparison.measure
+            "{} poses compared on {}{}",
+            comparison.poses,
+            comparison.measure,
+            comparison
+                .measure_b
+                .as_ref()
+                .map_or(String::new(), |b| format!(" against {b}"))
         );
         println!(
             "  Eq. 6 agreement (|a - b| <= {}): {:.1} %",

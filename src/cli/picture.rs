@@ -11,7 +11,8 @@ use graspmap::Backend;
 /// How a map is drawn (SPEC §8).
 #[derive(Debug, Clone, Args)]
 pub(crate) struct PictureArgs {
-    /// The measure drawn: fca, sd, sdw, sdl, pao, q_fs, q_fsp, q_fw, fc, mu_min, width, theta_max.
+    /// The measure drawn: fca, sd, sdw, sdl, pao, q_fs, q_fsp, q_fw, fc, mu_min, width, theta_max
+    /// (and held, stable of an empirical map folder, as graspmap-sim writes it).
     #[arg(long, default_value = "q_fs")]
     pub measure: String,
     /// How the rolls of a direction become one value: max, mean (non-ok rolls count 0) or roll:M.

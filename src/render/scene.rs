@@ -101,7 +101,9 @@ impl MapScene {
         how: Aggregate,
         shell: i32,
     ) -> Result<Self> {
-        measure_reader(measure)?;
+        if !crate::map::OUTCOME_COLUMNS.contains(&measure) {
+            measure_reader(measure)?;
+        }
         let table = MapTable::read(dir)?;
         let com = table.com()?;
         let values = table.column(measure)?;

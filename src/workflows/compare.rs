@@ -29,6 +29,9 @@ pub struct Comparison {
     pub mean_abs_difference: f64,
     /// Map A's status (rows) against map B's (columns); empty for an empirical map.
     pub confusion: BTreeMap<String, BTreeMap<String, usize>>,
+    /// Map B's column, when it is not `measure` (an empirical map's `held`, say).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measure_b: Option<String>,
 }
 
 /// A map's measure per pose, non-`ok` poses counting 0.
@@ -78,6 +81,7 @@ fn summarise(a: &[f32], b: &[f32], measure: &str, tolerance: f32) -> Comparison 
         pearson_r: super::pearson(a, b),
         mean_abs_difference: mad,
         confusion: BTreeMap::new(),
+        measure_b: None,
     }
 }
 
@@ -88,9 +92,22 @@ pub fn compare_maps(
     measure: &str,
     tolerance: f32,
 ) -> Result<Comparison> {
+    compare_columns(a, b, measure, measure, tolerance)
+}
+
+/// Compares map A's `measure` with map B's `measure_b` pose by pose (a computed map beside
+/// an empirical one's `held`, SPEC §13); an error when their pose grids differ.
+pub fn compare_columns(
+    a: &MapTable,
+    b: &MapTable,
+    measure: &str,
+    measure_b: &str,
+    tolerance: f32,
+) -> Result<Comparison> {
     same_grid(a, b)?;
-    let (va, vb) = (values(a, measure)?, values(b, measure)?);
+    let (va, vb) = (values(a, measure)?, values(b, measure_b)?);
     let mut c = summarise(&va, &vb, measure, tolerance);
+    c.measure_b = (measure_b != measure).then(|| measure_b.to_string());
     for (sa, sb) in a.status.iter().zip(&b.status) {
         *c.confusion
             .entry(sa.name().into())

@@ -36,69 +36,200 @@ impl Grades {
     }
 }
 
-/// The grade columns a trials CSV needs besides the pose columns.
+/// The grade columns of graded trials besides the pose columns.
 pub const GRADE_COLUMNS: [&str; 4] = ["q_b", "q_s", "q_dmg", "q_est"];
 
-/// Reads a trials CSV: SPEC §9's pose columns plus `q_b,q_s,q_dmg,q_est`; a grade out of
+/// The ranks whose success `validate` and the physics trials report (SPEC §13).
+pub const TOP_K: [usize; 4] = [1, 5, 10, 20];
+
+/// Trials read from a CSV: graded by hand (SPEC §7), executed in a simulator (SPEC §13,
+/// `held`/`stable`/`blocked`), or both.
+#[derive(Clone, Debug)]
+pub struct Trials {
+    /// The trial poses (and the columns carried through).
+    pub poses: PoseSet,
+    /// The grades, when the file has all of `q_b,q_s,q_dmg,q_est`.
+    pub grades: Option<Vec<Grades>>,
+    /// Whether each trial held the object: `held`, else `q_b` (the paper's task grade).
+    pub held: Vec<bool>,
+    /// Whether each trial was stable: `stable`, else `q_s`, when the file has either.
+    pub stable: Option<Vec<bool>>,
+    /// Whether each pose could not be executed as mapped (`blocked`; all false without it).
+    pub blocked: Vec<bool>,
+}
+
+/// Reads a trials CSV: SPEC §9's pose columns plus `held` (and optional `stable`, `blocked`)
+/// as `graspmap-sim` writes them, or the grades `q_b,q_s,q_dmg,q_est`; a value out of
 /// range is an error naming the trial's line.
-pub fn read_trials(path: &Path) -> Result<(PoseSet, Vec<Grades>, Vec<String>)> {
+pub fn read_trials(path: &Path) -> Result<(Trials, Vec<String>)> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     read_trials_from(path, file)
 }
 
 /// [`read_trials`] of CSV text from `input` (`path` names it in messages).
-pub fn read_trials_from(
-    path: &Path,
-    input: impl std::io::Read,
-) -> Result<(PoseSet, Vec<Grades>, Vec<String>)> {
+pub fn read_trials_from(path: &Path, input: impl std::io::Read) -> Result<(Trials, Vec<String>)> {
     let (poses, warnings) = read_poses_from(path, input)?;
-    let col = |name: &str| {
-        poses
-            .extra_header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| {
-                Error::parse(
-                    path,
-                    "header",
-                    format!("missing column {name} (needs {})", GRADE_COLUMNS.join(",")),
-                )
-            })
-    };
-    let idx = [col("q_b")?, col("q_s")?, col("q_dmg")?, col("q_est")?];
-    let mut grades = Vec::with_capacity(poses.poses.len());
-    for (i, row) in poses.extra.iter().enumerate() {
-        let at = format!("line {}", i + 2);
-        let mut g = [0u8; 4];
-        for (k, &c) in idx.iter().enumerate() {
+    let position = |name: &str| poses.extra_header.iter().position(|h| h == name);
+    let values = |name: &str, range: std::ops::RangeInclusive<u8>| -> Result<Option<Vec<u8>>> {
+        let Some(c) = position(name) else {
+            return Ok(None);
+        };
+        let mut out = Vec::with_capacity(poses.extra.len());
+        for (i, row) in poses.extra.iter().enumerate() {
             let t = row[c].trim();
-            let range = if k < 2 { 0..=1 } else { 1..=5 };
-            g[k] = t
+            let v = t
                 .parse::<u8>()
                 .ok()
                 .filter(|v| range.contains(v))
                 .ok_or_else(|| {
                     Error::parse(
                         path,
-                        at.clone(),
+                        format!("line {}", i + 2),
                         format!(
-                            "{} must be a whole number in {}..{}, got '{t}'",
-                            GRADE_COLUMNS[k],
+                            "{name} must be a whole number in {}..{}, got '{t}'",
                             range.start(),
                             range.end()
                         ),
                     )
                 })?;
+            out.push(v);
         }
-        grades.push(Grades {
-            q_b: g[0],
-            q_s: g[1],
-            q_dmg: g[2],
-            q_est: g[3],
-        });
-    }
-    Ok((poses, grades, warnings))
+        Ok(Some(out))
+    };
+    let bools = |v: Vec<u8>| v.into_iter().map(|x| x == 1).collect::<Vec<bool>>();
+    let [q_b, q_s] = [values("q_b", 0..=1)?, values("q_s", 0..=1)?];
+    let [q_dmg, q_est] = [values("q_dmg", 1..=5)?, values("q_est", 1..=5)?];
+    let grades = match (&q_b, &q_s, &q_dmg, &q_est) {
+        (Some(b), Some(s), Some(d), Some(e)) => Some(
+            (0..b.len())
+                .map(|i| Grades {
+                    q_b: b[i],
+                    q_s: s[i],
+                    q_dmg: d[i],
+                    q_est: e[i],
+                })
+                .collect(),
+        ),
+        (None, None, None, None) => None,
+        _ => {
+            let missing: Vec<&str> = GRADE_COLUMNS
+                .iter()
+                .filter(|c| position(c).is_none())
+                .copied()
+                .collect();
+            if values("held", 0..=1)?.is_none() || q_dmg.is_some() || q_est.is_some() {
+                return Err(Error::parse(
+                    path,
+                    "header",
+                    format!(
+                        "missing column {} (graded trials need {})",
+                        missing.join(","),
+                        GRADE_COLUMNS.join(",")
+                    ),
+                ));
+            }
+            None
+        }
+    };
+    let held = match values("held", 0..=1)?.or(q_b) {
+        Some(h) => bools(h),
+        None => {
+            return Err(Error::parse(
+                path,
+                "header",
+                format!(
+                    "missing column held (executed trials, as graspmap-sim writes them) or {} \
+                     (graded trials)",
+                    GRADE_COLUMNS.join(",")
+                ),
+            ))
+        }
+    };
+    let stable = values("stable", 0..=1)?.or(q_s).map(bools);
+    let blocked = values("blocked", 0..=1)?
+        .map(bools)
+        .unwrap_or_else(|| vec![false; held.len()]);
+    let trials = Trials {
+        poses,
+        grades,
+        held,
+        stable,
+        blocked,
+    };
+    Ok((trials, warnings))
 }
+
+/// How well one measure ranks the trials by outcome.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Ranking {
+    /// Success rate of the measure's best k trials, for each k of [`TOP_K`] (fewer when
+    /// there are fewer trials), keyed by k.
+    pub top: BTreeMap<usize, f64>,
+    /// ROC AUC of the measure for the outcome (ties count half); `None` when every trial
+    /// has the same outcome.
+    pub auc: Option<f64>,
+}
+
+/// Ranks `values` (higher is better; ties by position) against `outcome`: the success of
+/// the top k and the ROC AUC (the Mann–Whitney statistic with mid-ranks for ties).
+pub fn ranking(values: &[f32], outcome: &[bool]) -> Ranking {
+    let n = values.len().min(outcome.len());
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
+    let mut top = BTreeMap::new();
+    for k in TOP_K {
+        let k = k.min(n);
+        if k > 0 {
+            let held = order[..k].iter().filter(|&&i| outcome[i]).count();
+            top.insert(k, held as f64 / k as f64);
+        }
+    }
+    let positives = outcome[..n].iter().filter(|&&o| o).count();
+    let negatives = n - positives;
+    let auc = (positives > 0 && negatives > 0).then(|| {
+        // Ascending ranks, 1-based, ties sharing their mid-rank.
+        let mut ascending: Vec<usize> = (0..n).collect();
+        ascending.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+        let mut rank_sum = 0.0;
+        let mut i = 0;
+        while i < n {
+            let mut j = i;
+            while j + 1 < n && values[ascending[j + 1]] == values[ascending[i]] {
+                j += 1;
+            }
+            let mid = (i + j) as f64 / 2.0 + 1.0;
+            rank_sum += mid * ascending[i..=j].iter().filter(|&&t| outcome[t]).count() as f64;
+            i = j + 1;
+        }
+        let p = positives as f64;
+        (rank_sum - p * (p + 1.0) / 2.0) / (p * negatives as f64)
+    });
+    Ranking { top, auc }
+}
+
+/// The measures ranked against the trials' outcomes over the executed `ok` poses.
+#[derive(Clone, Debug, Serialize)]
+pub struct Outcomes {
+    /// Trials whose open gripper already touched the object (not executed as mapped).
+    pub blocked: usize,
+    /// Executed trials (not blocked) whose pose is `ok` in the map: those ranked below.
+    pub executed_ok: usize,
+    /// Success rate of those: what a random `ok` pose achieves.
+    pub random_ok: Option<f64>,
+    /// Success rate of the stable outcome over the same trials, when the file has one.
+    pub random_ok_stable: Option<f64>,
+    /// Each measure's ranking for `held`.
+    pub held: BTreeMap<String, Ranking>,
+}
+
+/// The measures whose ranking [`Outcomes`] reports (with the robust columns of a map made
+/// with `pose_noise`).
+pub const RANKED_MEASURES: [&str; 10] = [
+    "fca", "sdw", "sdl", "pao", "q_fs", "q_fsp", "q_fw", "fc", "mu_min", "width",
+];
+
+/// The measures for which a lower value is the better grasp: ranked by their negative.
+pub const LOWER_IS_BETTER: [&str; 1] = ["mu_min"];
 
 /// What `validate` found.
 #[derive(Clone, Debug, Serialize)]
@@ -109,15 +240,18 @@ pub struct Validation {
     pub tolerance: f32,
     /// Number of trials.
     pub trials: usize,
-    /// `Correlated(%)` per measure: the chosen one, FCA, Q_FS and Q_FSP.
+    /// `Correlated(%)` per measure (the chosen one, FCA, Q_FS and Q_FSP) for graded trials.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub correlated: BTreeMap<String, f64>,
+    /// The measures against `held` (SPEC §13).
+    pub outcomes: Outcomes,
 }
 
-/// Scores every trial pose and computes Eq. 6 for `measure` and, beside it, FCA, Q_FS, Q_FSP.
+/// Scores every trial pose; computes Eq. 6 for `measure` and, beside it, FCA, Q_FS, Q_FSP
+/// when the trials are graded, and every measure's ranking against `held`.
 pub fn validate(
     prepared: &Prepared,
-    poses: PoseSet,
-    grades: &[Grades],
+    trials: &Trials,
     measure: &str,
     tolerance: f32,
     trials_file: &Path,
@@ -137,64 +271,147 @@ pub fn validate(
         radii: None,
         poses_file: Some(trials_file.into()),
     };
-    let map = prepared.score(poses, sampling, &|_| {})?;
+    let map = prepared.score(trials.poses.clone(), sampling, &|_| {})?;
     map.measure(measure)?;
-    let q_phys: Vec<f32> = grades.iter().map(Grades::q_phys).collect();
     let mut correlated = BTreeMap::new();
-    for name in [measure, "fca", "q_fs", "q_fsp"] {
-        let get = measure_reader(name)?;
-        let q: Vec<f32> = map.results.iter().map(get).collect();
-        correlated.insert(name.to_string(), super::correlated(&q_phys, &q, tolerance));
+    if let Some(grades) = &trials.grades {
+        let q_phys: Vec<f32> = grades.iter().map(Grades::q_phys).collect();
+        for name in [measure, "fca", "q_fs", "q_fsp"] {
+            let get = measure_reader(name)?;
+            let q: Vec<f32> = map.results.iter().map(get).collect();
+            correlated.insert(name.to_string(), super::correlated(&q_phys, &q, tolerance));
+        }
     }
+    let outcomes = outcomes(&map, trials)?;
     let validation = Validation {
         measure: measure.into(),
         tolerance,
-        trials: grades.len(),
+        trials: trials.held.len(),
         correlated,
+        outcomes,
     };
     Ok((map, validation))
 }
 
-/// `trials.csv`: each trial with its grades, `q_phys`, status, measures and agreement.
-pub fn trials_csv(map: &GraspMap, grades: &[Grades], validation: &Validation) -> Result<String> {
+/// Every measure of `map` (the trials' poses scored) ranked against the trials' outcomes,
+/// over the executed trials whose pose is `ok`.
+pub fn outcomes(map: &GraspMap, trials: &Trials) -> Result<Outcomes> {
+    let rows: Vec<usize> = (0..trials.held.len())
+        .filter(|&i| !trials.blocked[i] && map.results[i].status == crate::score::Status::Ok)
+        .collect();
+    let held: Vec<bool> = rows.iter().map(|&i| trials.held[i]).collect();
+    let rate = |v: &[bool]| {
+        (!v.is_empty()).then(|| v.iter().filter(|&&h| h).count() as f64 / v.len() as f64)
+    };
+    let mut names: Vec<&str> = RANKED_MEASURES.to_vec();
+    if map.info.noise.is_some() {
+        names.extend(crate::map::ROBUST_COLUMNS);
+    }
+    let mut ranked = BTreeMap::new();
+    for name in names {
+        let get = measure_reader(name)?;
+        let sign = if LOWER_IS_BETTER.contains(&name) {
+            -1.0
+        } else {
+            1.0
+        };
+        let values: Vec<f32> = rows.iter().map(|&i| sign * get(&map.results[i])).collect();
+        ranked.insert(name.to_string(), ranking(&values, &held));
+    }
+    Ok(Outcomes {
+        blocked: trials.blocked.iter().filter(|&&b| b).count(),
+        executed_ok: rows.len(),
+        random_ok: rate(&held),
+        random_ok_stable: trials
+            .stable
+            .as_ref()
+            .and_then(|s| rate(&rows.iter().map(|&i| s[i]).collect::<Vec<_>>())),
+        held: ranked,
+    })
+}
+
+/// `trials.csv`: each trial with its outcome (`held`, `stable` when known, `blocked`), its
+/// grades and `q_phys` when graded, status, measures and, when graded, agreement.
+pub fn trials_csv(map: &GraspMap, trials: &Trials, validation: &Validation) -> Result<String> {
     let get = measure_reader(&validation.measure)?;
-    let mut out = format!(
-        "trial,px,py,pz,qx,qy,qz,qw,q_b,q_s,q_dmg,q_est,q_phys,status,fca,q_fs,q_fsp,{},agree\n",
-        validation.measure
-    );
-    for (i, ((pose, r), g)) in map
-        .poses
-        .poses
-        .iter()
-        .zip(&map.results)
-        .zip(grades)
-        .enumerate()
-    {
+    let graded = trials.grades.as_deref();
+    let mut out = String::from("trial,px,py,pz,qx,qy,qz,qw,held,stable,blocked,");
+    if graded.is_some() {
+        out += "q_b,q_s,q_dmg,q_est,q_phys,";
+    }
+    let _ = write!(out, "status,fca,q_fs,q_fsp,{}", validation.measure);
+    out += if graded.is_some() { ",agree\n" } else { "\n" };
+    for (i, (pose, r)) in map.poses.poses.iter().zip(&map.results).enumerate() {
         let (o, q) = (pose.origin, pose.rotation);
-        let value = get(r);
-        let agree = (g.q_phys() - value).abs() <= validation.tolerance + 1e-6;
-        let _ = writeln!(
+        let stable = trials
+            .stable
+            .as_ref()
+            .map_or(String::new(), |s| (s[i] as u8).to_string());
+        let _ = write!(
             out,
-            "{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            o.x,
-            o.y,
-            o.z,
-            q.x,
-            q.y,
-            q.z,
-            q.w,
-            g.q_b,
-            g.q_s,
-            g.q_dmg,
-            g.q_est,
-            g.q_phys(),
+            "{i},{},{},{},{},{},{},{},{},{stable},{},",
+            o.x, o.y, o.z, q.x, q.y, q.z, q.w, trials.held[i] as u8, trials.blocked[i] as u8
+        );
+        if let Some(grades) = graded {
+            let g = grades[i];
+            let _ = write!(
+                out,
+                "{},{},{},{},{},",
+                g.q_b,
+                g.q_s,
+                g.q_dmg,
+                g.q_est,
+                g.q_phys()
+            );
+        }
+        let value = get(r);
+        let _ = write!(
+            out,
+            "{},{},{},{},{value}",
             r.status.name(),
             r.fca,
             r.q_fs,
-            r.q_fsp,
-            value,
-            agree as u8
+            r.q_fsp
         );
+        if let Some(grades) = graded {
+            let agree = (grades[i].q_phys() - value).abs() <= validation.tolerance + 1e-6;
+            let _ = write!(out, ",{}", agree as u8);
+        }
+        out.push('\n');
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranking_matches_a_pairwise_count() {
+        // AUC by brute force over every (held, dropped) pair, ties counting half.
+        let values = [0.9, 0.1, 0.5, 0.5, 0.7, 0.0, 0.5, 0.3];
+        let held = [true, false, true, false, false, false, true, true];
+        let mut wins = 0.0;
+        let mut pairs = 0.0;
+        for i in 0..8 {
+            for j in 0..8 {
+                if held[i] && !held[j] {
+                    pairs += 1.0;
+                    wins += match values[i].partial_cmp(&values[j]).unwrap() {
+                        std::cmp::Ordering::Greater => 1.0,
+                        std::cmp::Ordering::Equal => 0.5,
+                        std::cmp::Ordering::Less => 0.0,
+                    };
+                }
+            }
+        }
+        let r = ranking(&values, &held);
+        assert!((r.auc.unwrap() - wins / pairs).abs() < 1e-12, "{r:?}");
+        // Top 5 by value, ties by position: 0.9 (held), 0.7, 0.5 (held), 0.5, 0.5 (held).
+        assert_eq!(r.top[&1], 1.0);
+        assert_eq!(r.top[&5], 3.0 / 5.0);
+        assert_eq!(r.top[&8], 0.5);
+        assert!(!r.top.contains_key(&10));
+        assert_eq!(ranking(&values, &[true; 8]).auc, None);
+    }
 }
