@@ -161,3 +161,22 @@ class Scorer:
         """Scores ``poses`` (P, 7): px, py, pz, qx, qy, qz, qw on ``cloud``; takes every option
         of ``map`` but the pose grid (directions, grid, rolls, radius), the picture and the
         engine."""
+
+def load_mesh(
+    path: Union[str, PathLike[str]], units: Literal["m", "mm"] = "m"
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """Reads a triangle mesh (PLY, OBJ, STL) as the CLI's readers do: ``(vertices, faces)``,
+    (V, 3) metres and (F, 3) vertex indices. A file without faces raises ``ValueError``."""
+
+def gripper(spec: str) -> dict[str, float]:
+    """A gripper preset by name or a TOML file: SPEC §2's parameters (metres) and ``force``
+    (newtons; 20 when the TOML has none)."""
+
+def ranking(values: Sequence[float], outcome: Sequence[bool]) -> dict[str, Any]:
+    """How well ``values`` (higher is better, ties by position) rank ``outcome``:
+    ``{"top": {k: success of the best k for k in 1, 5, 10, 20}, "auc": ROC AUC or None}``,
+    as ``graspmap validate`` computes them."""
+
+RANKED_MEASURES: list[tuple[str, bool]]
+"""The measures ranked against physical outcomes: each map column and whether a lower value
+is the better grasp."""

@@ -22,6 +22,8 @@ use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
+mod sim;
+
 /// A library error as the Python exception the CLI's message belongs to.
 fn py_error(e: Error) -> PyErr {
     match e {
@@ -916,8 +918,12 @@ fn best(map: &Map, measure: &str, top: usize, min_distance: Option<f32>) -> PyRe
 
 /// graspmap: graspability maps of two-finger parallel-jaw grasps from 3D point clouds.
 #[pymodule]
-#[pyo3(name = "graspmap")]
+#[pyo3(name = "_core")]
 fn graspmap_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(sim::load_mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::gripper, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::ranking, m)?)?;
+    m.add("RANKED_MEASURES", sim::ranked_measures())?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(map, m)?)?;
     m.add_function(wrap_pyfunction!(load_map, m)?)?;

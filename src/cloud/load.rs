@@ -136,6 +136,38 @@ pub fn load_obstacles(path: &Path, units: Units) -> Result<Vec<Vec3>> {
     Ok(raw.positions)
 }
 
+/// A triangle mesh in metres: its vertices and faces (vertex indices).
+pub type Mesh = (Vec<Vec3>, Vec<[u32; 3]>);
+
+/// A triangle mesh read as the cloud readers read it (PLY, OBJ, STL; polygons fanned), in
+/// metres: its vertices, its faces and the readers' warnings. A file without faces is an
+/// error (the physics trials of SPEC §13 need the object's surface), as is a face that
+/// names a vertex the file does not have.
+pub fn load_mesh(path: &Path, units: Units) -> Result<(Mesh, Vec<String>)> {
+    let (raw, warnings) = read_scaled(path, units)?;
+    if raw.faces.is_empty() {
+        return Err(Error::BadCloud {
+            path: path.into(),
+            message: "has no faces: a mesh (PLY, OBJ or STL with triangles) is needed, not a \
+                      point cloud"
+                .into(),
+        });
+    }
+    let n = raw.positions.len();
+    if let Some(i) = raw
+        .faces
+        .iter()
+        .position(|f| f.iter().any(|&v| v as usize >= n))
+    {
+        return Err(Error::parse(
+            path,
+            format!("face {i}"),
+            format!("names a vertex past the {n} the file has"),
+        ));
+    }
+    Ok(((raw.positions, raw.faces), warnings))
+}
+
 /// Loads the object to be grasped, as SPEC §1 and §6 say.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Cloud> {
     from_raw(path, read_raw(path)?, options)

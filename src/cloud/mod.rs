@@ -18,7 +18,7 @@ use std::path::Path;
 use glam::Vec3;
 
 pub use centroid::ComSource;
-pub use load::{from_raw, load, load_obstacles, LoadOptions, NormalsMode, Units};
+pub use load::{from_raw, load, load_mesh, load_obstacles, LoadOptions, Mesh, NormalsMode, Units};
 pub use normals::{estimate_normals, median_spacing, neighbour_distances};
 pub use sample::sample_surface;
 

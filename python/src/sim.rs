@@ -1,0 +1,92 @@
+//! What the pure-Python physics trials (`graspmap.sim`, SPEC §13) take from the library:
+//! the meshes the Rust readers parse, grippers resolved as the CLI resolves them, and the
+//! rankings `graspmap validate` reports, so that none of these exists twice.
+
+use std::path::PathBuf;
+
+use graspmap::cloud::Units;
+use graspmap::names::Named;
+use graspmap::workflows::validate::ranking as rank;
+use graspmap::Gripper;
+use numpy::ndarray::Array2;
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::{py_error, value_error};
+
+/// Reads a triangle mesh (PLY, OBJ, STL) as the CLI's readers do: `(vertices, faces)`, an
+/// (V, 3) float64 array in metres and an (F, 3) int64 array of vertex indices. A file
+/// without faces raises `ValueError`.
+#[pyfunction]
+#[pyo3(signature = (path, units="m"))]
+pub(crate) fn load_mesh<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    units: &str,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let units = Units::from_name(units).map_err(|e| value_error(format!("invalid units: {e}")))?;
+    let ((vertices, faces), warnings) = py
+        .detach(|| graspmap::cloud::load_mesh(&path, units))
+        .map_err(py_error)?;
+    let warn = py.import("warnings")?;
+    for w in warnings {
+        warn.call_method1("warn", (w,))?;
+    }
+    let v = Array2::from_shape_fn((vertices.len(), 3), |(i, k)| vertices[i][k] as f64);
+    let f = Array2::from_shape_fn((faces.len(), 3), |(i, k)| faces[i][k] as i64);
+    Ok((v.into_pyarray(py).into_any(), f.into_pyarray(py).into_any()))
+}
+
+/// A gripper preset by name or a TOML file, as `gripper=` takes it: a dict of SPEC §2's
+/// parameters (metres) and `force` (newtons, the default when the TOML has none).
+#[pyfunction]
+pub(crate) fn gripper<'py>(py: Python<'py>, spec: &str) -> PyResult<Bound<'py, PyDict>> {
+    let g = Gripper::resolve(spec).map_err(py_error)?;
+    let d = PyDict::new(py);
+    // Each f32 as the decimal it was written as (0.1, not 0.10000000149).
+    let decimal = |v: f32| v.to_string().parse::<f64>().unwrap_or(v as f64);
+    for (key, v) in g.fields() {
+        d.set_item(key, decimal(v))?;
+    }
+    d.set_item("force", decimal(g.force()))?;
+    Ok(d)
+}
+
+/// The measures ranked against physical outcomes (`validate`, `graspmap.sim`): each map
+/// column name and whether a lower value is the better grasp (ranked by its negative).
+pub(crate) fn ranked_measures() -> Vec<(&'static str, bool)> {
+    use graspmap::workflows::validate::{LOWER_IS_BETTER, RANKED_MEASURES};
+    RANKED_MEASURES
+        .iter()
+        .chain(graspmap::map::ROBUST_COLUMNS.iter())
+        .map(|n| (*n, LOWER_IS_BETTER.contains(n)))
+        .collect()
+}
+
+/// How well `values` (higher is better; ties by position) rank an `outcome` (booleans):
+/// `{"top": {k: success of the best k}, "auc": ROC AUC or None}`, as `graspmap validate`
+/// computes them (SPEC §13).
+#[pyfunction]
+pub(crate) fn ranking<'py>(
+    py: Python<'py>,
+    values: Vec<f32>,
+    outcome: Vec<bool>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if values.len() != outcome.len() {
+        return Err(value_error(format!(
+            "values and outcome differ in length ({} and {})",
+            values.len(),
+            outcome.len()
+        )));
+    }
+    let r = rank(&values, &outcome);
+    let d = PyDict::new(py);
+    let top = PyDict::new(py);
+    for (k, v) in &r.top {
+        top.set_item(*k, *v)?;
+    }
+    d.set_item("top", top)?;
+    d.set_item("auc", r.auc)?;
+    Ok(d)
+}
