@@ -257,3 +257,14 @@ def test_load_mesh_reads_what_the_cli_reads(tmp_path, sphere):
         "palm_depth = 0.03\npalm_width = 0.04\nforce = 35\n"
     )
     assert graspmap.gripper(str(tmp_path / "g.toml"))["force"] == 35.0
+
+
+def test_a_mesh_split_at_its_edges_is_one_closed_surface():
+    # Each face of a box with vertices of its own (as per-face normals or STL give).
+    v, f = box([-0.02, -0.02, 0.0], [0.02, 0.02, 0.04])
+    split_v = v[f.reshape(-1)]
+    split_f = np.arange(len(split_v)).reshape(-1, 3)
+    assert gmesh.open_edges(split_f) > 0
+    s = gmesh.shape((split_v, split_f))
+    assert s.closed and s.collision == "hull"
+    assert s.volume == pytest.approx(0.04**3) and len(s.vertices) == 8

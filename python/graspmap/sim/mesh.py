@@ -42,6 +42,16 @@ def load(mesh, units: str = "m") -> tuple[np.ndarray, np.ndarray, str]:
     return v, f, "(vertices, faces)"
 
 
+def weld(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh with vertices at the same position merged (a mesh split at its sharp edges
+    for per-face normals, or an STL, is one surface again) and faces left without area by the
+    merge dropped."""
+    u, inverse = np.unique(v, axis=0, return_inverse=True)
+    g = inverse.reshape(-1)[f]
+    keep = (g[:, 0] != g[:, 1]) & (g[:, 1] != g[:, 2]) & (g[:, 2] != g[:, 0])
+    return u, g[keep]
+
+
 def open_edges(faces: np.ndarray) -> int:
     """Edges not shared by exactly two faces (0 for a closed mesh, SPEC §1)."""
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
@@ -117,6 +127,7 @@ def shape(mesh, collision: str = "auto", seed: int = 0, units: str = "m") -> Sha
     if collision not in COLLISIONS:
         raise ValueError(f"collision must be one of {', '.join(COLLISIONS)}, got '{collision}'")
     v, f, name = load(mesh, units)
+    v, f = weld(v, f)
     holes = open_edges(f)
     closed = holes == 0
     if not closed and collision != "hull":
