@@ -179,15 +179,28 @@ fn gripper_show_prints_toml_that_reads_back() {
 fn a_gripper_force_is_kept_and_recorded_but_changes_no_measure() {
     let dir = common::tempdir();
     let jaw = ok(&["gripper", "--show", "jaw-100"]);
-    assert!(!jaw.contains("force"), "jaw-100 has the default force: {jaw}");
+    assert!(
+        !jaw.contains("force"),
+        "jaw-100 has the default force: {jaw}"
+    );
     let path = dir.path().join("strong.toml");
     std::fs::write(&path, format!("{jaw}force = 35.0\n")).unwrap();
     let shown = ok(&["gripper", "--show", path.to_str().unwrap()]);
     assert!(shown.contains("force = 35"), "{shown}");
     let g = graspmap::Gripper::from_toml_file(&path).unwrap();
-    assert_eq!((g.force(), graspmap::Gripper::default().force()), (35.0, 20.0));
+    assert_eq!(
+        (g.force(), graspmap::Gripper::default().force()),
+        (35.0, 20.0)
+    );
     let cloud = dir.path().join("apple.ply");
-    ok(&["gen", "apple", "--points", "1500", "--out", cloud.to_str().unwrap()]);
+    ok(&[
+        "gen",
+        "apple",
+        "--points",
+        "1500",
+        "--out",
+        cloud.to_str().unwrap(),
+    ]);
     let map = |name: &str, gripper: &str| {
         let out = dir.path().join(name);
         ok(&[
@@ -206,8 +219,7 @@ fn a_gripper_force_is_kept_and_recorded_but_changes_no_measure() {
             out.to_str().unwrap(),
         ]);
         let json: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap())
-                .unwrap();
+            serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap()).unwrap();
         (std::fs::read(out.join("map.csv")).unwrap(), json)
     };
     let (plain, plain_json) = map("plain", "jaw-100");
