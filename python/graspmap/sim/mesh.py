@@ -127,8 +127,12 @@ def shape(mesh, collision: str = "auto", seed: int = 0, units: str = "m") -> Sha
     if collision not in COLLISIONS:
         raise ValueError(f"collision must be one of {', '.join(COLLISIONS)}, got '{collision}'")
     v, f, name = load(mesh, units)
-    v, f = weld(v, f)
     holes = open_edges(f)
+    if holes:
+        welded = weld(v, f)
+        if open_edges(welded[1]) < holes:
+            v, f = welded
+            holes = open_edges(f)
     closed = holes == 0
     if not closed and collision != "hull":
         raise ValueError(
