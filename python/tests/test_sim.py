@@ -180,6 +180,12 @@ def test_the_command_a_map_its_trials_and_validate(tmp_path, sphere):
     m = graspmap.load_map(tmp_path / "m")
     assert info["settings"]["mu"] == m.info["mu"] and info["settings"]["force_n"] == 20.0
     assert info["counts"]["trials"] == 48 and info["mujoco"]
+    # top:K:MEASURE takes the best K ok poses (lowest first for mu_min), ties by pose index.
+    ok = np.flatnonzero(m["status"] == "ok")
+    for measure, sign in (("q_fs", -1.0), ("mu_min", 1.0)):
+        want = sorted(ok[np.lexsort((ok, sign * m[measure][ok].astype(np.float64)))][:3].tolist())
+        t = gs.simulate(mesh, m, which=f"top:3:{measure}", workers=1)
+        assert t["pose"].tolist() == want, measure
     assert set(info["measures"]) >= {"fca", "q_fs", "q_fsp", "sdl", "width"}
     # The empirical map: the map's columns and the outcome, drawn by `render`.
     emp = graspmap.load_map(out / "empirical")

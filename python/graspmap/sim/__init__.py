@@ -226,8 +226,10 @@ def _select(src: _Source, which: str, seed: int) -> np.ndarray:
                     f"poses top:{k}:{measure}: the poses have no measure '{measure}'"
                     + (f" (measures: {', '.join(have)})" if have else " (not a map)")
                 )
-            v = src.carried[measure][ok]
-            order = np.lexsort((src.index[ok], -v.astype(np.float64)))
+            v = src.carried[measure][ok].astype(np.float64)
+            if measure in LOWER_IS_BETTER:
+                v = -v
+            order = np.lexsort((src.index[ok], -v))
             return np.sort(ok[order[:k]])
     except ValueError as e:
         if str(e):
