@@ -126,9 +126,28 @@ def test_an_open_gripper_that_touches_is_blocked(sphere):
     assert t["blocked"].tolist() == [1, 1] and t["held"].tolist() == [0, 0]
 
 
-def test_a_concave_tray_is_decomposed_and_walls_stop_fingers():
+@pytest.fixture(autouse=True)
+def cache(tmp_path_factory, monkeypatch):
+    """Each test keeps its decompositions in a folder of its own."""
+    folder = tmp_path_factory.mktemp("cache")
+    monkeypatch.setenv("GRASPMAP_CACHE", str(folder))
+    return folder
+
+
+def test_a_concave_tray_is_decomposed_and_walls_stop_fingers(cache, monkeypatch):
     mesh = tray(0.04, 0.035, 0.005, 0.04)
+    gmesh._PARTS.clear()
     shape = gmesh.shape(mesh)
+    # The parts are kept on disk: a new process reads them back without running CoACD.
+    assert len(list(cache.glob("coacd-*.npz"))) == 1
+    gmesh._PARTS.clear()
+    import coacd
+
+    monkeypatch.setattr(coacd, "run_coacd", lambda *a, **k: pytest.fail("decomposed again"))
+    again = gmesh.shape(mesh)
+    assert len(again.parts) == len(shape.parts)
+    assert all(np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+               for a, b in zip(again.parts, shape.parts))
     assert shape.collision == "decompose" and len(shape.parts) > 1, shape.info()
     # Fingers straddling the +x wall (5 mm thick) from above: one inside, one outside.
     poses = np.array([[0.0375, y, 0.07, *FROM_ABOVE] for y in (0.0, 0.015)])

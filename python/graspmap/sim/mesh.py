@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import hashlib
 import os
+import pathlib
+import tempfile
 from dataclasses import dataclass, field
 from typing import Optional, Union
 
@@ -158,33 +160,93 @@ def shape(mesh, collision: str = "auto", seed: int = 0, units: str = "m") -> Sha
 
 
 _PARTS: dict = {}
+#: CoACD's settings: its concavity threshold and the most parts it may make.
+COACD_THRESHOLD = 0.05
+COACD_MAX_PARTS = 32
+
+
+def cache_dir() -> Optional[pathlib.Path]:
+    """Where decompositions are kept between runs: `GRASPMAP_CACHE`, else the user's cache
+    folder (`XDG_CACHE_HOME` or `~/.cache`) `/graspmap`; `GRASPMAP_CACHE=""` keeps none."""
+    env = os.environ.get("GRASPMAP_CACHE")
+    if env is not None:
+        return pathlib.Path(env) if env else None
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return pathlib.Path(base) / "graspmap"
 
 
 def decompose(v: np.ndarray, f: np.ndarray, seed: int) -> list:
-    """Convex parts of the mesh by CoACD (fixed seed, quiet), remembered for the process."""
-    key = hashlib.sha256(v.tobytes() + f.tobytes() + str(seed).encode()).hexdigest()
-    if key not in _PARTS:
-        _PARTS[key] = _decompose(v, f, seed)
-    return _PARTS[key]
+    """Convex parts of the mesh by CoACD (fixed seed, quiet), remembered for the process
+    and kept in `cache_dir()` (a decomposition of a 16 k-triangle scan takes about a minute)."""
+    coacd = _coacd()
+    version = getattr(coacd, "__version__", "") or _dist_version("coacd")
+    key = hashlib.sha256(
+        v.tobytes()
+        + f.tobytes()
+        + f"{seed}:{COACD_THRESHOLD}:{COACD_MAX_PARTS}:{version}".encode()
+    ).hexdigest()
+    if key in _PARTS:
+        return _PARTS[key]
+    folder = cache_dir()
+    path = folder / f"coacd-{key[:32]}.npz" if folder else None
+    if path is not None and path.is_file():
+        try:
+            with np.load(path) as z:
+                n = int(z["parts"])
+                parts = [(z[f"v{i}"], z[f"f{i}"]) for i in range(n)]
+            _PARTS[key] = parts
+            return parts
+        except (OSError, KeyError, ValueError):
+            pass  # a damaged cache file: decompose again and replace it
+    coacd.set_log_level("error")
+    raw = coacd.run_coacd(
+        coacd.Mesh(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int32)),
+        threshold=COACD_THRESHOLD,
+        max_convex_hull=COACD_MAX_PARTS,
+        seed=int(seed),
+    )
+    parts = [(np.asarray(pv, dtype=np.float64), np.asarray(pf, dtype=np.int64)) for pv, pf in raw]
+    _PARTS[key] = parts
+    if path is not None:
+        _store(path, parts)
+    return parts
 
 
-def _decompose(v: np.ndarray, f: np.ndarray, seed: int) -> list:
+def _coacd():
     try:
         import coacd
     except ImportError:
         raise ImportError(
             'a non-convex object needs CoACD: pip install "graspmap[sim]" (or coacd)'
         ) from None
-    coacd.set_log_level("error")
-    parts = coacd.run_coacd(
-        coacd.Mesh(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int32)),
-        threshold=0.05,
-        max_convex_hull=32,
-        seed=int(seed),
-    )
-    return [(np.asarray(pv, dtype=np.float64), np.asarray(pf, dtype=np.int64)) for pv, pf in parts]
+    return coacd
 
 
+def _dist_version(name: str) -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return ""
+
+
+def _store(path: pathlib.Path, parts: list) -> None:
+    """Writes the parts whole (a temporary file renamed into place), or not at all."""
+    arrays = {"parts": np.array(len(parts))}
+    for i, (pv, pf) in enumerate(parts):
+        arrays[f"v{i}"], arrays[f"f{i}"] = pv, pf
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+    except OSError:
+        return  # an unwritable cache only costs the next run the decomposition
+    try:
+        with os.fdopen(fd, "wb") as out:
+            np.savez(out, **arrays)
+        os.replace(tmp, path)
+    except OSError:
+        os.unlink(tmp)
 def mass_of(s: Shape, mass: Optional[float], density: float) -> float:
     """The object's mass: `mass`, else `density` × volume (the hull's for an open mesh)."""
     if mass is not None:
