@@ -40,6 +40,7 @@ pub mod gripper;
 pub mod map;
 pub mod map_table;
 pub mod names;
+pub mod options;
 pub mod pipeline;
 pub mod poses;
 pub mod render;
