@@ -59,12 +59,12 @@ pub(super) fn run(args: BatchArgs, quiet: bool) -> anyhow::Result<()> {
         Shard::parse(&args.shard).map_err(|e| anyhow::anyhow!("invalid --shard: {e}"))?
     };
     let inputs = super::inputs_for(std::path::Path::new(""), &args.load, &args.score)?;
-    let (directions, radius) = args.grid.parse()?;
+    let (directions, radius, rolls) = args.grid.parse()?;
     let objects = batch::gather(&args.inputs)?;
     let options = BatchOptions {
         inputs,
         directions,
-        rolls: args.grid.rolls,
+        rolls,
         radius,
         parquet: args.format == FormatArg::Parquet,
         force: args.force,

@@ -34,10 +34,12 @@ pub(crate) struct MapArgs {
 
 /// Runs `graspmap map`.
 pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
-    let inputs = super::inputs(&args.cloud, &args.score)?;
-    let (directions, radius) = args.grid.parse()?;
+    let settings = super::settings_for(&args.cloud.cloud, &args.cloud.load, &args.score)?;
+    let inputs = settings.inputs();
+    let (directions, radius, rolls) = args.grid.parse()?;
+    let picture = args.picture.picture()?;
     if !args.no_render {
-        super::check_measure(&args.picture.measure, &inputs)?;
+        super::check_measure(&picture.measure, &inputs)?;
     }
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
@@ -49,25 +51,23 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     let sampling = Sampling {
         directions,
         radii,
-        rolls: args.grid.rolls,
+        rolls,
     };
     sampling.validate()?;
-    super::write_normals(&args.score, &prepared.cloud)?;
+    super::write_normals(&settings, &prepared.cloud)?;
     let work = sampling.count() as f64
         * prepared.scene.total_points() as f64
-        * super::evaluations_per_pose(&args.score);
+        * super::evaluations_per_pose(&inputs);
     let bar = super::progress_bar(sampling.count(), work, quiet, "scoring");
     let progress = |done: usize| bar.set_position(done as u64);
     let mut map = match radius {
-        RadiusSpec::Auto(step) => {
-            prepared.map_auto(directions, args.grid.rolls, step, &progress)?
-        }
+        RadiusSpec::Auto(step) => prepared.map_auto(directions, rolls, step, &progress)?,
         _ => prepared.map(&sampling, &progress)?,
     };
     bar.finish_and_clear();
     super::write_map(&mut map, &args.out, quiet)?;
     if !args.no_render {
-        let p = &args.picture;
+        let p = &picture;
         let c = &prepared.cloud;
         let scene = graspmap::render::MapScene::from_map(
             &map,
@@ -80,13 +80,13 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
         let png = args.out.join("map.png");
         let engine = picture::draw(
             &scene,
-            p,
+            &args.picture,
             &picture::with_occluded(
                 picture::object_name(&args.cloud.cloud),
                 map.counts()[&graspmap::Status::Occluded] as u64,
             ),
-            args.score.backend,
-            args.score.adapter.as_deref(),
+            inputs.backend,
+            inputs.adapter.as_deref(),
             &png,
         )?;
         if !quiet {

@@ -11,6 +11,7 @@ mod gen;
 mod gripper;
 mod info;
 mod map;
+mod options;
 mod picture;
 mod render;
 mod scan;
@@ -22,9 +23,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
-use glam::Vec3;
-use graspmap::cloud::{LoadOptions, NormalsMode, Units};
-use graspmap::{Backend, Gripper, Inputs};
+use graspmap::cloud::LoadOptions;
+use graspmap::Inputs;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Graspability maps of two-finger parallel-jaw grasps from 3D point clouds.
@@ -135,169 +135,69 @@ impl CloudArgs {
     }
 }
 
-/// How a cloud file is read.
-#[derive(Debug, Clone, Args)]
+/// How a cloud file is read: the library's `Load` options.
+#[derive(Debug, Clone)]
 pub(crate) struct LoadArgs {
-    /// The file's length unit.
-    #[arg(long, value_parser = named::<Units>(), default_value = "m")]
-    pub units: Units,
-    /// Sample N area-weighted surface points of a mesh instead of using its vertices.
-    #[arg(long, value_name = "N")]
-    pub sample: Option<usize>,
-    /// Seed of --sample and of --pose-noise (the same seed gives the same points and samples).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Where normals come from: auto (the file's when it has them), file, or estimate.
-    #[arg(long, value_parser = named::<NormalsMode>(), default_value = "auto")]
-    pub normals: NormalsMode,
-    /// Neighbours used to estimate a normal (the point included).
-    #[arg(long, default_value_t = 20, value_name = "K")]
-    pub knn: usize,
-    /// Turn estimated normals towards a sensor at X,Y,Z instead of away from the centre of mass.
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub viewpoint: Option<Vec3>,
-    /// Centre of mass X,Y,Z in metres [default: mesh volume centroid, else point centroid].
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub com: Option<Vec3>,
+    /// The values given.
+    pub values: Vec<(&'static str, String)>,
 }
+options::group_args!(LoadArgs, graspmap::options::Group::Load);
 
 impl LoadArgs {
     /// The library's load options.
     pub(crate) fn load_options(&self) -> anyhow::Result<LoadOptions> {
-        anyhow::ensure!(
-            self.knn >= 3,
-            "invalid --knn: needs at least 3 neighbours, got {}",
-            self.knn
-        );
-        Ok(LoadOptions {
-            units: self.units,
-            sample: self.sample,
-            seed: self.seed,
-            normals: self.normals,
-            knn: self.knn,
-            viewpoint: self.viewpoint,
-            com: self.com,
-        })
+        let mut settings = graspmap::options::Settings::new("");
+        options::apply(&mut settings, &self.values)?;
+        Ok(settings.inputs.load)
     }
 }
 
-/// The scoring options `map` and `score` share (SPEC §9).
-#[derive(Debug, Clone, Args)]
+/// The scoring options `map` and `score` share (SPEC §9): the library's `Scoring` options.
+#[derive(Debug, Clone)]
 pub(crate) struct ScoringArgs {
-    /// The gripper: a preset name (jaw-100) or a TOML file with SPEC §2's keys.
-    #[arg(long, default_value = "jaw-100", value_name = "FILE.toml|PRESET")]
-    pub gripper: String,
-    /// Friction coefficient μ (> 0).
-    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
-    pub mu: f32,
-    /// Contact patch depth δ in metres (0: the extreme points only).
-    #[arg(long, default_value_t = 0.001, allow_hyphen_values = true)]
-    pub contact_depth: f32,
-    /// Peduncle axis u_p X,Y,Z (PAO and the roll reference).
-    #[arg(long, value_parser = parse_vec3, default_value = "0,0,1", value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub peduncle: Vec3,
-    /// Largest object feature L in metres [default: 2 R_max].
-    #[arg(long, value_name = "L", allow_hyphen_values = true)]
-    pub largest_feature: Option<f32>,
-    /// Scoring engine: auto (a real GPU when present, else the CPU), cpu or gpu.
-    #[arg(long, value_parser = named::<Backend>(), default_value = "auto")]
-    pub backend: Backend,
-    /// Use the GPU adapter whose name contains NAME (see `graspmap devices`).
-    #[arg(long, value_name = "NAME")]
-    pub adapter: Option<String>,
-    /// Poses whose wrist lies outside this cone (axis X,Y,Z from the centre of mass, half-angle DEG) are unreachable.
-    #[arg(long, value_name = "X,Y,Z,DEG", value_parser = graspmap::pipeline::ReachCone::parse, allow_hyphen_values = true)]
-    pub reach_cone: Option<graspmap::pipeline::ReachCone>,
-    /// An obstacle cloud (branches, a table): its points collide, never contact.
-    #[arg(long, value_name = "CLOUD")]
-    pub obstacles: Option<PathBuf>,
-    /// Also write the object's points with the normals used (.ply, .pcd or .xyz, by extension).
-    #[arg(long, value_name = "FILE.ply|FILE.pcd")]
-    pub normals_out: Option<PathBuf>,
-    /// The DATA section of a .pcd written by --normals-out.
-    #[arg(long, value_parser = named::<graspmap::cloud::PcdData>(), default_value = "binary")]
-    pub pcd_data: graspmap::cloud::PcdData,
-    /// A camera that saw the cloud, X,Y,Z in the cloud's frame and units, or `file` (a PCD VIEWPOINT, or the camera comment `scan` writes into PLY); repeat for merged views. Poses reaching space no camera saw become `occluded`.
-    #[arg(long, value_name = "X,Y,Z|file", value_parser = graspmap::pipeline::CameraSource::parse, allow_hyphen_values = true)]
-    pub camera: Vec<graspmap::pipeline::CameraSource>,
-    /// Angular pixel of the cameras' depth images in radians [default: median point spacing / median distance to the camera].
-    #[arg(long, value_name = "RAD")]
-    pub camera_pixel: Option<f32>,
-    /// How far behind the observed surface space counts as unseen, in metres.
-    #[arg(long, default_value_t = graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN, value_name = "M", allow_hyphen_values = true)]
-    pub occlusion_margin: f32,
-    /// What must lie in seen space: the finger bodies and palm (bodies), or also the closing sweep between each finger and its contact (strict).
-    #[arg(long, value_enum, default_value = "bodies")]
-    pub occlusion: OcclusionArg,
-    /// Complete the unseen side: none, or mirror (the observed points mirrored through the plane of the centre of mass and the peduncle axis that faces the camera; Bohg et al. 2011).
-    #[arg(long, value_enum, default_value = "none")]
-    pub complete: CompleteArg,
-    /// Pose error of the robot: σ of the wrist translation in metres and of its rotation in degrees (e.g. 0.005,3). Each pose's --noise-samples perturbations are scored too and map.csv gains p_ok, p_fc, fca_mean, q_fs_mean, q_fsp_mean (SPEC §11).
-    #[arg(long, value_name = "T,DEG", value_parser = graspmap::score::PoseNoise::parse, allow_hyphen_values = true)]
-    pub pose_noise: Option<(f32, f32)>,
-    /// Noise samples per pose, with --pose-noise (the same perturbations for every pose, drawn from --seed).
-    #[arg(long, default_value_t = graspmap::score::robust::DEFAULT_NOISE_SAMPLES, value_name = "S", requires = "pose_noise")]
-    pub noise_samples: usize,
+    /// The values given.
+    pub values: Vec<(&'static str, String)>,
 }
+options::group_args!(ScoringArgs, graspmap::options::Group::Scoring);
 
-/// The pose grid `map` and `batch` share (SPEC §3).
-#[derive(Debug, Clone, Args)]
+/// The pose grid `map` and `batch` share (SPEC §3): the library's `Grid` options.
+#[derive(Debug, Clone)]
 pub(crate) struct GridArgs {
-    /// Directions on the Fibonacci sphere.
-    #[arg(long, default_value_t = 4096, value_name = "K")]
-    pub directions: usize,
-    /// Direction grid instead of --directions: fibonacci:K or latlong:NLAT,NLON.
-    #[arg(long, value_name = "SPEC")]
-    pub grid: Option<String>,
-    /// Rolls per direction (ψ = mπ/M).
-    #[arg(long, default_value_t = 16, value_name = "M")]
-    pub rolls: usize,
-    /// Shell radii about the centre of mass in metres, comma-separated, or auto[:STEP] (approach until contact, shells every STEP, default 0.005) [default: R_max + 0.005].
-    #[arg(long, value_name = "R[,R…]|auto[:STEP]", allow_hyphen_values = true)]
-    pub radius: Option<String>,
+    /// The values given.
+    pub values: Vec<(&'static str, String)>,
 }
+options::group_args!(GridArgs, graspmap::options::Group::Grid);
 
 impl GridArgs {
-    /// The directions and the shells.
+    /// The directions, the shells and the rolls.
     pub(crate) fn parse(
         &self,
-    ) -> anyhow::Result<(graspmap::Directions, graspmap::pipeline::RadiusSpec)> {
-        let directions = match &self.grid {
-            Some(spec) => graspmap::Directions::parse(spec)?,
-            None => graspmap::Directions::Fibonacci(self.directions),
-        };
-        let radius = self
-            .radius
-            .as_deref()
-            .map(graspmap::pipeline::RadiusSpec::parse)
-            .transpose()
-            .map_err(|e| anyhow::anyhow!("invalid --radius: {e}"))?
-            .unwrap_or_default();
-        Ok((directions, radius))
+    ) -> anyhow::Result<(graspmap::Directions, graspmap::pipeline::RadiusSpec, usize)> {
+        let mut settings = graspmap::options::Settings::new("");
+        options::apply(&mut settings, &self.values)?;
+        Ok((
+            settings.directions(),
+            settings.radius.clone(),
+            settings.rolls,
+        ))
     }
-}
-
-/// `--occlusion`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub(crate) enum OcclusionArg {
-    /// Finger bodies and palm must lie in seen space.
-    Bodies,
-    /// The closing sweep too.
-    Strict,
-}
-
-/// `--complete`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub(crate) enum CompleteArg {
-    /// No completion.
-    None,
-    /// Mirror completion.
-    Mirror,
 }
 
 /// The library inputs of a cloud and scoring options.
 pub(crate) fn inputs(cloud: &CloudArgs, s: &ScoringArgs) -> anyhow::Result<Inputs> {
     inputs_for(&cloud.cloud, &cloud.load, s)
+}
+
+/// The settings of the cloud `path`, read as `load` says, and scoring options.
+pub(crate) fn settings_for(
+    path: &std::path::Path,
+    load: &LoadArgs,
+    s: &ScoringArgs,
+) -> anyhow::Result<graspmap::options::Settings> {
+    let mut settings = graspmap::options::Settings::new(path);
+    options::apply(&mut settings, &load.values)?;
+    options::apply(&mut settings, &s.values)?;
+    Ok(settings)
 }
 
 /// The library inputs of the cloud `path`, read as `load` says, and scoring options.
@@ -306,33 +206,7 @@ pub(crate) fn inputs_for(
     load: &LoadArgs,
     s: &ScoringArgs,
 ) -> anyhow::Result<Inputs> {
-    let cloud = load;
-    let mut inputs = Inputs::new(path);
-    inputs.load = cloud.load_options()?;
-    inputs.gripper = Gripper::resolve(&s.gripper)?;
-    inputs.mu = s.mu;
-    inputs.contact_depth = s.contact_depth;
-    inputs.peduncle = s.peduncle;
-    inputs.largest_feature = s.largest_feature;
-    inputs.backend = s.backend;
-    inputs.adapter = s.adapter.clone();
-    inputs.reach_cone = s.reach_cone;
-    inputs.obstacles = s.obstacles.clone();
-    inputs.cameras = s.camera.clone();
-    inputs.camera_pixel = s.camera_pixel;
-    inputs.occlusion_margin = s.occlusion_margin;
-    inputs.strict_occlusion = s.occlusion == OcclusionArg::Strict;
-    inputs.complete = match s.complete {
-        CompleteArg::None => graspmap::pipeline::Completion::None,
-        CompleteArg::Mirror => graspmap::pipeline::Completion::Mirror,
-    };
-    inputs.pose_noise = s.pose_noise.map(|(t, deg)| graspmap::score::PoseNoise {
-        translation: t,
-        rotation_deg: deg,
-        samples: s.noise_samples,
-        seed: cloud.seed,
-    });
-    Ok(inputs)
+    Ok(settings_for(path, load, s)?.inputs())
 }
 
 /// Checks a `--measure` before any work: a known name, and a robust one only with
@@ -347,8 +221,8 @@ pub(crate) fn check_measure(measure: &str, inputs: &Inputs) -> anyhow::Result<()
 }
 
 /// Pose evaluations per pose: 1, plus the noise samples with --pose-noise.
-pub(crate) fn evaluations_per_pose(s: &ScoringArgs) -> f64 {
-    1.0 + s.pose_noise.map_or(0.0, |_| s.noise_samples as f64)
+pub(crate) fn evaluations_per_pose(inputs: &Inputs) -> f64 {
+    1.0 + inputs.pose_noise.as_ref().map_or(0.0, |n| n.samples as f64)
 }
 
 /// Prints the cloud's warnings to stderr.
@@ -398,7 +272,10 @@ pub(crate) fn progress_bar(total: usize, work: f64, quiet: bool, what: &str) -> 
 }
 
 /// Writes the cloud with its normals when --normals-out asks (a .pcd with --pcd-data).
-pub(crate) fn write_normals(s: &ScoringArgs, cloud: &graspmap::Cloud) -> anyhow::Result<()> {
+pub(crate) fn write_normals(
+    s: &graspmap::options::Settings,
+    cloud: &graspmap::Cloud,
+) -> anyhow::Result<()> {
     if let Some(path) = &s.normals_out {
         let format = match graspmap::cloud::CloudFormat::from_path(path)? {
             graspmap::cloud::CloudFormat::Pcd(_) => graspmap::cloud::CloudFormat::Pcd(s.pcd_data),

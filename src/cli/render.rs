@@ -32,7 +32,7 @@ pub(crate) struct RenderArgs {
 
 /// Runs `graspmap render`.
 pub(super) fn run(args: RenderArgs, quiet: bool) -> anyhow::Result<()> {
-    let p = &args.picture;
+    let p = args.picture.picture()?;
     let scene = MapScene::from_dir(
         &args.map_dir,
         args.cloud.as_deref(),
@@ -50,7 +50,7 @@ pub(super) fn run(args: RenderArgs, quiet: bool) -> anyhow::Result<()> {
     );
     let engine = picture::draw(
         &scene,
-        p,
+        &args.picture,
         &name,
         args.backend,
         args.adapter.as_deref(),

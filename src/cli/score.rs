@@ -26,16 +26,17 @@ pub(crate) struct ScoreArgs {
 
 /// Runs `graspmap score`.
 pub(super) fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
-    let inputs = super::inputs(&args.cloud, &args.score)?;
+    let settings = super::settings_for(&args.cloud.cloud, &args.cloud.load, &args.score)?;
+    let inputs = settings.inputs();
     let (poses, warnings) = graspmap::poses::read_poses_csv(&args.poses)?;
     super::warn_all(&warnings);
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
-    super::write_normals(&args.score, &prepared.cloud)?;
+    super::write_normals(&settings, &prepared.cloud)?;
     let n = poses.poses.len();
     let bar = super::progress_bar(
         n,
-        n as f64 * prepared.scene.total_points() as f64 * super::evaluations_per_pose(&args.score),
+        n as f64 * prepared.scene.total_points() as f64 * super::evaluations_per_pose(&inputs),
         quiet,
         "scoring",
     );
