@@ -20,9 +20,10 @@ from ._core import (
     load,
     load_map,
     load_mesh,
-    map,
+    options_table,
     ranking,
 )
+from ._core import map as _map
 
 __all__ = [
     "RANKED_MEASURES",
@@ -36,5 +37,36 @@ __all__ = [
     "load_map",
     "load_mesh",
     "map",
+    "options_table",
     "ranking",
 ]
+
+
+def _options_doc(groups) -> str:
+    """The options of `groups` from the library's table: name=default, help, choices."""
+    lines = []
+    for o in options_table():
+        if o["group"] not in groups:
+            continue
+        if o["value"] is None:
+            default = "False"
+        elif o["default"] is None:
+            default = "None"
+        else:
+            default = o["default"]
+        choices = f" ({', '.join(o['choices'])})" if o["choices"] else ""
+        lines.append(f"    {o['name']}={default}: {o['help']}{choices}")
+    return "\n".join(lines)
+
+
+def map(cloud, normals=None, **options):  # noqa: A001  (the CLI's command name)
+    return _map(cloud, normals, **options)
+
+
+map.__doc__ = (
+    (_map.__doc__ or "")
+    + "\n\nOptions (from the library's table, the CLI's flags with _ for -):\n"
+    + _options_doc(("load", "scoring", "grid", "picture"))
+    + "\n    out=None: a folder for map.csv, map.json and map.png\n"
+    + "    no_render=False: write no map.png\n    quiet=False: the CLI's quiet (Python prints nothing)"
+)

@@ -180,3 +180,7 @@ def ranking(values: Sequence[float], outcome: Sequence[bool]) -> dict[str, Any]:
 RANKED_MEASURES: list[tuple[str, bool]]
 """The measures ranked against physical outcomes: each map column and whether a lower value
 is the better grasp."""
+
+def options_table() -> list[dict[str, Any]]:
+    """The library's table of options (what ``map`` and ``Scorer.score`` take): ``name``,
+    ``group``, ``default``, ``help``, ``value``, ``choices``, ``repeated``."""

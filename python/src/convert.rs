@@ -3,7 +3,6 @@
 
 use crate::value_error;
 use glam::Vec3;
-use graspmap::names::Named;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -42,31 +41,6 @@ pub(crate) fn array_n3<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyAny> {
         .expect("N × 3 values")
         .into_pyarray(py)
         .into_any()
-}
-
-/// `X,Y,Z` as text or a sequence of three numbers.
-pub(crate) fn vec3_of(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec3> {
-    if let Ok(s) = value.extract::<String>() {
-        return graspmap::poses::parse_vec3(&s)
-            .map_err(|e| value_error(format!("invalid {name}: {e}")));
-    }
-    let v: Vec<f32> = value
-        .extract()
-        .map_err(|_| value_error(format!("invalid {name}: expected three numbers X,Y,Z")))?;
-    match v.as_slice() {
-        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
-        _ => Err(value_error(format!(
-            "invalid {name}: expected three finite numbers X,Y,Z, got {v:?}"
-        ))),
-    }
-}
-
-/// A library enum by its name.
-pub(crate) fn named<T: Named>(value: &Bound<'_, PyAny>, key: &str) -> PyResult<T> {
-    let s: String = value
-        .extract()
-        .map_err(|_| value_error(format!("invalid {key}: expected a name")))?;
-    T::from_name(&s).map_err(|e| value_error(format!("invalid {key}: {e}")))
 }
 
 /// Text as the CLI would read it: `1,2,3` from a sequence of numbers.

@@ -36,6 +36,7 @@ fn value_error(message: impl Into<String>) -> PyErr {
 #[pymodule]
 #[pyo3(name = "_core")]
 fn graspmap_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(options::options_table, m)?)?;
     m.add_function(wrap_pyfunction!(sim::load_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(sim::gripper, m)?)?;
     m.add_function(wrap_pyfunction!(sim::ranking, m)?)?;

@@ -36,27 +36,9 @@ pub(crate) fn prepare(
 /// (float32 or float64, any memory order) with `normals` beside it (estimated when None).
 /// normals=None: an (N, 3) array for points, or for a file "auto", "file" or "estimate".
 ///
-/// Options (the CLI's long flags, `_` for `-`, with the CLI's defaults):
-/// gripper="jaw-100" (a preset or a TOML file), mu=0.5, contact_depth=0.001,
-/// com=None (X,Y,Z; default: mesh volume centroid, else point centroid),
-/// peduncle=(0, 0, 1), largest_feature=None (default 2 R_max),
-/// backend="auto" ("auto", "cpu", "gpu"), adapter=None (a part of the GPU's name),
-/// reach_cone=None ("X,Y,Z,DEG"), obstacles=None (a cloud file),
-/// camera=None (X,Y,Z, "file", or a list of them), camera_pixel=None (radians),
-/// occlusion_margin=0.002, occlusion="bodies" ("bodies", "strict"),
-/// complete="none" ("none", "mirror"), pose_noise=None ((T, DEG): metres, degrees),
-/// noise_samples=32, seed=0 (of sample and pose_noise), directions=4096,
-/// grid=None ("fibonacci:K" or "latlong:NLAT,NLON"), rolls=16,
-/// radius=None (R, [R, ...], "auto" or "auto:STEP"; default R_max + 0.005),
-/// units="m" ("m", "mm"), sample=None (points sampled from a mesh), knn=20,
-/// viewpoint=None (X,Y,Z: estimated normals turn towards it), normals_out=None (a .ply or
-/// .pcd of the points with the normals used), pcd_data="binary" ("ascii", "binary",
-/// "binary_compressed"), out=None (a folder: write map.csv, map.json and map.png there, as
-/// the CLI does), no_render=False, quiet=False; and map.png's picture: measure="q_fs",
-/// aggregate="max" ("max", "mean", "roll:M"), shell=0, view="30,20" (AZ,EL degrees),
-/// views=None ("AZ,EL;AZ,EL;…"), cut=False, colormap="viridis" ("viridis", "turbo",
-/// "gray"), size="1024,768", background="white" ("white", "black", "gray", "R,G,B"),
-/// projection="sphere" ("sphere", "equirect", "mollweide"), ply=None (a coloured .ply too).
+/// Options: the CLI's long flags with `_` for `-` and the CLI's defaults, from the library's
+/// table of options (listed below by `graspmap.map`'s help); `out=DIR` writes map.csv,
+/// map.json and map.png there, as the CLI does (`no_render=True`: no map.png).
 #[pyfunction]
 #[pyo3(signature = (cloud, normals=None, **options))]
 pub(crate) fn map(
