@@ -22,8 +22,11 @@ def test_the_table_is_what_map_documents_and_takes(tmp_path):
     for o in TABLE:
         assert f"{o['name']}=" in doc, o["name"]
         assert o["help"] in doc, o["name"]
-    with pytest.raises(TypeError, match="unknown option 'thumb'"):
+    with pytest.raises(TypeError, match="unknown option 'thumb'") as e:
         graspmap.map(tmp_path / "none.ply", thumb=1)
+    # No keyword outside the table but the three the CLI's map has as its own flags.
+    taken = str(e.value).split("the options are ")[1].rstrip(")").split(", ")
+    assert sorted(taken) == sorted([o["name"] for o in TABLE] + ["out", "quiet", "no_render"])
     # Scorer.score takes the load and scoring options, not the grid's or the picture's.
     scorer = graspmap.Scorer(backend="cpu")
     for o in TABLE:
