@@ -17,7 +17,6 @@ import subprocess
 import tempfile
 import time
 
-import numpy as np
 
 import graspmap
 import graspmap.sim as gs

@@ -184,3 +184,17 @@ is the better grasp."""
 def options_table() -> list[dict[str, Any]]:
     """The library's table of options (what ``map`` and ``Scorer.score`` take): ``name``,
     ``group``, ``default``, ``help``, ``value``, ``choices``, ``repeated``."""
+
+DEFAULT_FORCE: float
+"""Each finger's closing force, newtons, of a gripper whose TOML has no ``force`` (SPEC §13)."""
+
+def outcomes(
+    ok: Sequence[bool],
+    blocked: Sequence[bool],
+    held: Sequence[bool],
+    stable: Optional[Sequence[bool]],
+    columns: Sequence[tuple[str, Sequence[float]]],
+) -> dict[str, Any]:
+    """The measure ``columns`` ranked against ``held`` over the executed ``ok`` trials, as
+    ``graspmap validate`` reports them: ``blocked``, ``executed_ok``, ``random_ok``,
+    ``random_ok_stable`` and ``held`` (per measure, its ``ranking``)."""

@@ -40,6 +40,8 @@ fn graspmap_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::load_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(sim::gripper, m)?)?;
     m.add_function(wrap_pyfunction!(sim::ranking, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::outcomes, m)?)?;
+    m.add("DEFAULT_FORCE", graspmap::gripper::DEFAULT_FORCE)?;
     m.add("RANKED_MEASURES", sim::ranked_measures())?;
     m.add_function(wrap_pyfunction!(cloud::load, m)?)?;
     m.add_function(wrap_pyfunction!(map::map, m)?)?;

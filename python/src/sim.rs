@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use graspmap::cloud::Units;
 use graspmap::names::Named;
-use graspmap::workflows::validate::ranking as rank;
+use graspmap::workflows::validate::{rank_outcomes, ranking as rank, Ranking};
 use graspmap::Gripper;
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
@@ -80,7 +80,11 @@ pub(crate) fn ranking<'py>(
             outcome.len()
         )));
     }
-    let r = rank(&values, &outcome);
+    ranking_dict(py, &rank(&values, &outcome))
+}
+
+/// A ranking as `{"top": {k: rate}, "auc": ROC AUC or None}`.
+fn ranking_dict<'py>(py: Python<'py>, r: &Ranking) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let top = PyDict::new(py);
     for (k, v) in &r.top {
@@ -88,5 +92,43 @@ pub(crate) fn ranking<'py>(
     }
     d.set_item("top", top)?;
     d.set_item("auc", r.auc)?;
+    Ok(d)
+}
+
+/// The measure `columns` (`(name, one value per trial)`, in order) ranked against `held`
+/// over the executed `ok` trials, as `graspmap validate` reports them (SPEC §13): a dict of
+/// `blocked`, `executed_ok`, `random_ok`, `random_ok_stable` and `held` (per measure, in the
+/// columns' order, its `ranking`).
+#[pyfunction]
+#[pyo3(signature = (ok, blocked, held, stable, columns))]
+pub(crate) fn outcomes<'py>(
+    py: Python<'py>,
+    ok: Vec<bool>,
+    blocked: Vec<bool>,
+    held: Vec<bool>,
+    stable: Option<Vec<bool>>,
+    columns: Vec<(String, Vec<f32>)>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = held.len();
+    let lengths = [ok.len(), blocked.len(), stable.as_ref().map_or(n, Vec::len)];
+    let mut all = lengths
+        .into_iter()
+        .chain(columns.iter().map(|(_, c)| c.len()));
+    if all.any(|l| l != n) {
+        return Err(value_error(format!(
+            "every outcome and measure column needs {n} values, one a trial"
+        )));
+    }
+    let o = rank_outcomes(&ok, &blocked, &held, stable.as_deref(), &columns);
+    let d = PyDict::new(py);
+    d.set_item("blocked", o.blocked)?;
+    d.set_item("executed_ok", o.executed_ok)?;
+    d.set_item("random_ok", o.random_ok)?;
+    d.set_item("random_ok_stable", o.random_ok_stable)?;
+    let measures = PyDict::new(py);
+    for (name, _) in &columns {
+        measures.set_item(name, ranking_dict(py, &o.held[name.as_str()])?)?;
+    }
+    d.set_item("held", measures)?;
     Ok(d)
 }

@@ -99,6 +99,7 @@ pub fn read_trials_from(path: &Path, input: impl std::io::Read) -> Result<(Trial
     let bools = |v: Vec<u8>| v.into_iter().map(|x| x == 1).collect::<Vec<bool>>();
     let [q_b, q_s] = [values("q_b", 0..=1)?, values("q_s", 0..=1)?];
     let [q_dmg, q_est] = [values("q_dmg", 1..=5)?, values("q_est", 1..=5)?];
+    let held = values("held", 0..=1)?;
     let grades = match (&q_b, &q_s, &q_dmg, &q_est) {
         (Some(b), Some(s), Some(d), Some(e)) => Some(
             (0..b.len())
@@ -117,7 +118,7 @@ pub fn read_trials_from(path: &Path, input: impl std::io::Read) -> Result<(Trial
                 .filter(|c| position(c).is_none())
                 .copied()
                 .collect();
-            if values("held", 0..=1)?.is_none() || q_dmg.is_some() || q_est.is_some() {
+            if held.is_none() || q_dmg.is_some() || q_est.is_some() {
                 return Err(Error::parse(
                     path,
                     "header",
@@ -131,7 +132,7 @@ pub fn read_trials_from(path: &Path, input: impl std::io::Read) -> Result<(Trial
             None
         }
     };
-    let held = match values("held", 0..=1)?.or(q_b) {
+    let held = match held.or(q_b) {
         Some(h) => bools(h),
         None => {
             return Err(Error::parse(
@@ -296,38 +297,63 @@ pub fn validate(
 /// Every measure of `map` (the trials' poses scored) ranked against the trials' outcomes,
 /// over the executed trials whose pose is `ok`.
 pub fn outcomes(map: &GraspMap, trials: &Trials) -> Result<Outcomes> {
-    let rows: Vec<usize> = (0..trials.held.len())
-        .filter(|&i| !trials.blocked[i] && map.results[i].status == crate::score::Status::Ok)
-        .collect();
-    let held: Vec<bool> = rows.iter().map(|&i| trials.held[i]).collect();
-    let rate = |v: &[bool]| {
-        (!v.is_empty()).then(|| v.iter().filter(|&&h| h).count() as f64 / v.len() as f64)
-    };
     let mut names: Vec<&str> = RANKED_MEASURES.to_vec();
     if map.info.noise.is_some() {
         names.extend(crate::map::ROBUST_COLUMNS);
     }
-    let mut ranked = BTreeMap::new();
+    let mut columns = Vec::with_capacity(names.len());
     for name in names {
         let get = measure_reader(name)?;
+        columns.push((name, map.results.iter().map(get).collect::<Vec<f32>>()));
+    }
+    let ok: Vec<bool> = map
+        .results
+        .iter()
+        .map(|r| r.status == crate::score::Status::Ok)
+        .collect();
+    Ok(rank_outcomes(
+        &ok,
+        &trials.blocked,
+        &trials.held,
+        trials.stable.as_deref(),
+        &columns,
+    ))
+}
+
+/// The measure `columns` (one value per trial) ranked against `held` over the trials that
+/// count — executed (not `blocked`) and `ok` — with the held (and stable) rate of those: what
+/// `validate` and `graspmap.sim` report. A measure of [`LOWER_IS_BETTER`] ranks lowest first.
+pub fn rank_outcomes(
+    ok: &[bool],
+    blocked: &[bool],
+    held: &[bool],
+    stable: Option<&[bool]>,
+    columns: &[(impl AsRef<str>, Vec<f32>)],
+) -> Outcomes {
+    let rows: Vec<usize> = (0..held.len()).filter(|&i| ok[i] && !blocked[i]).collect();
+    let pick = |v: &[bool]| rows.iter().map(|&i| v[i]).collect::<Vec<bool>>();
+    let rate = |v: &[bool]| {
+        (!v.is_empty()).then(|| v.iter().filter(|&&h| h).count() as f64 / v.len() as f64)
+    };
+    let counted = pick(held);
+    let mut ranked = BTreeMap::new();
+    for (name, column) in columns {
+        let name = name.as_ref();
         let sign = if LOWER_IS_BETTER.contains(&name) {
             -1.0
         } else {
             1.0
         };
-        let values: Vec<f32> = rows.iter().map(|&i| sign * get(&map.results[i])).collect();
-        ranked.insert(name.to_string(), ranking(&values, &held));
+        let values: Vec<f32> = rows.iter().map(|&i| sign * column[i]).collect();
+        ranked.insert(name.to_string(), ranking(&values, &counted));
     }
-    Ok(Outcomes {
-        blocked: trials.blocked.iter().filter(|&&b| b).count(),
+    Outcomes {
+        blocked: blocked.iter().filter(|&&b| b).count(),
         executed_ok: rows.len(),
-        random_ok: rate(&held),
-        random_ok_stable: trials
-            .stable
-            .as_ref()
-            .and_then(|s| rate(&rows.iter().map(|&i| s[i]).collect::<Vec<_>>())),
+        random_ok: rate(&counted),
+        random_ok_stable: stable.and_then(|s| rate(&pick(s))),
         held: ranked,
-    })
+    }
 }
 
 /// `trials.csv`: each trial with its outcome (`held`, `stable` when known, `blocked`), its

@@ -199,41 +199,38 @@ def _from_csv(p: pathlib.Path) -> _Source:
     return _Source(os.fspath(p), cols, index)
 
 
+def _count(text: str) -> Optional[int]:
+    """`text` as a whole number ≥ 1, else None."""
+    return int(text) if text.isdigit() and int(text) >= 1 else None
+
+
 def _select(src: _Source, which: str, seed: int) -> np.ndarray:
     """The rows of `src` to execute, in pose order."""
     n = len(src.index)
     status = src.carried.get("status")
     ok = np.arange(n) if status is None else np.flatnonzero(status == "ok")
     parts = which.split(":")
-    try:
-        if which == "ok":
-            return ok
-        if which == "all":
-            return np.arange(n)
-        if parts[0] == "sample" and len(parts) == 2:
-            k = int(parts[1])
-            if k < 1:
-                raise ValueError
-            rng = np.random.default_rng(seed)
-            return np.sort(rng.choice(ok, size=min(k, len(ok)), replace=False))
-        if parts[0] == "top" and len(parts) == 3:
-            k, measure = int(parts[1]), parts[2]
-            if k < 1:
-                raise ValueError
-            if measure not in src.carried or measure == "status":
-                have = [c for c in RANKED if c in src.carried]
-                raise ValueError(
-                    f"poses top:{k}:{measure}: the poses have no measure '{measure}'"
-                    + (f" (measures: {', '.join(have)})" if have else " (not a map)")
-                )
-            v = src.carried[measure][ok].astype(np.float64)
-            if measure in LOWER_IS_BETTER:
-                v = -v
-            order = np.lexsort((src.index[ok], -v))
-            return np.sort(ok[order[:k]])
-    except ValueError as e:
-        if str(e):
-            raise
+    k = _count(parts[1]) if len(parts) in (2, 3) else None
+    if which == "ok":
+        return ok
+    if which == "all":
+        return np.arange(n)
+    if parts[0] == "sample" and len(parts) == 2 and k:
+        rng = np.random.default_rng(seed)
+        return np.sort(rng.choice(ok, size=min(k, len(ok)), replace=False))
+    if parts[0] == "top" and len(parts) == 3 and k:
+        measure = parts[2]
+        if measure not in src.carried or measure == "status":
+            have = [c for c in RANKED if c in src.carried]
+            raise ValueError(
+                f"poses top:{k}:{measure}: the poses have no measure '{measure}'"
+                + (f" (measures: {', '.join(have)})" if have else " (not a map)")
+            )
+        v = src.carried[measure][ok].astype(np.float64)
+        if measure in LOWER_IS_BETTER:
+            v = -v
+        order = np.lexsort((src.index[ok], -v))
+        return np.sort(ok[order[:k]])
     raise ValueError(
         f"invalid poses selection '{which}' (ok, all, sample:N or top:K:MEASURE, N and K ≥ 1)"
     )
@@ -250,7 +247,7 @@ def _gripper_of(gripper, src: _Source) -> dict:
                 f"{', '.join(GRIPPER_KEYS)}); pass gripper= (--gripper)"
             )
         g = {k: float(g[k]) for k in GRIPPER_KEYS} | {
-            "force": float(g.get("force", _core.gripper("jaw-100")["force"]))
+            "force": float(g.get("force", _core.DEFAULT_FORCE))
         }
         if any(not (np.isfinite(v) and v > 0) for v in g.values()):
             raise ValueError(f"{src.name}: the map's gripper has a value that is not > 0: {g}")
@@ -260,18 +257,19 @@ def _gripper_of(gripper, src: _Source) -> dict:
         if missing:
             raise ValueError(f"gripper: missing {', '.join(missing)}")
         g = {k: float(gripper[k]) for k in GRIPPER_KEYS}
-        g["force"] = float(gripper.get("force", _core.gripper("jaw-100")["force"]))
+        g["force"] = float(gripper.get("force", _core.DEFAULT_FORCE))
         return g
     return _core.gripper(os.fspath(gripper) if gripper is not None else "jaw-100")
 
 
-def _positive(name: str, v, unit: str) -> float:
+def _positive(name: str, v, unit: str = "") -> float:
     try:
         f = float(v)
     except (TypeError, ValueError):
         f = float("nan")
     if not (np.isfinite(f) and f > 0):
-        raise ValueError(f"{name} must be a finite number of {unit} > 0, got {v}")
+        of = f" of {unit}" if unit else ""
+        raise ValueError(f"{name} must be a finite number{of} > 0, got {v}")
     return f
 
 
@@ -336,7 +334,7 @@ def simulate(
     g = _gripper_of(gripper, src)
     if mu is None:
         mu = src.map.info.get("mu", 0.5) if src.map is not None else 0.5
-    mu = _positive("mu", mu, "(friction coefficient)")
+    mu = _positive("mu", mu)
     f = _positive("force", g["force"] if force is None else force, "newtons")
     g["force"] = f
     n_workers = _workers(workers)
@@ -345,9 +343,7 @@ def simulate(
     m_kg = _mesh.mass_of(shape, None if mass is None else _positive("mass", mass, "kilograms"), density)
     settings = _model.Settings(gripper=g, mu=mu, force=f, mass=m_kg, shake=bool(shake))
     xml = _model.build_xml(shape, settings)
-    import mujoco
-
-    mujoco.MjModel.from_xml_string(xml)  # compile errors surface here, before any worker
+    _init_worker(xml, settings)  # compile errors surface here; one worker runs in this process
     t_model = time.perf_counter() - t0
     pose_array = np.stack([src.poses[c][rows].astype(np.float64) for c in POSE_COLUMNS], axis=1)
     results = _execute(xml, settings, pose_array, n_workers, progress)
@@ -380,7 +376,6 @@ def _execute(xml, settings, poses: np.ndarray, workers: int, progress) -> list:
     chunks = [poses[i : i + chunk] for i in range(0, total, chunk)]
     out = []
     if workers == 1 or len(chunks) == 1:
-        _init_worker(xml, settings)
         for c in chunks:
             out.extend(_run_chunk(c))
             if progress:
@@ -407,22 +402,10 @@ def _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, w
     import mujoco
 
     blocked = cols["blocked"] == 1
-    executed = ~blocked
-    ok = executed & (cols["status"] == "ok") if "status" in cols else executed
-    held = cols["held"] == 1
-
-    def rate(mask, outcome):
-        n = int(mask.sum())
-        return float(outcome[mask].mean()) if n else None
-
-    measures = {}
-    for name in RANKED:
-        if name in cols:
-            values = cols[name][ok].astype(np.float32)
-            if name in LOWER_IS_BETTER:
-                values = -values
-            r = _core.ranking(values.tolist(), held[ok].tolist())
-            measures[name] = {"top": r["top"], "auc": r["auc"]}
+    ok = cols["status"] == "ok" if "status" in cols else np.ones(len(blocked), dtype=bool)
+    columns = [(n, cols[n].astype(np.float32).tolist()) for n in RANKED if n in cols]
+    o = _core.outcomes(ok.tolist(), blocked.tolist(), (cols["held"] == 1).tolist(),
+                       (cols["stable"] == 1).tolist(), columns)
     trials = len(cols["pose"])
     return {
         "graspmap": _core.__version__,
@@ -456,14 +439,14 @@ def _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, w
         "counts": {
             "trials": trials,
             "blocked": int(blocked.sum()),
-            "executed": int(executed.sum()),
-            "executed_ok": int(ok.sum()),
-            "held": int(held.sum()),
+            "executed": int((~blocked).sum()),
+            "executed_ok": o["executed_ok"],
+            "held": int((cols["held"] == 1).sum()),
             "stable": int((cols["stable"] == 1).sum()),
         },
-        "random_ok": rate(ok, held),
-        "random_ok_stable": rate(ok, cols["stable"] == 1),
-        "measures": measures,
+        "random_ok": o["random_ok"],
+        "random_ok_stable": o["random_ok_stable"],
+        "measures": o["held"],
         "timings_s": {"model": round(t_model, 3), "trials": round(t_trials, 3)},
         "trials_per_s": round(trials / t_trials, 2) if t_trials > 0 and trials else None,
         "workers": workers,

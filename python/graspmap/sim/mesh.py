@@ -7,7 +7,7 @@ import os
 import pathlib
 import tempfile
 from dataclasses import dataclass, field
-from typing import Optional, Union
+from typing import Optional
 
 import numpy as np
 
@@ -256,6 +256,3 @@ def mass_of(s: Shape, mass: Optional[float], density: float) -> float:
     if not (np.isfinite(density) and density > 0):
         raise ValueError(f"density must be a finite number of kg/m³ > 0, got {density}")
     return float(density) * (s.volume if s.closed else s.hull_volume)
-
-
-Mesh = Union[str, os.PathLike, tuple]
