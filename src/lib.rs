@@ -33,6 +33,7 @@
 pub mod bench;
 pub mod cloud;
 pub mod columns;
+pub mod decimal;
 pub mod error;
 pub mod files;
 pub mod gpu;

@@ -290,9 +290,10 @@ impl GraspMap {
     /// [`ROBUST_COLUMNS`] with pose noise, then the extra input columns (text; `radius` of
     /// `--radius auto` as a figure).
     pub fn to_table(&self) -> Table {
+        use rayon::prelude::*;
         let poses = &self.poses.poses;
         let index = &self.poses.index;
-        let frames: Vec<crate::poses::Frame> = poses.iter().map(|p| p.frame()).collect();
+        let frames: Vec<crate::poses::Frame> = poses.par_iter().map(|p| p.frame()).collect();
         let mut t = Table::default();
         t.push("pose", Column::Int((0..poses.len() as i64).collect()));
         t.push(
@@ -322,17 +323,19 @@ impl GraspMap {
             ("cy", |_, f| f.c.y),
             ("cz", |_, f| f.c.z),
         ];
-        for (name, get) in pose_figures {
-            t.push(
-                name,
-                Column::Float(poses.iter().zip(&frames).map(|(p, f)| get(p, f)).collect()),
-            );
+        // Columns are gathered in parallel, one each.
+        let columns: Vec<Vec<f32>> = pose_figures
+            .par_iter()
+            .map(|(_, get)| poses.iter().zip(&frames).map(|(p, f)| get(p, f)).collect())
+            .collect();
+        for ((name, _), column) in pose_figures.iter().zip(columns) {
+            t.push(*name, Column::Float(column));
         }
         t.push(
             "status",
             Column::Text(
                 self.results
-                    .iter()
+                    .par_iter()
                     .map(|r| r.status.name().into())
                     .collect(),
             ),
@@ -342,8 +345,13 @@ impl GraspMap {
         } else {
             &[]
         };
-        for &(name, get) in RESULT_COLUMNS.iter().chain(robust) {
-            t.push(name, Column::Float(self.results.iter().map(get).collect()));
+        let named: Vec<&(&str, Measure)> = RESULT_COLUMNS.iter().chain(robust).collect();
+        let columns: Vec<Vec<f32>> = named
+            .par_iter()
+            .map(|(_, get)| self.results.iter().map(get).collect())
+            .collect();
+        for (&&(name, _), column) in named.iter().zip(columns) {
+            t.push(name, Column::Float(column));
         }
         for (k, name) in self.poses.extra_header.iter().enumerate() {
             let values: Vec<String> = self

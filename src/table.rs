@@ -61,10 +61,8 @@ impl Column {
             Column::Int(v) => {
                 let _ = write!(out, "{}", v[row]);
             }
-            // Display of f32 is the shortest text that reads back as the same f32.
-            Column::Float(v) => {
-                let _ = write!(out, "{}", v[row]);
-            }
+            // Display of f32 (the shortest text that reads back as the same f32), faster.
+            Column::Float(v) => crate::decimal::push_f32(out, v[row]),
             Column::Text(v) => out.push_str(&v[row]),
         }
     }
@@ -103,39 +101,60 @@ impl Table {
             .map(|i| &self.columns[i])
     }
 
-    /// The table as CSV (through `csv::Writer`): a header line, then one line per row.
+    /// The table as CSV, the bytes `csv::Writer`'s defaults give: a header line, then one
+    /// line per row; a field with a comma, a quote, CR or LF quoted (its quotes doubled).
+    /// Rows are formatted in parallel, a block each, and joined.
     pub fn to_csv(&self) -> String {
         use rayon::prelude::*;
-        let io = |e: csv::Error| e.to_string();
-        // Rows are formatted in parallel, a block each, by the same writer settings, and
-        // joined: the bytes one writer would give.
-        let block =
-            |rows: std::ops::Range<usize>, header: bool| -> std::result::Result<Vec<u8>, String> {
-                let mut out = csv::Writer::from_writer(Vec::with_capacity(
-                    rows.len() * 12 * self.columns.len() + 64,
-                ));
-                if header {
-                    out.write_record(&self.names).map_err(io)?;
-                }
-                let mut cell = String::new();
-                for row in rows {
-                    for c in &self.columns {
-                        cell.clear();
-                        c.cell(row, &mut cell);
-                        out.write_field(&cell).map_err(io)?;
+        fn field(out: &mut String, text: &str) {
+            if text.bytes().any(|b| matches!(b, b',' | b'"' | b'\r' | b'\n')) {
+                out.push('"');
+                out.push_str(&text.replace('"', "\"\""));
+                out.push('"');
+            } else {
+                out.push_str(text);
+            }
+        }
+        // csv::Writer writes a record of one empty field as "".
+        let end = |out: &mut String, line_start: usize| {
+            if out.len() == line_start {
+                out.push_str("\"\"");
+            }
+            out.push('\n');
+        };
+        let block = |rows: std::ops::Range<usize>, header: bool| -> String {
+            let mut out = String::with_capacity(rows.len() * 12 * self.columns.len() + 64);
+            if header {
+                for (i, name) in self.names.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
                     }
-                    out.write_record(None::<&[u8]>).map_err(io)?;
+                    field(&mut out, name);
                 }
-                out.into_inner().map_err(|e| e.to_string())
-            };
+                end(&mut out, 0);
+            }
+            for row in rows {
+                let line_start = out.len();
+                for (i, c) in self.columns.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    match c {
+                        Column::Text(v) => field(&mut out, &v[row]),
+                        _ => c.cell(row, &mut out),
+                    }
+                }
+                end(&mut out, line_start);
+            }
+            out
+        };
         const ROWS: usize = 4096;
         let n = self.rows();
-        let blocks: Vec<Vec<u8>> = (0..n.div_ceil(ROWS).max(1))
+        let blocks: Vec<String> = (0..n.div_ceil(ROWS).max(1))
             .into_par_iter()
             .map(|b| block(b * ROWS..((b + 1) * ROWS).min(n), b == 0))
-            .collect::<std::result::Result<_, _>>()
-            .expect("writing CSV to memory");
-        String::from_utf8(blocks.concat()).expect("UTF-8 fields")
+            .collect();
+        blocks.concat()
     }
 
     /// Reads a `map.csv`: [`INT_COLUMNS`] as whole numbers (when they are), [`TEXT_COLUMNS`]
@@ -287,6 +306,24 @@ impl Table {
 mod tests {
     use super::{Column, Table};
 
+    /// What one `csv::Writer` writes for `t`, every figure through `Display`.
+    fn one_writer(t: &Table) -> String {
+        let mut one = csv::Writer::from_writer(Vec::new());
+        one.write_record(&t.names).unwrap();
+        for row in 0..t.rows() {
+            for c in &t.columns {
+                let cell = match c {
+                    Column::Int(v) => v[row].to_string(),
+                    Column::Float(v) => v[row].to_string(),
+                    Column::Text(v) => v[row].clone(),
+                };
+                one.write_field(&cell).unwrap();
+            }
+            one.write_record(None::<&[u8]>).unwrap();
+        }
+        String::from_utf8(one.into_inner().unwrap()).unwrap()
+    }
+
     #[test]
     fn rows_formatted_in_blocks_join_into_one_writers_bytes() {
         let n = 10_001;
@@ -296,23 +333,21 @@ mod tests {
             "px",
             Column::Float((0..n).map(|i| (i as f32 * 0.37).sin() * 1e-3).collect()),
         );
+        let texts = ["a, \"b\" {i}\nc", "plain {i}", "", "cr\r{i}", "q\"", "tab\t{i}"];
         t.push(
-            "note",
-            Column::Text((0..n).map(|i| format!("a, \"b\" {i}\nc")).collect()),
+            "note, \"quoted\"",
+            Column::Text(
+                (0..n)
+                    .map(|i| texts[i % texts.len()].replace("{i}", &i.to_string()))
+                    .collect(),
+            ),
         );
-        let mut one = csv::Writer::from_writer(Vec::new());
-        one.write_record(&t.names).unwrap();
-        let mut cell = String::new();
-        for row in 0..n {
-            for c in &t.columns {
-                cell.clear();
-                c.cell(row, &mut cell);
-                one.write_field(&cell).unwrap();
-            }
-            one.write_record(None::<&[u8]>).unwrap();
-        }
-        let want = String::from_utf8(one.into_inner().unwrap()).unwrap();
+        let want = one_writer(&t);
         assert_eq!(t.to_csv(), want);
-        assert!(want.contains("\"a, \"\"b\"\" 7\nc\""));
+        assert!(want.contains("\"a, \"\"b\"\" 6\nc\""));
+        let mut lone = Table::default();
+        lone.push("", Column::Text(vec![String::new(), "x".into(), String::new()]));
+        assert_eq!(lone.to_csv(), one_writer(&lone));
+        assert_eq!(lone.to_csv(), "\"\"\n\"\"\nx\n\"\"\n");
     }
 }
