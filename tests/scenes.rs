@@ -856,3 +856,144 @@ fn labels_survive_every_ply_and_pcd_encoding() {
         .to_string();
     assert!(e.contains("label 1.5") && e.contains("point 1"), "{e}");
 }
+
+/// The objects of a scene file as surface points, one set per label (1, 2, …): each placed
+/// mesh whole, seen or not.
+fn whole_objects(scene: &std::path::Path, n: usize) -> Vec<(Vec<Vec3>, Vec<Vec3>)> {
+    let (vertices, faces, labels) = graspmap::cloud::scan::load_scene(scene).unwrap();
+    let top = labels.iter().copied().max().unwrap();
+    (1..=top)
+        .map(|k| {
+            let own: Vec<[u32; 3]> = faces
+                .iter()
+                .zip(&labels)
+                .filter(|(_, l)| **l == k)
+                .map(|(f, _)| *f)
+                .collect();
+            graspmap::cloud::sample_surface(&vertices, &own, n, u64::from(k))
+        })
+        .collect()
+}
+
+#[test]
+fn no_grasp_planned_in_a_view_collides_with_the_whole_scene() {
+    let dir = common::tempdir();
+    let scene = scene_file(dir.path(), 0.0);
+    let view = dir.path().join("view.ply");
+    plan_cli(&[
+        "-q",
+        "scan",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--camera",
+        "0.4,0.0,0.5",
+        "--out",
+        view.to_str().unwrap(),
+    ]);
+    let out = dir.path().join("plan");
+    plan_cli(&[
+        "-q",
+        "plan",
+        view.to_str().unwrap(),
+        "--camera",
+        "file",
+        "--backend",
+        "cpu",
+        "--top",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    assert_eq!(rows.len(), 5, "{text}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let whole = whole_objects(&scene, 20_000);
+    let mean = |p: &[Vec3]| p.iter().sum::<Vec3>() / p.len() as f32;
+    let write = |path: &std::path::Path, points: &[Vec3], normals: &[Vec3]| {
+        std::fs::write(
+            path,
+            graspmap::cloud::encode(
+                points,
+                Some(normals),
+                graspmap::cloud::CloudFormat::Ply(graspmap::cloud::Encoding::BinaryLe),
+            ),
+        )
+        .unwrap();
+    };
+    let mut checked = 0;
+    for (o, object) in json["objects"].as_array().unwrap().iter().enumerate() {
+        let label = o + 1;
+        let c: Vec<f32> = object["centre"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap() as f32)
+            .collect();
+        let centre = Vec3::new(c[0], c[1], c[2]);
+        // The placed mesh nearest the centre of the points plan saw.
+        let k = (0..whole.len())
+            .min_by(|&a, &b| {
+                mean(&whole[a].0)
+                    .distance(centre)
+                    .total_cmp(&mean(&whole[b].0).distance(centre))
+            })
+            .unwrap();
+        let poses: Vec<String> = rows
+            .iter()
+            .filter(|r| r[col("object")] == label.to_string())
+            .map(|r| {
+                ["px", "py", "pz", "qx", "qy", "qz", "qw"]
+                    .map(|n| r[col(n)].clone())
+                    .join(",")
+            })
+            .collect();
+        if poses.is_empty() {
+            continue;
+        }
+        let d = dir.path().join(format!("object{label}"));
+        std::fs::create_dir_all(&d).unwrap();
+        write(&d.join("object.ply"), &whole[k].0, &whole[k].1);
+        let (others, other_normals): (Vec<Vec3>, Vec<Vec3>) = (0..whole.len())
+            .filter(|&i| i != k)
+            .flat_map(|i| whole[i].0.iter().copied().zip(whole[i].1.iter().copied()))
+            .unzip();
+        write(&d.join("others.ply"), &others, &other_normals);
+        std::fs::write(
+            d.join("poses.csv"),
+            format!("px,py,pz,qx,qy,qz,qw\n{}\n", poses.join("\n")),
+        )
+        .unwrap();
+        plan_cli(&[
+            "-q",
+            "score",
+            d.join("object.ply").to_str().unwrap(),
+            "--poses",
+            d.join("poses.csv").to_str().unwrap(),
+            "--obstacles",
+            d.join("others.ply").to_str().unwrap(),
+            "--plane",
+            "0,0,1,0",
+            "--backend",
+            "cpu",
+            "--out",
+            d.join("map").to_str().unwrap(),
+        ]);
+        let map = std::fs::read_to_string(d.join("map").join("map.csv")).unwrap();
+        let mh: Vec<&str> = map.lines().next().unwrap().split(',').collect();
+        let status = mh.iter().position(|h| *h == "status").unwrap();
+        for line in map.lines().skip(1) {
+            let s = line.split(',').nth(status).unwrap();
+            assert_ne!(s, "collision", "object {label}: {line}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 5, "every grasp rescored");
+}
