@@ -997,3 +997,159 @@ fn no_grasp_planned_in_a_view_collides_with_the_whole_scene() {
     }
     assert_eq!(checked, 5, "every grasp rescored");
 }
+
+/// The best value of `column` among the `ok` rows of a CSV with a `status` column.
+fn best_ok(csv: &str, column: &str, only: Option<(&str, &str)>) -> f32 {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (status, value) = (header.iter().position(|h| *h == "status"), col(column));
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| status.is_none_or(|s| r[s] == "ok"))
+        .filter(|r| only.is_none_or(|(name, want)| r[col(name)] == want))
+        .map(|r| r[value].parse::<f32>().unwrap())
+        .fold(f32::NEG_INFINITY, f32::max)
+}
+
+#[test]
+fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
+    use graspmap::cloud::{encode_mesh, generate::mesh, CloudFormat, Encoding};
+    let dir = common::tempdir();
+    let mut text = String::from("[table]\nheight = 0.0\nsize = [0.6, 0.5]\n");
+    // Rounded objects a single view can grasp: an apple, a larger one tipped over, a sphere,
+    // a lying and a standing ellipsoid (the generated meshes scaled).
+    for (name, shape, scale, at, rpy) in [
+        ("apple", Shape::Apple, Vec3::ONE, [-0.15f32, -0.12], [0.0f32, 0.0, 0.0]),
+        ("big_apple", Shape::Apple, Vec3::splat(1.25), [0.0, -0.12], [40.0, 0.0, 20.0]),
+        ("sphere", Shape::Sphere(0.03), Vec3::ONE, [0.15, -0.12], [0.0; 3]),
+        ("ellipsoid", Shape::Sphere(0.025), Vec3::new(1.5, 0.8, 0.9), [-0.1, 0.1], [0.0, 0.0, 30.0]),
+        ("egg", Shape::Sphere(0.02), Vec3::new(1.0, 1.0, 1.6), [0.1, 0.1], [0.0; 3]),
+    ] {
+        let (mut vertices, faces) = mesh(shape);
+        for v in &mut vertices {
+            *v *= scale;
+        }
+        let turn = Quat::from_euler(
+            glam::EulerRot::ZYX,
+            rpy[2].to_radians(),
+            rpy[1].to_radians(),
+            rpy[0].to_radians(),
+        );
+        let lowest = vertices
+            .iter()
+            .map(|v| (turn * *v).z)
+            .fold(f32::INFINITY, f32::min);
+        std::fs::write(
+            dir.path().join(format!("{name}.ply")),
+            encode_mesh(&vertices, None, &faces),
+        )
+        .unwrap();
+        text += &format!(
+            "\n[[object]]\nmesh = \"{name}.ply\"\nposition = [{}, {}, {}]\nrpy = [{:.1}, {:.1}, {:.1}]\n",
+            at[0],
+            at[1],
+            0.001 - lowest,
+            rpy[0],
+            rpy[1],
+            rpy[2]
+        );
+    }
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let camera = "0.45,0.0,0.5";
+    let view = dir.path().join("view.ply");
+    plan_cli(&[
+        "-q",
+        "scan",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--camera",
+        camera,
+        "--out",
+        view.to_str().unwrap(),
+    ]);
+    let out = dir.path().join("plan");
+    plan_cli(&[
+        "-q",
+        "plan",
+        view.to_str().unwrap(),
+        "--segment",
+        "labels",
+        "--camera",
+        "file",
+        // Every object's best grasp listed (the ranking is across objects).
+        "--top",
+        "100000",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let plan_csv = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let plane: Vec<String> = json["plane"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
+    let cloud = graspmap::cloud::load(&view, &Default::default()).unwrap();
+    let labels = cloud.labels.clone().unwrap();
+    let ply = |points: Vec<Vec3>, normals: Vec<Vec3>| {
+        graspmap::cloud::encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe))
+    };
+    let mut found = Vec::new();
+    for label in 1..=5i64 {
+        let pick = |keep: &dyn Fn(i64) -> bool| -> (Vec<Vec3>, Vec<Vec3>) {
+            (0..labels.len())
+                .filter(|&i| keep(labels[i]))
+                .map(|i| (cloud.points[i], cloud.normals[i]))
+                .unzip()
+        };
+        let (points, normals) = pick(&|l| l == label);
+        let (others, other_normals) = pick(&|l| l != 0 && l != label);
+        let d = dir.path().join(format!("dense{label}"));
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("object.ply"), ply(points, normals)).unwrap();
+        std::fs::write(d.join("others.ply"), ply(others, other_normals)).unwrap();
+        plan_cli(&[
+            "-q",
+            "map",
+            d.join("object.ply").to_str().unwrap(),
+            "--directions",
+            "4096",
+            "--rolls",
+            "16",
+            "--radius",
+            "auto",
+            "--camera",
+            camera,
+            "--obstacles",
+            d.join("others.ply").to_str().unwrap(),
+            "--plane",
+            &plane.join(","),
+            "--no-render",
+            "--backend",
+            "cpu",
+            "--out",
+            d.join("map").to_str().unwrap(),
+        ]);
+        let dense = best_ok(
+            &std::fs::read_to_string(d.join("map").join("map.csv")).unwrap(),
+            "q_fs",
+            None,
+        );
+        let planned = best_ok(&plan_csv, "q_fs", Some(("object", &label.to_string())));
+        eprintln!("object {label}: plan {planned}, dense map {dense}");
+        found.push((label, planned, dense));
+    }
+    for (label, planned, dense) in found {
+        assert!(dense > 0.0, "object {label}: the dense map finds a grasp");
+        assert!(
+            planned >= 0.98 * dense,
+            "object {label}: plan's best q_fs {planned} < 98 % of the dense map's {dense}"
+        );
+    }
+}

@@ -1,10 +1,11 @@
 """Online planning's speed (issue 21): ``Scorer.plan`` on one view, p50 and p95 over warm
 calls, stage by stage, and ``graspmap plan`` as a process.
 
-    python python/benches/plan_speed.py [--calls 100] [--points 4000]
+    python python/benches/plan_speed.py [--calls 100] [--backend cpu]
 
-The view is a generated table scene (tests' ``scene``): a 40 cm table every 5 mm (6 400
-points) and an apple, a sphere and a box of ``--points`` surface points each, with normals.
+The view is ``graspmap demo``'s table scene: a generated apple, box and sphere on a
+60 × 50 cm table, seen by a 640 × 480 ``scan --scene`` camera (labels, normals and the
+camera in the PLY), planned with ``camera="file"`` so that occlusion applies.
 """
 
 import argparse
@@ -19,7 +20,6 @@ import numpy as np
 
 import graspmap
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("GRASPMAP_BIN", ROOT / "target" / "release" / "graspmap"))
 
@@ -27,22 +27,19 @@ BIN = pathlib.Path(os.environ.get("GRASPMAP_BIN", ROOT / "target" / "release" / 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--calls", type=int, default=100)
-    ap.add_argument("--points", type=int, default=4000)
     ap.add_argument("--backend", default="cpu")
     a = ap.parse_args()
-    from test_plan import scene
-
     with tempfile.TemporaryDirectory() as d:
         d = pathlib.Path(d)
-        os.environ["GRASPMAP_SCENE_POINTS"] = str(a.points)
-        path = scene(d)
+        subprocess.run([BIN, "-q", "demo", "--out", d / "demo"], check=True)
+        path = d / "demo" / "scene" / "view.ply"
         cloud = graspmap.load(path)
         scorer = graspmap.Scorer(backend=a.backend)
-        scorer.plan(cloud)
+        scorer.plan(cloud, camera="file")
         walls, stages = [], {}
         for _ in range(a.calls):
             t = time.perf_counter()
-            p = scorer.plan(cloud)
+            p = scorer.plan(cloud, camera="file")
             walls.append(time.perf_counter() - t)
             for k, v in p["timings_s"].items():
                 stages.setdefault(k, []).append(v)
@@ -55,7 +52,8 @@ def main():
         runs = []
         for _ in range(10):
             t = time.perf_counter()
-            subprocess.run([BIN, "-q", "plan", path, "--backend", a.backend, "--out", d / "p"], check=True)
+            subprocess.run([BIN, "-q", "plan", path, "--camera", "file", "--backend", a.backend,
+                            "--out", d / "p"], check=True)
             runs.append(time.perf_counter() - t)
         print(f"graspmap plan (process, 10 runs): p50 {q(runs, 50):.1f} ms, p95 {q(runs, 95):.1f} ms")
 

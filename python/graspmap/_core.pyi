@@ -164,7 +164,7 @@ class Scorer:
     def plan(
         self,
         cloud: Union[Cloud, str, PathLike[str], npt.ArrayLike],
-        camera: Optional[tuple[float, float, float]] = None,
+        camera: Union[None, str, tuple[float, float, float], list[Any]] = None,
         segment: Literal["plane", "labels"] = "plane",
         top: int = 5,
         measure: str = "q_fs",

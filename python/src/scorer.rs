@@ -103,8 +103,8 @@ impl Scorer {
     /// objects (`segment="plane"`, or `"labels"`: the file's label field), each object mapped coarsely (`coarse` directions and
     /// rolls, approach until contact), refined `rounds` times about its best `keep` poses,
     /// and the best `top` by `measure` returned across objects, more than `min_distance`
-    /// apart. `camera` (X, Y, Z) turns estimated normals towards it and, given as
-    /// `camera=` in `options` too, applies occlusion. Takes the scoring options of
+    /// apart. `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
+    /// applies, and estimated normals face the first position. Takes the scoring options of
     /// `Scorer.score`. Returns a dict: `object` (K,), `score` (K,), `poses` (K, 7: px, py,
     /// pz, qx, qy, qz, qw), each measure (K,), `timings_s`, `objects`, `plane` and `note`
     /// (why there is no grasp, else None).
@@ -117,7 +117,7 @@ impl Scorer {
         &self,
         py: Python<'py>,
         cloud: &Bound<'py, PyAny>,
-        camera: Option<[f32; 3]>,
+        camera: Option<&Bound<'py, PyAny>>,
         segment: &str,
         top: usize,
         measure: &str,
@@ -141,17 +141,28 @@ impl Scorer {
                 )))
             }
         };
-        let mut o = Options::parse(Path::new(""), options, false)?;
+        // `camera` is the option of that name, as `map` takes it.
+        let options = match (camera, options) {
+            (None, o) => o.cloned(),
+            (Some(c), o) => {
+                let d = o.map_or_else(|| Ok(PyDict::new(py)), |o| o.copy())?;
+                d.set_item("camera", c)?;
+                Some(d)
+            }
+        };
+        let mut o = Options::parse(Path::new(""), options.as_ref(), false)?;
         o.inputs.backend = self.backend;
-        if o.inputs.load.viewpoint.is_none() {
-            o.inputs.load.viewpoint = camera.map(glam::Vec3::from);
-        }
         let loaded = object(py, cloud, normals, &mut o)?;
         let inputs = o.inputs.clone();
         let cloud = match loaded {
             Some(c) => c,
             None => py
-                .detach(|| graspmap::cloud::load(&inputs.cloud, &inputs.load))
+                .detach(|| {
+                    graspmap::cloud::load(
+                        &inputs.cloud,
+                        &graspmap::pipeline::load_options(&inputs),
+                    )
+                })
                 .map_err(py_error)?,
         };
         let options = PlanOptions {

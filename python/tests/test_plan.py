@@ -69,3 +69,22 @@ def test_scorer_plan_is_the_cli_and_serves_four_threads(tmp_path):
         t.join()
     for g in got:
         assert np.array_equal(g["poses"], alone["poses"]) and np.array_equal(g["object"], alone["object"])
+
+
+def test_scorer_plan_camera_is_the_cli_camera(tmp_path):
+    # camera= applies occlusion as --camera does: from the file's camera, or a position.
+    path = scene(tmp_path)
+    scorer = graspmap.Scorer(backend="cpu")
+    for camera, flag in (("file", "file"), ((0.3, 0.0, 0.6), "0.3,0,0.6")):
+        got = scorer.plan(path, camera=camera, top=5)
+        out = tmp_path / f"p_{flag}"
+        subprocess.run([BIN, "-q", "plan", path, "--camera", flag, "--backend", "cpu", "--out", out],
+                       check=True)
+        with open(out / "plan.csv") as f:
+            rows = list(csv.DictReader(f))
+        cli = np.array([[float(r[k]) for k in ("px", "py", "pz", "qx", "qy", "qz", "qw")] for r in rows])
+        assert np.allclose(cli, got["poses"], atol=1e-6)
+    seen = scorer.plan(path, camera="file", top=5)
+    blind = scorer.plan(path, top=5)
+    assert sum(o["ok"] for o in seen["objects"]) < sum(o["ok"] for o in blind["objects"]), \
+        "occlusion leaves fewer poses ok"
