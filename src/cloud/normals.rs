@@ -127,13 +127,14 @@ pub fn neighbour_distances(points: &[Vec3], k: usize) -> Vec<f32> {
 /// strided, so that large clouds stay quick).
 pub fn median_spacing(points: &[Vec3]) -> f32 {
     use kiddo::{ImmutableKdTree, SquaredEuclidean};
+    use rayon::prelude::*;
     let coords: Vec<[f32; 3]> = points.iter().map(|p| p.to_array()).collect();
     let tree: ImmutableKdTree<f32, 3> =
         ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
     let k = std::num::NonZero::new(2).expect("2 > 0");
     let stride = points.len().div_ceil(20_000).max(1);
     let mut gaps: Vec<f32> = coords
-        .iter()
+        .par_iter()
         .step_by(stride)
         .map(|c| {
             let nn = tree

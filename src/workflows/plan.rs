@@ -304,22 +304,35 @@ pub fn plan(
         std::f32::consts::PI / m as f32 / 2.0,
         options.step,
     );
-    for (o, idx) in segments.objects.iter().enumerate() {
-        let t = Instant::now();
-        let object = object_cloud(cloud, idx);
-        let obstacles: Vec<Vec3> = segments
+    // Each object's scene (its points, the others' as obstacles, the plane, its views) is
+    // built on its own thread; the scoring that follows uses every thread per object.
+    let t = Instant::now();
+    let prepared: Vec<crate::Prepared> = {
+        use rayon::prelude::*;
+        segments
             .objects
-            .iter()
+            .par_iter()
             .enumerate()
-            .filter(|(other, _)| *other != o)
-            .flat_map(|(_, ids)| ids.iter().map(|&i| cloud.points[i]))
-            .collect();
-        let mut object_inputs = inputs.clone();
-        object_inputs.plane = segments.plane.or(inputs.plane);
-        object_inputs.obstacles = None;
-        let prepared = prepare_parts(&object_inputs, object, obstacles)?;
+            .map(|(o, idx)| {
+                let obstacles: Vec<Vec3> = segments
+                    .objects
+                    .iter()
+                    .enumerate()
+                    .filter(|(other, _)| *other != o)
+                    .flat_map(|(_, ids)| ids.iter().map(|&i| cloud.points[i]))
+                    .collect();
+                let mut object_inputs = inputs.clone();
+                object_inputs.plane = segments.plane.or(inputs.plane);
+                object_inputs.obstacles = None;
+                prepare_parts(&object_inputs, object_cloud(cloud, idx), obstacles)
+            })
+            .collect::<Result<_>>()?
+    };
+    coarse_s += t.elapsed().as_secs_f64();
+    for (o, (idx, prepared)) in segments.objects.iter().zip(&prepared).enumerate() {
+        let t = Instant::now();
         let mut evaluated = 0;
-        let mut scored = approach(&prepared, scorer, k, m, options.step, &mut evaluated)?;
+        let mut scored = approach(prepared, scorer, k, m, options.step, &mut evaluated)?;
         coarse_s += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let com = prepared.params.com;
@@ -347,7 +360,7 @@ pub fn plan(
                 })
                 .collect();
             evaluated += poses.len();
-            let refined = score_list(&prepared, scorer, poses)?;
+            let refined = score_list(prepared, scorer, poses)?;
             scored.extend(
                 refined
                     .poses
