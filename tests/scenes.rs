@@ -534,8 +534,15 @@ fn clusters_are_the_components_of_the_neighbour_graph() {
         }
     }
     let candidates: Vec<usize> = (0..points.len()).filter(|i| i % 7 != 3).collect();
+    // The same clumps with every other one 50 m away: too wide a box for the dense grid of
+    // cubes, so neighbours are found by bisection instead.
+    let far: Vec<Vec3> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| *p + Vec3::X * 50.0 * ((i / 60) % 2) as f32)
+        .collect();
     let mut total = 0;
-    for tol in [0.004f32, 0.01, 0.02] {
+    for (points, tol) in [(&points, 0.004f32), (&points, 0.01), (&points, 0.02), (&far, 0.01)] {
         let (got, dropped) = clusters(&points, &candidates, tol, 5);
         // Brute force: breadth-first over every pair.
         let mut label = vec![usize::MAX; points.len()];

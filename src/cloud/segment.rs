@@ -1,6 +1,7 @@
 //! Scenes split into a support plane and objects (SPEC §15): RANSAC for the dominant plane,
 //! then Euclidean clustering of the rest; or the labels a file carries.
 
+use rayon::prelude::*;
 use glam::{DMat3, DVec3, Vec3};
 
 use crate::error::{Error, Result};
@@ -60,14 +61,27 @@ fn plane_of(a: DVec3, b: DVec3, c: DVec3) -> Option<(DVec3, f64)> {
 }
 
 /// The least-squares plane of `points[idx]`: through their mean, normal the covariance's
-/// eigenvector of least eigenvalue.
+/// eigenvector of least eigenvalue. The sums run over fixed blocks in parallel, added in
+/// block order: the same figures on any number of threads.
 fn fit(points: &[Vec3], idx: &[usize]) -> (DVec3, f64) {
-    let mean = idx.iter().map(|&i| points[i].as_dvec3()).sum::<DVec3>() / idx.len() as f64;
-    let mut cov = DMat3::ZERO;
-    for &i in idx {
-        let d = points[i].as_dvec3() - mean;
-        cov += DMat3::from_cols(d * d.x, d * d.y, d * d.z);
-    }
+    const BLOCK: usize = 8192;
+    let in_blocks = |f: &(dyn Fn(&[usize]) -> DMat3 + Sync)| -> DMat3 {
+        let parts: Vec<DMat3> = idx.par_chunks(BLOCK).map(f).collect();
+        parts.into_iter().fold(DMat3::ZERO, |a, b| a + b)
+    };
+    let sum = in_blocks(&|block| {
+        let s = block.iter().map(|&i| points[i].as_dvec3()).sum::<DVec3>();
+        DMat3::from_cols(s, DVec3::ZERO, DVec3::ZERO)
+    });
+    let mean = sum.x_axis / idx.len() as f64;
+    let cov = in_blocks(&|block| {
+        let mut cov = DMat3::ZERO;
+        for &i in block {
+            let d = points[i].as_dvec3() - mean;
+            cov += DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+        }
+        cov
+    });
     let n = crate::cloud::normals::smallest_eigenvector(cov);
     (n, -n.dot(mean))
 }
@@ -114,6 +128,7 @@ pub fn segment_plane(
     }
     let inliers = |normal: DVec3, d: f64| -> Vec<usize> {
         (0..n)
+            .into_par_iter()
             .filter(|&i| (normal.dot(points[i].as_dvec3()) + d).abs() <= tol)
             .collect()
     };
@@ -151,14 +166,10 @@ pub fn segment_plane(
         rest[i] = false;
     }
     // Only what lies on the free side is an object (a table's underside seen through is not).
-    if let Some(p) = &plane {
-        for (i, keep) in rest.iter_mut().enumerate() {
-            if *keep && p.normal.dot(points[i]) + p.offset < 0.0 {
-                *keep = false;
-            }
-        }
-    }
-    let candidates: Vec<usize> = (0..n).filter(|&i| rest[i]).collect();
+    let candidates: Vec<usize> = (0..n)
+        .into_par_iter()
+        .filter(|&i| rest[i] && plane.is_none_or(|p| p.normal.dot(points[i]) + p.offset >= 0.0))
+        .collect();
     let (objects, dropped) = clusters(points, &candidates, o.cluster_tolerance, o.min_cluster);
     Ok(Segments {
         plane,
@@ -214,8 +225,8 @@ pub fn clusters(
         ]
     };
     let mut order: Vec<([i64; 3], usize)> =
-        candidates.iter().map(|&i| (cube(points[i]), i)).collect();
-    order.sort_unstable();
+        candidates.par_iter().map(|&i| (cube(points[i]), i)).collect();
+    order.par_sort_unstable();
     // Each cube's run of points in `order`.
     let mut runs: Vec<([i64; 3], usize, usize)> = Vec::new();
     let mut start = 0;
@@ -225,7 +236,36 @@ pub fn clusters(
             start = k;
         }
     }
-    let index: HashMap<[i64; 3], usize> = runs.iter().enumerate().map(|(r, c)| (c.0, r)).collect();
+    // A cube's run: through a dense grid over the occupied cubes' box when it is small (a
+    // table top's objects), else by bisection (runs are in cube order).
+    let (lo, hi) = runs.iter().fold(([i64::MAX; 3], [i64::MIN; 3]), |(lo, hi), r| {
+        (
+            [0, 1, 2].map(|k| lo[k].min(r.0[k])),
+            [0, 1, 2].map(|k| hi[k].max(r.0[k])),
+        )
+    });
+    let dims = [0, 1, 2].map(|k| (hi[k] - lo[k] + 1) as u64);
+    let grid: Option<Vec<u32>> = (dims.iter().product::<u64>() <= 1 << 20).then(|| {
+        let mut grid = vec![u32::MAX; dims.iter().product::<u64>() as usize];
+        for (r, run) in runs.iter().enumerate() {
+            let c = [0, 1, 2].map(|k| (run.0[k] - lo[k]) as u64);
+            grid[((c[0] * dims[1] + c[1]) * dims[2] + c[2]) as usize] = r as u32;
+        }
+        grid
+    });
+    let lookup = |key: [i64; 3]| -> Option<usize> {
+        match &grid {
+            Some(grid) => {
+                if (0..3).any(|k| key[k] < lo[k] || key[k] > hi[k]) {
+                    return None;
+                }
+                let c = [0, 1, 2].map(|k| (key[k] - lo[k]) as u64);
+                let r = grid[((c[0] * dims[1] + c[1]) * dims[2] + c[2]) as usize];
+                (r != u32::MAX).then_some(r as usize)
+            }
+            None => runs.binary_search_by(|run| run.0.cmp(&key)).ok(),
+        }
+    };
     let mut parent: Vec<usize> = (0..runs.len()).collect();
     fn find(parent: &mut [usize], mut i: usize) -> usize {
         while parent[i] != i {
@@ -247,7 +287,7 @@ pub fn clusters(
     let r2 = tolerance * tolerance;
     for (r, &(c, s0, e0)) in runs.iter().enumerate() {
         for o in &offsets {
-            let Some(&q) = index.get(&[c[0] + o[0], c[1] + o[1], c[2] + o[2]]) else {
+            let Some(q) = lookup([c[0] + o[0], c[1] + o[1], c[2] + o[2]]) else {
                 continue;
             };
             let (a, b) = (find(&mut parent, r), find(&mut parent, q));

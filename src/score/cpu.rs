@@ -949,6 +949,25 @@ pub fn finish(
     )
 }
 
+/// What [`score_pose`] would say of a pose that is certainly not `ok` before any point is
+/// read: `Collision` when a box reaches below the plane, `Occluded` when (with views, not
+/// strict) a finger body or the palm reaches unseen space — which [`score_pose`] reports
+/// only after the tree walk, as `Collision` if a point also lies in a box. `None` otherwise.
+/// A search for `ok` poses (`plan`) drops these without the walk.
+pub fn not_ok_before_the_walk(scene: &Scene, params: &ScoreParams, frame: &Frame) -> Option<Status> {
+    let regions = Regions::new(params);
+    let t = Transform::new(frame);
+    if scene
+        .plane
+        .as_ref()
+        .is_some_and(|plane| plane_collides(&regions, plane, &t))
+    {
+        return Some(Status::Collision);
+    }
+    (!scene.views.strict && occlusion(&scene.views, &regions, &t, &Extremes::new()))
+        .then_some(Status::Occluded)
+}
+
 /// Scores one pose: the plane (a pose reaching below it collides at once), `extremes`, then `occlusion` unless it collides, then `patches` when
 /// the pose is neither a collision, occluded nor empty, then `finish`.
 pub fn score_pose(scene: &Scene, params: &ScoreParams, frame: &Frame) -> PoseResult {

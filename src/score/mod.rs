@@ -276,10 +276,13 @@ pub fn score_cpu(
 ) -> Vec<PoseResult> {
     let done = AtomicUsize::new(0);
     let mut results = vec![PoseResult::default(); poses.len()];
-    let chunk = match noise {
+    // Chunks of at most 256 poses, and at least 16 per thread, so that a short list (a
+    // planner's refinement) is shared by every thread too.
+    let most = match noise {
         Some(n) => (256 / (n.samples() + 1)).max(1),
         None => 256,
     };
+    let chunk = most.min(poses.len().div_ceil(16 * rayon::current_num_threads())).max(1);
     results
         .par_chunks_mut(chunk)
         .zip(poses.par_chunks(chunk))

@@ -15,6 +15,7 @@ use crate::pipeline::{prepare_parts, Inputs};
 use crate::plane::Plane;
 use crate::poses::{Directions, Pose, PoseSet};
 use crate::rng::SplitMix64;
+use crate::score::cpu::not_ok_before_the_walk;
 use crate::score::{PoseResult, Scorer, Status};
 
 /// How a scene is split into a plane and objects (SPEC §15).
@@ -154,6 +155,9 @@ fn object_cloud(cloud: &Cloud, idx: &[usize]) -> Cloud {
     }
 }
 
+/// Perturbed poses per kept pose and refinement round.
+const PERTURBATIONS: usize = 16;
+
 /// Small random turns about `com`, rolls and approach steps of `pose`, `spread` scaling
 /// each (1: the coarse grid's spacing).
 fn perturb(
@@ -178,17 +182,31 @@ fn perturb(
     Pose { origin, rotation }
 }
 
-/// Scores `poses` for the object of `prepared` (a pose set off any grid).
+/// Scores `poses` for the object of `prepared` (a pose set off any grid), in order. A pose
+/// reaching below the plane or into unseen space is not `ok` whatever its points say: it is
+/// dropped before the scorer walks them ([`not_ok_before_the_walk`], on the CPU for either
+/// backend), which is most of a view's hidden side for the price of its boxes.
 fn score_list(
     prepared: &crate::Prepared,
     scorer: &mut Scorer,
     poses: Vec<Pose>,
-) -> Result<crate::map::GraspMap> {
-    let n = poses.len();
+) -> Result<Vec<(Pose, PoseResult)>> {
+    use rayon::prelude::*;
+    let early: Vec<Option<Status>> = poses
+        .par_iter()
+        .map(|p| not_ok_before_the_walk(&prepared.scene, &prepared.params, &p.frame()))
+        .collect();
+    let rest: Vec<Pose> = poses
+        .iter()
+        .zip(&early)
+        .filter(|(_, e)| e.is_none())
+        .map(|(p, _)| *p)
+        .collect();
+    let n = rest.len();
     let set = PoseSet {
         index: vec![crate::poses::GridIndex::NONE; n],
         extra: vec![Vec::new(); n],
-        poses,
+        poses: rest,
         extra_header: Vec::new(),
     };
     let info = crate::map::SamplingInfo {
@@ -199,7 +217,21 @@ fn score_list(
         radii: None,
         poses_file: None,
     };
-    prepared.score_with(scorer, set, info, &|_| {})
+    let mut scored = prepared.score_with(scorer, set, info, &|_| {})?.results.into_iter();
+    Ok(poses
+        .into_iter()
+        .zip(early)
+        .map(|(pose, e)| {
+            let result = match e {
+                Some(status) => PoseResult {
+                    status,
+                    ..Default::default()
+                },
+                None => scored.next().expect("a result for every pose scored"),
+            };
+            (pose, result)
+        })
+        .collect())
 }
 
 /// The coarse map, approach until contact (as `--radius auto:STEP`): for each direction
@@ -233,14 +265,13 @@ fn approach(
             break;
         }
         let all = grid(r);
-        let map = score_list(prepared, scorer, open.iter().map(|&i| all[i]).collect())?;
+        let scored = score_list(prepared, scorer, open.iter().map(|&i| all[i]).collect())?;
         *evaluated += open.len();
         let last = s + 1 == radii.len();
         let mut still = Vec::new();
-        for (j, &i) in open.iter().enumerate() {
-            let r = map.results[j];
+        for (&i, &(pose, r)) in open.iter().zip(&scored) {
             if r.status == Status::Ok || last {
-                best[i] = Some((map.poses.poses[j], r));
+                best[i] = Some((pose, r));
             } else {
                 still.push(i);
             }
@@ -354,21 +385,17 @@ pub fn plan(
                 .iter()
                 .flat_map(|&i| {
                     let base = scored[i].0;
-                    (0..8)
-                        .map(|_| perturb(&base, com, spread, grid, &mut rng))
+                    // Half the perturbations at the round's spread, half at a quarter of it.
+                    (0..PERTURBATIONS)
+                        .map(|j| {
+                            let spread = if j % 2 == 0 { spread } else { spread / 4.0 };
+                            perturb(&base, com, spread, grid, &mut rng)
+                        })
                         .collect::<Vec<_>>()
                 })
                 .collect();
             evaluated += poses.len();
-            let refined = score_list(prepared, scorer, poses)?;
-            scored.extend(
-                refined
-                    .poses
-                    .poses
-                    .iter()
-                    .copied()
-                    .zip(refined.results.iter().copied()),
-            );
+            scored.extend(score_list(prepared, scorer, poses)?);
         }
         refine_s += t.elapsed().as_secs_f64();
         let ok = scored
