@@ -5,7 +5,8 @@ calls, stage by stage, and ``graspmap plan`` as a process.
 
 The view is ``graspmap demo``'s table scene: a generated apple, box and sphere on a
 60 × 50 cm table, seen by a 640 × 480 ``scan --scene`` camera (labels, normals and the
-camera in the PLY), planned with ``camera="file"`` so that occlusion applies.
+camera in the PLY), planned with ``camera="file"`` so that occlusion applies (``--camera none``:
+without occlusion).
 """
 
 import argparse
@@ -28,6 +29,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--calls", type=int, default=100)
     ap.add_argument("--backend", default="cpu")
+    ap.add_argument("--camera", default="file", help="file (occlusion from the view's camera) or none")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
         d = pathlib.Path(d)
@@ -35,11 +37,13 @@ def main():
         path = d / "demo" / "scene" / "view.ply"
         cloud = graspmap.load(path)
         scorer = graspmap.Scorer(backend=a.backend)
-        scorer.plan(cloud, camera="file")
+        camera = None if a.camera == "none" else a.camera
+        flags = [] if camera is None else ["--camera", camera]
+        scorer.plan(cloud, camera=camera)
         walls, stages = [], {}
         for _ in range(a.calls):
             t = time.perf_counter()
-            p = scorer.plan(cloud, camera="file")
+            p = scorer.plan(cloud, camera=camera)
             walls.append(time.perf_counter() - t)
             for k, v in p["timings_s"].items():
                 stages.setdefault(k, []).append(v)
@@ -52,8 +56,8 @@ def main():
         runs = []
         for _ in range(10):
             t = time.perf_counter()
-            subprocess.run([BIN, "-q", "plan", path, "--camera", "file", "--backend", a.backend,
-                            "--out", d / "p"], check=True)
+            subprocess.run([BIN, "-q", "plan", path, *flags, "--backend", a.backend, "--out", d / "p"],
+                           check=True)
             runs.append(time.perf_counter() - t)
         print(f"graspmap plan (process, 10 runs): p50 {q(runs, 50):.1f} ms, p95 {q(runs, 95):.1f} ms")
 

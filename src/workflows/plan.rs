@@ -74,7 +74,7 @@ impl Default for PlanOptions {
             segmentation: Segmentation::Plane,
             segment: SegmentOptions::default(),
             coarse: (256, 8),
-            step: 0.01,
+            step: 0.02,
             rounds: 2,
             keep: 16,
             top: 5,
