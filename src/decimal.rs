@@ -147,7 +147,16 @@ mod tests {
             assert_eq!(fast, display, "bits {bits:#x}");
             checked += 1;
         }
-        for v in [0.0f32, -0.0, 1.0, 0.1, 1e-45, f32::MAX, f32::MIN_POSITIVE, 123456.7] {
+        for v in [
+            0.0f32,
+            -0.0,
+            1.0,
+            0.1,
+            1e-45,
+            f32::MAX,
+            f32::MIN_POSITIVE,
+            123456.7,
+        ] {
             let (fast, display) = both(v);
             assert_eq!(fast, display);
         }

@@ -107,7 +107,10 @@ impl Table {
     pub fn to_csv(&self) -> String {
         use rayon::prelude::*;
         fn field(out: &mut String, text: &str) {
-            if text.bytes().any(|b| matches!(b, b',' | b'"' | b'\r' | b'\n')) {
+            if text
+                .bytes()
+                .any(|b| matches!(b, b',' | b'"' | b'\r' | b'\n'))
+            {
                 out.push('"');
                 out.push_str(&text.replace('"', "\"\""));
                 out.push('"');
@@ -333,7 +336,14 @@ mod tests {
             "px",
             Column::Float((0..n).map(|i| (i as f32 * 0.37).sin() * 1e-3).collect()),
         );
-        let texts = ["a, \"b\" {i}\nc", "plain {i}", "", "cr\r{i}", "q\"", "tab\t{i}"];
+        let texts = [
+            "a, \"b\" {i}\nc",
+            "plain {i}",
+            "",
+            "cr\r{i}",
+            "q\"",
+            "tab\t{i}",
+        ];
         t.push(
             "note, \"quoted\"",
             Column::Text(
@@ -346,7 +356,10 @@ mod tests {
         assert_eq!(t.to_csv(), want);
         assert!(want.contains("\"a, \"\"b\"\" 6\nc\""));
         let mut lone = Table::default();
-        lone.push("", Column::Text(vec![String::new(), "x".into(), String::new()]));
+        lone.push(
+            "",
+            Column::Text(vec![String::new(), "x".into(), String::new()]),
+        );
         assert_eq!(lone.to_csv(), one_writer(&lone));
         assert_eq!(lone.to_csv(), "\"\"\n\"\"\nx\n\"\"\n");
     }

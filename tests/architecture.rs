@@ -80,7 +80,7 @@ fn the_library_has_no_module_cycles() {
         visit(m, &deps, &mut Vec::new(), &mut done);
     }
     // The leaves stay leaves.
-    for leaf in ["error", "columns", "names", "rng"] {
+    for leaf in ["error", "columns", "names", "rng", "decimal"] {
         assert!(deps[leaf].is_empty(), "{leaf} depends on {:?}", deps[leaf]);
     }
 }

@@ -542,8 +542,13 @@ fn clusters_are_the_components_of_the_neighbour_graph() {
         .map(|(i, p)| *p + Vec3::X * 50.0 * ((i / 60) % 2) as f32)
         .collect();
     let mut total = 0;
-    for (points, tol) in [(&points, 0.004f32), (&points, 0.01), (&points, 0.02), (&far, 0.01)] {
-        let (got, dropped) = clusters(&points, &candidates, tol, 5);
+    for (points, tol) in [
+        (&points, 0.004f32),
+        (&points, 0.01),
+        (&points, 0.02),
+        (&far, 0.01),
+    ] {
+        let (got, dropped) = clusters(points, &candidates, tol, 5);
         // Brute force: breadth-first over every pair.
         let mut label = vec![usize::MAX; points.len()];
         let mut want: Vec<Vec<usize>> = Vec::new();
@@ -1027,11 +1032,41 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
     // Rounded objects a single view can grasp: an apple, a larger one tipped over, a sphere,
     // a lying and a standing ellipsoid (the generated meshes scaled).
     for (name, shape, scale, at, rpy) in [
-        ("apple", Shape::Apple, Vec3::ONE, [-0.15f32, -0.12], [0.0f32, 0.0, 0.0]),
-        ("big_apple", Shape::Apple, Vec3::splat(1.25), [0.0, -0.12], [40.0, 0.0, 20.0]),
-        ("sphere", Shape::Sphere(0.03), Vec3::ONE, [0.15, -0.12], [0.0; 3]),
-        ("ellipsoid", Shape::Sphere(0.025), Vec3::new(1.5, 0.8, 0.9), [-0.1, 0.1], [0.0, 0.0, 30.0]),
-        ("egg", Shape::Sphere(0.02), Vec3::new(1.0, 1.0, 1.6), [0.1, 0.1], [0.0; 3]),
+        (
+            "apple",
+            Shape::Apple,
+            Vec3::ONE,
+            [-0.15f32, -0.12],
+            [0.0f32, 0.0, 0.0],
+        ),
+        (
+            "big_apple",
+            Shape::Apple,
+            Vec3::splat(1.25),
+            [0.0, -0.12],
+            [40.0, 0.0, 20.0],
+        ),
+        (
+            "sphere",
+            Shape::Sphere(0.03),
+            Vec3::ONE,
+            [0.15, -0.12],
+            [0.0; 3],
+        ),
+        (
+            "ellipsoid",
+            Shape::Sphere(0.025),
+            Vec3::new(1.5, 0.8, 0.9),
+            [-0.1, 0.1],
+            [0.0, 0.0, 30.0],
+        ),
+        (
+            "egg",
+            Shape::Sphere(0.02),
+            Vec3::new(1.0, 1.0, 1.6),
+            [0.1, 0.1],
+            [0.0; 3],
+        ),
     ] {
         let (mut vertices, faces) = mesh(shape);
         for v in &mut vertices {
@@ -1105,7 +1140,11 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
     let cloud = graspmap::cloud::load(&view, &Default::default()).unwrap();
     let labels = cloud.labels.clone().unwrap();
     let ply = |points: Vec<Vec3>, normals: Vec<Vec3>| {
-        graspmap::cloud::encode(&points, Some(&normals), CloudFormat::Ply(Encoding::BinaryLe))
+        graspmap::cloud::encode(
+            &points,
+            Some(&normals),
+            CloudFormat::Ply(Encoding::BinaryLe),
+        )
     };
     let mut found = Vec::new();
     for label in 1..=5i64 {

@@ -152,19 +152,33 @@ impl Scorer {
         };
         let mut o = Options::parse(Path::new(""), options.as_ref(), false)?;
         o.inputs.backend = self.backend;
-        let loaded = object(py, cloud, normals, &mut o)?;
-        let inputs = o.inputs.clone();
-        let cloud = match loaded {
-            Some(c) => c,
-            None => py
-                .detach(|| {
-                    graspmap::cloud::load(
-                        &inputs.cloud,
-                        &graspmap::pipeline::load_options(&inputs),
-                    )
-                })
-                .map_err(py_error)?,
+        // A `Cloud` is planned in place (a planner's loop passes the same one many times);
+        // a path or an array is read first.
+        let held = cloud.cast::<crate::cloud::Cloud>().ok();
+        let owned;
+        let cloud = match &held {
+            Some(c) => {
+                o.inputs.cloud = c.get().path.clone();
+                &c.get().cloud
+            }
+            None => {
+                owned = match object(py, cloud, normals, &mut o)? {
+                    Some(c) => c,
+                    None => {
+                        let inputs = o.inputs.clone();
+                        py.detach(|| {
+                            graspmap::cloud::load(
+                                &inputs.cloud,
+                                &graspmap::pipeline::load_options(&inputs),
+                            )
+                        })
+                        .map_err(py_error)?
+                    }
+                };
+                &owned
+            }
         };
+        let inputs = o.inputs.clone();
         let options = PlanOptions {
             segmentation,
             segment: graspmap::cloud::segment::SegmentOptions {
@@ -184,7 +198,7 @@ impl Scorer {
         let p = py
             .detach(|| {
                 let mut engine = lock(&self.engine);
-                plan(&inputs, &cloud, &options, &mut engine)
+                plan(&inputs, cloud, &options, &mut engine)
             })
             .map_err(py_error)?;
         plan_dict(py, &p, &options)

@@ -1,8 +1,8 @@
 //! Scenes split into a support plane and objects (SPEC §15): RANSAC for the dominant plane,
 //! then Euclidean clustering of the rest; or the labels a file carries.
 
-use rayon::prelude::*;
 use glam::{DMat3, DVec3, Vec3};
+use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::plane::Plane;
@@ -224,8 +224,10 @@ pub fn clusters(
             (p.z * inv).floor() as i64,
         ]
     };
-    let mut order: Vec<([i64; 3], usize)> =
-        candidates.par_iter().map(|&i| (cube(points[i]), i)).collect();
+    let mut order: Vec<([i64; 3], usize)> = candidates
+        .par_iter()
+        .map(|&i| (cube(points[i]), i))
+        .collect();
     order.par_sort_unstable();
     // Each cube's run of points in `order`.
     let mut runs: Vec<([i64; 3], usize, usize)> = Vec::new();
@@ -238,12 +240,14 @@ pub fn clusters(
     }
     // A cube's run: through a dense grid over the occupied cubes' box when it is small (a
     // table top's objects), else by bisection (runs are in cube order).
-    let (lo, hi) = runs.iter().fold(([i64::MAX; 3], [i64::MIN; 3]), |(lo, hi), r| {
-        (
-            [0, 1, 2].map(|k| lo[k].min(r.0[k])),
-            [0, 1, 2].map(|k| hi[k].max(r.0[k])),
-        )
-    });
+    let (lo, hi) = runs
+        .iter()
+        .fold(([i64::MAX; 3], [i64::MIN; 3]), |(lo, hi), r| {
+            (
+                [0, 1, 2].map(|k| lo[k].min(r.0[k])),
+                [0, 1, 2].map(|k| hi[k].max(r.0[k])),
+            )
+        });
     let dims = [0, 1, 2].map(|k| (hi[k] - lo[k] + 1) as u64);
     let grid: Option<Vec<u32>> = (dims.iter().product::<u64>() <= 1 << 20).then(|| {
         let mut grid = vec![u32::MAX; dims.iter().product::<u64>() as usize];

@@ -954,7 +954,11 @@ pub fn finish(
 /// strict) a finger body or the palm reaches unseen space — which [`score_pose`] reports
 /// only after the tree walk, as `Collision` if a point also lies in a box. `None` otherwise.
 /// A search for `ok` poses (`plan`) drops these without the walk.
-pub fn not_ok_before_the_walk(scene: &Scene, params: &ScoreParams, frame: &Frame) -> Option<Status> {
+pub fn not_ok_before_the_walk(
+    scene: &Scene,
+    params: &ScoreParams,
+    frame: &Frame,
+) -> Option<Status> {
     let regions = Regions::new(params);
     let t = Transform::new(frame);
     if scene

@@ -282,7 +282,9 @@ pub fn score_cpu(
         Some(n) => (256 / (n.samples() + 1)).max(1),
         None => 256,
     };
-    let chunk = most.min(poses.len().div_ceil(16 * rayon::current_num_threads())).max(1);
+    let chunk = most
+        .min(poses.len().div_ceil(16 * rayon::current_num_threads()))
+        .max(1);
     results
         .par_chunks_mut(chunk)
         .zip(poses.par_chunks(chunk))

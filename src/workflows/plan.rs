@@ -217,7 +217,10 @@ fn score_list(
         radii: None,
         poses_file: None,
     };
-    let mut scored = prepared.score_with(scorer, set, info, &|_| {})?.results.into_iter();
+    let mut scored = prepared
+        .score_with(scorer, set, info, &|_| {})?
+        .results
+        .into_iter();
     Ok(poses
         .into_iter()
         .zip(early)
