@@ -372,6 +372,22 @@ fn plan_cli(args: &[&str]) -> std::process::Output {
     out
 }
 
+/// `graspmap scan --scene SCENE --camera CAMERA`: the labelled view, beside the scene file.
+fn scan_view(scene: &std::path::Path, camera: &str) -> std::path::PathBuf {
+    let view = scene.with_file_name("view.ply");
+    plan_cli(&[
+        "-q",
+        "scan",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--camera",
+        camera,
+        "--out",
+        view.to_str().unwrap(),
+    ]);
+    view
+}
+
 #[test]
 fn plan_returns_the_best_grasps_none_of_which_hits_the_table_or_another_object() {
     let dir = common::tempdir();
@@ -773,17 +789,7 @@ fn scanned_scenes_segment_into_their_table_and_each_labelled_object() {
 fn plan_takes_the_labels_of_a_scanned_scene() {
     let dir = common::tempdir();
     let scene = scene_file(dir.path(), 0.0);
-    let view = dir.path().join("view.ply");
-    plan_cli(&[
-        "-q",
-        "scan",
-        "--scene",
-        scene.to_str().unwrap(),
-        "--camera",
-        "0.4,0.0,0.5",
-        "--out",
-        view.to_str().unwrap(),
-    ]);
+    let view = scan_view(&scene, "0.4,0.0,0.5");
     let out = dir.path().join("plan");
     plan_cli(&[
         "-q",
@@ -891,17 +897,7 @@ fn whole_objects(scene: &std::path::Path, n: usize) -> Vec<(Vec<Vec3>, Vec<Vec3>
 fn no_grasp_planned_in_a_view_collides_with_the_whole_scene() {
     let dir = common::tempdir();
     let scene = scene_file(dir.path(), 0.0);
-    let view = dir.path().join("view.ply");
-    plan_cli(&[
-        "-q",
-        "scan",
-        "--scene",
-        scene.to_str().unwrap(),
-        "--camera",
-        "0.4,0.0,0.5",
-        "--out",
-        view.to_str().unwrap(),
-    ]);
+    let view = scan_view(&scene, "0.4,0.0,0.5");
     let out = dir.path().join("plan");
     plan_cli(&[
         "-q",
@@ -1100,17 +1096,7 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
     let scene = dir.path().join("scene.toml");
     std::fs::write(&scene, text).unwrap();
     let camera = "0.45,0.0,0.5";
-    let view = dir.path().join("view.ply");
-    plan_cli(&[
-        "-q",
-        "scan",
-        "--scene",
-        scene.to_str().unwrap(),
-        "--camera",
-        camera,
-        "--out",
-        view.to_str().unwrap(),
-    ]);
+    let view = scan_view(&scene, camera);
     let out = dir.path().join("plan");
     plan_cli(&[
         "-q",
