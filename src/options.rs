@@ -728,4 +728,15 @@ pub static OPTIONS: &[OptionDef] = &[
             Ok(())
         },
     ),
+    def(
+        "glb",
+        Picture,
+        Some("FILE.glb"),
+        None,
+        "Also write the map sphere (coloured as the picture), the object's points and the gripper's boxes (at --gripper-at, else at the best ok pose) as glTF 2.0 binary, for Blender, three.js and trimesh",
+        |s, t| {
+            s.picture.glb = Some(t.into());
+            Ok(())
+        },
+    ),
 ];

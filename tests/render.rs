@@ -29,6 +29,7 @@ fn synthetic(f: impl Fn(Vec3) -> Option<f32>, points: Vec<Vec3>, normals: Vec<Ve
         normals,
         rolls: 1,
         hand: Vec::new(),
+        best_hand: Vec::new(),
     }
 }
 
@@ -439,4 +440,101 @@ fn a_gripper_at_a_pose_is_drawn_as_the_wire_frame_of_its_boxes() {
         changed > 100 && changed < a.rgba.len() / 4 / 10,
         "{changed}"
     );
+}
+
+#[test]
+fn the_glb_holds_the_sphere_the_points_and_the_gripper_at_the_best_pose() {
+    let dir = common::tempdir();
+    let bin = env!("CARGO_BIN_EXE_graspmap");
+    let cloud = dir.path().join("apple.ply");
+    let m = dir.path().join("m");
+    let glb = dir.path().join("map.glb");
+    for args in [
+        vec![
+            "-q",
+            "gen",
+            "apple",
+            "--points",
+            "2000",
+            "--out",
+            cloud.to_str().unwrap(),
+        ],
+        vec![
+            "-q",
+            "map",
+            cloud.to_str().unwrap(),
+            "--directions",
+            "256",
+            "--rolls",
+            "4",
+            "--no-render",
+            "--out",
+            m.to_str().unwrap(),
+        ],
+        vec![
+            "-q",
+            "render",
+            m.to_str().unwrap(),
+            "--glb",
+            glb.to_str().unwrap(),
+            "--out",
+            dir.path().join("r.png").to_str().unwrap(),
+        ],
+    ] {
+        let done = std::process::Command::new(bin)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            done.status.success(),
+            "{}",
+            String::from_utf8_lossy(&done.stderr)
+        );
+    }
+    // The container: "glTF", version 2, its length; a JSON chunk, then a BIN chunk.
+    let bytes = std::fs::read(&glb).unwrap();
+    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    assert_eq!(&bytes[..4], b"glTF");
+    assert_eq!((word(4), word(8)), (2, bytes.len()));
+    let json_len = word(12);
+    assert_eq!(&bytes[16..20], b"JSON");
+    let doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let bin_at = 20 + json_len;
+    assert_eq!(&bytes[bin_at + 4..bin_at + 8], b"BIN\0");
+    let data = &bytes[bin_at + 8..bin_at + 8 + word(bin_at)];
+    assert_eq!(
+        doc["buffers"][0]["byteLength"].as_u64().unwrap() as usize,
+        data.len()
+    );
+    // Each mesh's positions, read back through its accessor and buffer view.
+    let positions = |mesh: &str| -> Vec<Vec3> {
+        let m = doc["meshes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["name"] == mesh)
+            .unwrap();
+        let a = &doc["accessors"][m["primitives"][0]["attributes"]["POSITION"]
+            .as_u64()
+            .unwrap() as usize];
+        let v = &doc["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+        let at = v["byteOffset"].as_u64().unwrap() as usize;
+        let n = a["count"].as_u64().unwrap() as usize;
+        let floats: &[f32] = bytemuck::cast_slice(&data[at..at + 12 * n]);
+        floats.chunks(3).map(Vec3::from_slice).collect()
+    };
+    assert_eq!(positions("sphere").len(), 65 * 128);
+    let loaded = graspmap::cloud::load(&cloud, &Default::default()).unwrap();
+    assert_eq!(positions("points"), loaded.points);
+    // The gripper: the map gripper's boxes at its best ok pose by q_fs, corner for corner.
+    let table = graspmap::map_table::MapTable::read(&m).unwrap();
+    let best = graspmap::render::scene::pose_named(&table, "best", "q_fs").unwrap();
+    let gripper: graspmap::Gripper = serde_json::from_value(table.json["gripper"].clone()).unwrap();
+    let want: Vec<Vec3> = graspmap::render::scene::hand_at(&gripper, &table.poses[best])
+        .into_iter()
+        .flatten()
+        .collect();
+    let got = positions("gripper");
+    assert_eq!(got.len(), 24);
+    assert!(got.iter().zip(&want).all(|(a, b)| a.distance(*b) < 1e-6));
 }

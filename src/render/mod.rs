@@ -6,6 +6,7 @@
 pub mod colormap;
 pub mod cpu;
 pub mod field;
+mod glb;
 pub mod gpu;
 pub mod picture;
 mod ply;
@@ -19,6 +20,7 @@ use glam::Vec3;
 
 pub use colormap::Colormap;
 pub use field::{Aggregate, Field};
+pub use glb::export_glb;
 pub use picture::PictureSpec;
 pub use ply::export_ply;
 pub use scene::MapScene;

@@ -21,6 +21,8 @@ pub struct PictureSpec {
     pub look: RenderOptions,
     /// Also write the sphere and the object as a vertex-coloured PLY here.
     pub ply: Option<PathBuf>,
+    /// Also write the sphere, the object's points and the gripper as glTF binary here.
+    pub glb: Option<PathBuf>,
 }
 
 impl Default for PictureSpec {
@@ -31,6 +33,7 @@ impl Default for PictureSpec {
             shell: 0,
             look: RenderOptions::default(),
             ply: None,
+            glb: None,
         }
     }
 }
@@ -118,7 +121,8 @@ impl PictureSpec {
         }
     }
 
-    /// Draws `scene` into the PNG `out` (and the PLY when asked); returns what drew it.
+    /// Draws `scene` into the PNG `out` (and the PLY and glTF when asked); returns what drew
+    /// it.
     pub fn draw(
         &self,
         scene: &MapScene,
@@ -130,13 +134,12 @@ impl PictureSpec {
         let options = self.options(name, scene.rolls);
         let picture = super::render(scene, &options, backend, adapter)?;
         picture.save_png(out)?;
+        let field = || super::Field::new(&scene.values);
         if let Some(ply) = &self.ply {
-            super::export_ply(
-                ply,
-                scene,
-                &super::Field::new(&scene.values),
-                &options.colormap.table(),
-            )?;
+            super::export_ply(ply, scene, &field(), &options.colormap.table())?;
+        }
+        if let Some(glb) = &self.glb {
+            super::export_glb(glb, scene, &field(), &options.colormap.table())?;
         }
         Ok(picture.engine)
     }

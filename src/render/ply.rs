@@ -15,9 +15,14 @@ use crate::error::Result;
 const LATS: usize = 64;
 const LONS: usize = 128;
 
-/// Writes the sphere (a latitude–longitude mesh, vertex colours from the field) and the
-/// object's points (vertices without faces) as ascii PLY.
-pub fn export_ply(path: &Path, scene: &MapScene, field: &Field, lut: &[[f32; 3]]) -> Result<()> {
+/// The map sphere as a latitude–longitude mesh about `scene.com`: vertices with their
+/// colours from `field` through `lut`, and triangles (the PLY's and the glTF's).
+#[allow(clippy::type_complexity, reason = "vertices with colours, and faces")]
+pub(super) fn sphere_mesh(
+    scene: &MapScene,
+    field: &Field,
+    lut: &[[f32; 3]],
+) -> (Vec<(Vec3, [u8; 3])>, Vec<[u32; 3]>) {
     let mut vertices: Vec<(Vec3, [u8; 3])> = Vec::new();
     for j in 0..=LATS {
         let lat = PI / 2.0 - j as f32 * PI / LATS as f32;
@@ -31,10 +36,17 @@ pub fn export_ply(path: &Path, scene: &MapScene, field: &Field, lut: &[[f32; 3]]
         for i in 0..LONS {
             let (a, b) = (j * LONS + i, j * LONS + (i + 1) % LONS);
             let (c, d) = (a + LONS, b + LONS);
-            faces.push([a, c, b]);
-            faces.push([b, c, d]);
+            faces.push([a as u32, c as u32, b as u32]);
+            faces.push([b as u32, c as u32, d as u32]);
         }
     }
+    (vertices, faces)
+}
+
+/// Writes the sphere ([`sphere_mesh`]) and the object's points (vertices without faces) as
+/// ascii PLY.
+pub fn export_ply(path: &Path, scene: &MapScene, field: &Field, lut: &[[f32; 3]]) -> Result<()> {
+    let (mut vertices, faces) = sphere_mesh(scene, field, lut);
     let object = OBJECT_COLOR.map(to_byte);
     vertices.extend(scene.points.iter().map(|p| (*p, object)));
     let mut out = format!(

@@ -31,6 +31,10 @@ pub struct MapScene {
     /// Gripper boxes to draw (palm, "+" finger, "−" finger), each as its 8 corners in object
     /// coordinates ([`hand_at`]); empty: none.
     pub hand: Vec<[Vec3; 8]>,
+    /// The gripper's boxes at the best `ok` pose by the drawn measure (the first of
+    /// equals), as [`MapScene::hand`]; empty when no pose is `ok`. The `.glb` draws them
+    /// when `hand` is empty.
+    pub best_hand: Vec<[Vec3; 8]>,
 }
 
 /// The corners, in object coordinates, of every box of `gripper` (SPEC §2 as boxes, or
@@ -130,7 +134,7 @@ impl MapScene {
             .filter(|(_, g)| g.shell == shell || g.shell < 0)
             .map(|(p, _)| p.origin.distance(com))
             .collect();
-        Self::new(
+        let mut scene = Self::new(
             &samples,
             shell,
             how,
@@ -139,7 +143,17 @@ impl MapScene {
             points,
             normals,
             map.info.sampling.rolls.unwrap_or(1),
-        )
+        )?;
+        let best = (0..map.results.len())
+            .filter(|&i| map.results[i].status == Status::Ok)
+            .fold(None, |best: Option<usize>, i| match best {
+                Some(b) if get(&map.results[b]) >= get(&map.results[i]) => Some(b),
+                _ => Some(i),
+            });
+        if let Some(i) = best {
+            scene.best_hand = hand_at(&map.info.gripper, &map.poses.poses[i]);
+        }
+        Ok(scene)
     }
 
     /// The scene of a map folder (`map.csv`, `map.json`); the object is read from the cloud
@@ -195,9 +209,15 @@ impl MapScene {
                 ..Default::default()
             },
         )?;
-        Self::new(
+        let mut scene = Self::new(
             &samples, shell, how, com, radii, &c.points, &c.normals, rolls,
-        )
+        )?;
+        let gripper: Option<crate::Gripper> =
+            serde_json::from_value(table.json["gripper"].clone()).ok();
+        if let (Some(gripper), Ok(i)) = (gripper, pose_named(&table, "best", measure)) {
+            scene.best_hand = hand_at(&gripper, &table.poses[i]);
+        }
+        Ok(scene)
     }
 
     #[allow(
@@ -231,6 +251,7 @@ impl MapScene {
             radii: splat_radii(points),
             rolls,
             hand: Vec::new(),
+            best_hand: Vec::new(),
         })
     }
 }
