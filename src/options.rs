@@ -733,7 +733,7 @@ pub static OPTIONS: &[OptionDef] = &[
         Picture,
         Some("FILE.glb"),
         None,
-        "Also write the map sphere (coloured as the picture), the object's points and the gripper's boxes (at --gripper-at, else at the best ok pose) as glTF 2.0 binary, for Blender, three.js and trimesh",
+        "Also write the map sphere (coloured as the picture), the object's points and the gripper's boxes at the best ok pose (with render's gripper-at, at that pose) as glTF 2.0 binary, for Blender, three.js and trimesh",
         |s, t| {
             s.picture.glb = Some(t.into());
             Ok(())
