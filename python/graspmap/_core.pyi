@@ -114,6 +114,7 @@ def map(
     background: str = "white",
     projection: Literal["sphere", "equirect", "mollweide"] = "sphere",
     ply: Union[None, str, PathLike[str]] = None,
+    glb: Union[None, str, PathLike[str]] = None,
 ) -> Map:
     """Scores every pose on shells about the object (``graspmap map``).
 
@@ -132,8 +133,8 @@ def map(
     contact). units, sample, knn, viewpoint: how a file is read. normals_out: write the
     points with the normals used (pcd_data: a .pcd's DATA). out: write map.csv, map.json and
     map.png there as the CLI does (no_render: no map.png). measure, aggregate, shell, view,
-    views, cut, colormap, size, background, projection, ply: map.png's picture, as the CLI's
-    ``render`` options. quiet: accepted.
+    views, cut, colormap, size, background, projection, ply, glb: map.png's picture (and the
+    sphere as PLY or glTF), as the CLI's ``render`` options. quiet: accepted.
     """
 
 def load_map(dir: Union[str, PathLike[str]]) -> Map:
