@@ -550,8 +550,8 @@ fn clusters_are_the_components_of_the_neighbour_graph() {
         }
     }
     let candidates: Vec<usize> = (0..points.len()).filter(|i| i % 7 != 3).collect();
-    // The same clumps with every other one 50 m away: too wide a box for the dense grid of
-    // cubes, so neighbours are found by bisection instead.
+    // The same clumps with every other one 50 m away: cube indices far apart, neighbours
+    // still found.
     let far: Vec<Vec3> = points
         .iter()
         .enumerate()

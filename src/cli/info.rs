@@ -13,15 +13,9 @@ pub(crate) struct InfoArgs {
     /// Split the cloud as a scene (SPEC §15): plane (RANSAC for the support plane, then Euclidean clusters); prints the plane and each object.
     #[arg(long, value_name = "plane")]
     pub segment: Option<String>,
-    /// Segmentation: plane inliers lie within this distance, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.005)]
-    pub plane_tolerance: f32,
-    /// Segmentation: points closer than this are in one object, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.01)]
-    pub cluster_tolerance: f32,
-    /// Segmentation: clusters of fewer points are dropped.
-    #[arg(long, value_name = "N", default_value_t = 50)]
-    pub min_cluster: usize,
+    /// The segmentation's tolerances.
+    #[command(flatten)]
+    pub tolerances: super::plan::SegmentArgs,
     /// Segmentation: the RANSAC seed.
     #[arg(long, value_name = "S", default_value_t = 0)]
     pub segment_seed: u64,
@@ -61,12 +55,7 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
     match args.segment.as_deref() {
         None => {}
         Some("plane") => {
-            let options = graspmap::cloud::segment::SegmentOptions {
-                plane_tolerance: args.plane_tolerance,
-                cluster_tolerance: args.cluster_tolerance,
-                min_cluster: args.min_cluster,
-                seed: args.segment_seed,
-            };
+            let options = args.tolerances.options(args.segment_seed);
             let s =
                 graspmap::cloud::segment::segment_plane(&cloud.points, cloud.viewpoint, &options)?;
             match &s.plane {
@@ -96,13 +85,13 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
             if s.objects.is_empty() {
                 println!(
                     "objects:     none (every cluster has fewer than {} points)",
-                    args.min_cluster
+                    args.tolerances.min_cluster
                 );
             }
             if s.dropped > 0 {
                 println!(
                     "dropped:     {} points in clusters under {} points",
-                    s.dropped, args.min_cluster
+                    s.dropped, args.tolerances.min_cluster
                 );
             }
         }

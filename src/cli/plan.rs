@@ -20,15 +20,9 @@ pub(crate) struct PlanArgs {
     /// How to split the scene: plane (RANSAC for the support plane, then Euclidean clusters) or labels (the file's label field: 0 the plane, k > 0 object k).
     #[arg(long, value_parser = super::named::<Segmentation>(), default_value = "plane")]
     pub segment: Segmentation,
-    /// Plane inliers lie within this distance, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.005)]
-    pub plane_tolerance: f32,
-    /// Points closer than this are in one object, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.01)]
-    pub cluster_tolerance: f32,
-    /// Clusters of fewer points are dropped.
-    #[arg(long, value_name = "N", default_value_t = 50)]
-    pub min_cluster: usize,
+    /// The segmentation's tolerances.
+    #[command(flatten)]
+    pub tolerances: SegmentArgs,
     /// The coarse map per object: directions and rolls (approach until contact).
     #[arg(long, value_name = "K,M", default_value = "256,8", value_parser = parse_pair)]
     pub coarse: (usize, usize),
@@ -52,6 +46,33 @@ pub(crate) struct PlanArgs {
     pub out: PathBuf,
 }
 
+/// The segmentation's tolerances (SPEC §15), for `plan` and `info --segment`; the defaults
+/// are the library's.
+#[derive(Debug, Args)]
+pub(crate) struct SegmentArgs {
+    /// Plane inliers lie within this distance, metres.
+    #[arg(long, value_name = "M", default_value_t = SegmentOptions::default().plane_tolerance)]
+    pub plane_tolerance: f32,
+    /// Points closer than this are in one object, metres.
+    #[arg(long, value_name = "M", default_value_t = SegmentOptions::default().cluster_tolerance)]
+    pub cluster_tolerance: f32,
+    /// Clusters of fewer points are dropped.
+    #[arg(long, value_name = "N", default_value_t = SegmentOptions::default().min_cluster)]
+    pub min_cluster: usize,
+}
+
+impl SegmentArgs {
+    /// The library's options, RANSAC seeded by `seed`.
+    pub(crate) fn options(&self, seed: u64) -> SegmentOptions {
+        SegmentOptions {
+            plane_tolerance: self.plane_tolerance,
+            cluster_tolerance: self.cluster_tolerance,
+            min_cluster: self.min_cluster,
+            seed,
+        }
+    }
+}
+
 fn parse_pair(s: &str) -> Result<(usize, usize), String> {
     match s
         .split_once(',')
@@ -72,12 +93,7 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
     let load_s = start.elapsed().as_secs_f64();
     let options = PlanOptions {
         segmentation: args.segment,
-        segment: SegmentOptions {
-            plane_tolerance: args.plane_tolerance,
-            cluster_tolerance: args.cluster_tolerance,
-            min_cluster: args.min_cluster,
-            seed: inputs.load.seed,
-        },
+        segment: args.tolerances.options(inputs.load.seed),
         coarse: args.coarse,
         rounds: args.rounds,
         keep: args.keep,

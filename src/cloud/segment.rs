@@ -238,38 +238,6 @@ pub fn clusters(
             start = k;
         }
     }
-    // A cube's run: through a dense grid over the occupied cubes' box when it is small (a
-    // table top's objects), else by bisection (runs are in cube order).
-    let (lo, hi) = runs
-        .iter()
-        .fold(([i64::MAX; 3], [i64::MIN; 3]), |(lo, hi), r| {
-            (
-                [0, 1, 2].map(|k| lo[k].min(r.0[k])),
-                [0, 1, 2].map(|k| hi[k].max(r.0[k])),
-            )
-        });
-    let dims = [0, 1, 2].map(|k| (hi[k] - lo[k] + 1) as u64);
-    let grid: Option<Vec<u32>> = (dims.iter().product::<u64>() <= 1 << 20).then(|| {
-        let mut grid = vec![u32::MAX; dims.iter().product::<u64>() as usize];
-        for (r, run) in runs.iter().enumerate() {
-            let c = [0, 1, 2].map(|k| (run.0[k] - lo[k]) as u64);
-            grid[((c[0] * dims[1] + c[1]) * dims[2] + c[2]) as usize] = r as u32;
-        }
-        grid
-    });
-    let lookup = |key: [i64; 3]| -> Option<usize> {
-        match &grid {
-            Some(grid) => {
-                if (0..3).any(|k| key[k] < lo[k] || key[k] > hi[k]) {
-                    return None;
-                }
-                let c = [0, 1, 2].map(|k| (key[k] - lo[k]) as u64);
-                let r = grid[((c[0] * dims[1] + c[1]) * dims[2] + c[2]) as usize];
-                (r != u32::MAX).then_some(r as usize)
-            }
-            None => runs.binary_search_by(|run| run.0.cmp(&key)).ok(),
-        }
-    };
     let mut parent: Vec<usize> = (0..runs.len()).collect();
     fn find(parent: &mut [usize], mut i: usize) -> usize {
         while parent[i] != i {
@@ -291,7 +259,9 @@ pub fn clusters(
     let r2 = tolerance * tolerance;
     for (r, &(c, s0, e0)) in runs.iter().enumerate() {
         for o in &offsets {
-            let Some(q) = lookup([c[0] + o[0], c[1] + o[1], c[2] + o[2]]) else {
+            // Runs are in cube order: a neighbour is found by bisection.
+            let key = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
+            let Ok(q) = runs.binary_search_by(|run| run.0.cmp(&key)) else {
                 continue;
             };
             let (a, b) = (find(&mut parent, r), find(&mut parent, q));

@@ -61,12 +61,7 @@ pub fn hand_at(gripper: &crate::Gripper, pose: &crate::Pose) -> Vec<[Vec3; 8]> {
 pub fn pose_named(table: &MapTable, which: &str, measure: &str) -> Result<usize> {
     if which == "best" {
         let values = table.column(measure)?;
-        return (0..table.len())
-            .filter(|&i| table.status[i] == Status::Ok)
-            .fold(None, |best: Option<usize>, i| match best {
-                Some(b) if values[b] >= values[i] => Some(b),
-                _ => Some(i),
-            })
+        return best_ok(table.len(), |i| table.status[i], |i| values[i])
             .ok_or_else(|| Error::invalid("gripper-at", "the map has no ok pose"));
     }
     let i: usize = which.parse().map_err(|_| {
@@ -82,6 +77,20 @@ pub fn pose_named(table: &MapTable, which: &str, measure: &str) -> Result<usize>
         ));
     }
     Ok(i)
+}
+
+/// The `ok` pose of `n` with the largest value, the first of equals.
+fn best_ok(
+    n: usize,
+    status: impl Fn(usize) -> Status,
+    value: impl Fn(usize) -> f32,
+) -> Option<usize> {
+    (0..n)
+        .filter(|&i| status(i) == Status::Ok)
+        .fold(None, |best: Option<usize>, i| match best {
+            Some(b) if value(b) >= value(i) => Some(b),
+            _ => Some(i),
+        })
 }
 
 pub use crate::map::measure_reader;
@@ -144,13 +153,8 @@ impl MapScene {
             normals,
             map.info.sampling.rolls.unwrap_or(1),
         )?;
-        let best = (0..map.results.len())
-            .filter(|&i| map.results[i].status == Status::Ok)
-            .fold(None, |best: Option<usize>, i| match best {
-                Some(b) if get(&map.results[b]) >= get(&map.results[i]) => Some(b),
-                _ => Some(i),
-            });
-        if let Some(i) = best {
+        let r = &map.results;
+        if let Some(i) = best_ok(r.len(), |i| r[i].status, |i| get(&r[i])) {
             scene.best_hand = hand_at(&map.info.gripper, &map.poses.poses[i]);
         }
         Ok(scene)
