@@ -69,14 +69,25 @@ pub struct DirectionValue {
     pub value: Option<f32>,
 }
 
-/// Aggregates the poses of shell `shell` per direction. File poses (dir −1) are grouped
-/// by their direction (to 1e-4), so that several rolls at one wrist position aggregate too
-/// (`roll:M` then means the best, as file poses have no roll index).
-pub fn aggregate(poses: &[PoseSample], shell: i32, how: Aggregate) -> Vec<DirectionValue> {
-    // Per direction key: its unit vector and each roll's (roll, value).
-    type Rolls = (Vec3, Vec<(i32, Option<f32>)>);
-    let mut groups: std::collections::BTreeMap<(i32, [i32; 3]), Rolls> = Default::default();
-    for p in poses {
+/// One direction of a shell and its poses: the direction, its grid index (−1 for file
+/// poses) and the indices of its poses in the samples.
+#[derive(Clone, Debug)]
+pub struct DirectionGroup {
+    /// Unit direction (its first pose's).
+    pub direction: Vec3,
+    /// Grid direction, −1 for file poses.
+    pub dir: i32,
+    /// The poses' indices in the samples, in sample order.
+    pub poses: Vec<usize>,
+}
+
+/// The poses of shell `shell` grouped per direction, in grid-direction order (file poses,
+/// dir −1, first, grouped by their direction to 1e-4, so that several rolls at one wrist
+/// position make one direction).
+pub fn groups(poses: &[PoseSample], shell: i32) -> Vec<DirectionGroup> {
+    let mut groups: std::collections::BTreeMap<(i32, [i32; 3]), DirectionGroup> =
+        Default::default();
+    for (i, p) in poses.iter().enumerate() {
         let key = if p.dir < 0 {
             (-1, (p.direction * 1e4).round().as_ivec3().to_array())
         } else if p.shell == shell {
@@ -86,24 +97,46 @@ pub fn aggregate(poses: &[PoseSample], shell: i32, how: Aggregate) -> Vec<Direct
         };
         groups
             .entry(key)
-            .or_insert((p.direction, Vec::new()))
-            .1
-            .push((p.roll, p.value));
+            .or_insert(DirectionGroup {
+                direction: p.direction,
+                dir: key.0,
+                poses: Vec::new(),
+            })
+            .poses
+            .push(i);
     }
-    groups
+    groups.into_values().collect()
+}
+
+/// The value of one direction from its poses' `(roll, value)`: the best roll, the mean
+/// (non-`ok` rolls counting 0) or one roll (`roll:M` is the best for file poses, which
+/// have no roll index); `None` when no pose is `ok` (or roll M is not).
+pub fn aggregate_rolls(rolls: &[(i32, Option<f32>)], dir: i32, how: Aggregate) -> Option<f32> {
+    let any_ok = rolls.iter().any(|(_, v)| v.is_some());
+    let best = || any_ok.then(|| rolls.iter().filter_map(|(_, v)| *v).fold(0.0, f32::max));
+    match how {
+        Aggregate::Max => best(),
+        Aggregate::Mean => any_ok
+            .then(|| rolls.iter().map(|(_, v)| v.unwrap_or(0.0)).sum::<f32>() / rolls.len() as f32),
+        Aggregate::Roll(_) if dir < 0 => best(),
+        Aggregate::Roll(m) => rolls.iter().find(|(r, _)| *r == m).and_then(|(_, v)| *v),
+    }
+}
+
+/// Aggregates the poses of shell `shell` per direction ([`groups`], [`aggregate_rolls`]).
+pub fn aggregate(poses: &[PoseSample], shell: i32, how: Aggregate) -> Vec<DirectionValue> {
+    groups(poses, shell)
         .into_iter()
-        .map(|((dir, _), (direction, rolls))| {
-            let any_ok = rolls.iter().any(|(_, v)| v.is_some());
-            let best = || any_ok.then(|| rolls.iter().filter_map(|(_, v)| *v).fold(0.0, f32::max));
-            let value = match how {
-                Aggregate::Max => best(),
-                Aggregate::Mean => any_ok.then(|| {
-                    rolls.iter().map(|(_, v)| v.unwrap_or(0.0)).sum::<f32>() / rolls.len() as f32
-                }),
-                Aggregate::Roll(_) if dir < 0 => best(),
-                Aggregate::Roll(m) => rolls.iter().find(|(r, _)| *r == m).and_then(|(_, v)| *v),
-            };
-            DirectionValue { direction, value }
+        .map(|g| {
+            let rolls: Vec<(i32, Option<f32>)> = g
+                .poses
+                .iter()
+                .map(|&i| (poses[i].roll, poses[i].value))
+                .collect();
+            DirectionValue {
+                direction: g.direction,
+                value: aggregate_rolls(&rolls, g.dir, how),
+            }
         })
         .collect()
 }

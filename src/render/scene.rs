@@ -95,6 +95,35 @@ fn best_ok(
 
 pub use crate::map::measure_reader;
 
+/// The object of a map folder read back: the cloud file `map.json` names (in its units)
+/// unless `cloud` is given.
+/// `json` is `map.json`'s content, read from `json_path`.
+pub fn map_cloud(
+    json: &serde_json::Value,
+    json_path: &Path,
+    cloud: Option<&Path>,
+) -> Result<cloud::Cloud> {
+    let cloud_path = match cloud {
+        Some(p) => p.to_path_buf(),
+        None => json["cloud"]
+            .as_str()
+            .map(Into::into)
+            .ok_or_else(|| Error::parse(json_path, "key cloud", "missing"))?,
+    };
+    let units = if json["units"] == "mm" {
+        Units::Mm
+    } else {
+        Units::M
+    };
+    cloud::load(
+        &cloud_path,
+        &LoadOptions {
+            units,
+            ..Default::default()
+        },
+    )
+}
+
 /// Neighbours whose distance sets a point's disc: the 4th nearest, so that a disc reaches
 /// past its neighbours on a grid (the diagonal gap is 0.71 of the spacing).
 pub const SPLAT_NEIGHBOUR: usize = 4;
@@ -192,27 +221,8 @@ impl MapScene {
                 value,
             });
         }
-        let json_path = table.path.with_file_name("map.json");
-        let cloud_path = match cloud {
-            Some(p) => p.to_path_buf(),
-            None => table.json["cloud"]
-                .as_str()
-                .map(Into::into)
-                .ok_or_else(|| Error::parse(&json_path, "key cloud", "missing"))?,
-        };
-        let units = if table.json["units"] == "mm" {
-            Units::Mm
-        } else {
-            Units::M
-        };
         let rolls = table.json["sampling"]["rolls"].as_u64().unwrap_or(1) as usize;
-        let c = cloud::load(
-            &cloud_path,
-            &LoadOptions {
-                units,
-                ..Default::default()
-            },
-        )?;
+        let c = map_cloud(&table.json, &table.path.with_file_name("map.json"), cloud)?;
         let mut scene = Self::new(
             &samples, shell, how, com, radii, &c.points, &c.normals, rolls,
         )?;

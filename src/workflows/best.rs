@@ -7,19 +7,10 @@ use glam::{Mat3, Vec3};
 
 use crate::error::{Error, Result};
 use crate::map_table::MapTable;
-use crate::score::Status;
 use crate::table::{Column, Table};
 
-/// Two kept grasps must differ by more than this angle, or lie farther apart than the
-/// suppression distance.
-pub const SUPPRESSION_ANGLE_DEG: f32 = 15.0;
-
-/// Whether two grasps suppress each other: origins at most `d` apart and orientations
-/// within [`SUPPRESSION_ANGLE_DEG`].
-pub(crate) fn near_duplicate(a: &crate::poses::Pose, b: &crate::poses::Pose, d: f32) -> bool {
-    let cos_half = (SUPPRESSION_ANGLE_DEG.to_radians() / 2.0).cos();
-    a.origin.distance(b.origin) <= d && a.rotation.dot(b.rotation).abs() >= cos_half
-}
+pub(crate) use crate::map_table::near_duplicate;
+pub use crate::map_table::{best, BestOptions, SUPPRESSION_ANGLE_DEG};
 
 /// Appends the pose columns of `best.csv` and `plan.csv` (`px..qw`, the approach `ax..az`
 /// and the closing axis `cx..cz`) of `poses`.
@@ -43,49 +34,6 @@ pub(crate) fn push_pose_columns(csv: &mut Table, poses: &[crate::poses::Pose]) {
     for (name, get) in figures {
         csv.push(name, Column::Float((0..poses.len()).map(get).collect()));
     }
-}
-
-/// How `best` chooses.
-#[derive(Clone, Debug)]
-pub struct BestOptions {
-    /// The ranking measure.
-    pub measure: String,
-    /// How many grasps to keep.
-    pub top: usize,
-    /// Non-maximum suppression distance (metres), when set.
-    pub min_distance: Option<f32>,
-}
-
-/// The rows of the best `ok` poses, best first (ties in pose order).
-pub fn best(table: &MapTable, options: &BestOptions) -> Result<Vec<usize>> {
-    if options.top == 0 {
-        return Err(Error::invalid("top", "needs at least 1"));
-    }
-    if options
-        .min_distance
-        .is_some_and(|d| !(d.is_finite() && d >= 0.0))
-    {
-        return Err(Error::invalid("min_distance", "must be a length ≥ 0"));
-    }
-    let score = table.column(&options.measure)?;
-    let mut order: Vec<usize> = (0..table.len())
-        .filter(|&i| table.status[i] == Status::Ok)
-        .collect();
-    order.sort_by(|&a, &b| score[b].total_cmp(&score[a]).then(a.cmp(&b)));
-    let mut kept: Vec<usize> = Vec::new();
-    for i in order {
-        if kept.len() == options.top {
-            break;
-        }
-        let suppressed = options.min_distance.is_some_and(|d| {
-            kept.iter()
-                .any(|&k| near_duplicate(&table.poses[i], &table.poses[k], d))
-        });
-        if !suppressed {
-            kept.push(i);
-        }
-    }
-    Ok(kept)
 }
 
 /// Gripper dimensions `best` needs from `map.json`: how far the pads reach along the
