@@ -54,6 +54,8 @@ pub struct OptionDef {
     pub repeated: bool,
     /// Another option it needs.
     pub requires: Option<&'static str>,
+    /// Whether the interactive page takes it too (`graspmap view`, Python's `Map.to_html`).
+    pub page: bool,
     set: fn(&mut Settings, &str) -> std::result::Result<(), String>,
 }
 
@@ -174,6 +176,12 @@ pub fn group(group: Group) -> impl Iterator<Item = &'static OptionDef> {
     OPTIONS.iter().filter(move |o| o.group == group)
 }
 
+/// The options the interactive page takes (its initial look: measure, aggregate, shell,
+/// view, cut, colormap, background), in `--help` order.
+pub fn page_options() -> impl Iterator<Item = &'static OptionDef> {
+    OPTIONS.iter().filter(|o| o.page)
+}
+
 fn number(t: &str) -> std::result::Result<f32, String> {
     t.trim()
         .parse::<f32>()
@@ -253,8 +261,14 @@ const fn def(
         negative: false,
         repeated: false,
         requires: None,
+        page: false,
         set,
     }
+}
+
+const fn for_page(mut o: OptionDef) -> OptionDef {
+    o.page = true;
+    o
 }
 
 const fn negative(mut o: OptionDef) -> OptionDef {
@@ -619,7 +633,7 @@ pub static OPTIONS: &[OptionDef] = &[
         },
     )),
     // The picture.
-    def(
+    for_page(def(
         "measure",
         Picture,
         Some("MEASURE"),
@@ -629,8 +643,8 @@ pub static OPTIONS: &[OptionDef] = &[
             s.picture.measure = t.to_string();
             Ok(())
         },
-    ),
-    def(
+    )),
+    for_page(def(
         "aggregate",
         Picture,
         Some("AGGREGATE"),
@@ -640,15 +654,15 @@ pub static OPTIONS: &[OptionDef] = &[
             s.picture.aggregate = Aggregate::parse(t)?;
             Ok(())
         },
-    ),
-    def("shell", Picture, Some("SHELL"), Some("0"), "The shell drawn, for multi-shell maps", |s, t| {
+    )),
+    for_page(def("shell", Picture, Some("SHELL"), Some("0"), "The shell drawn, for multi-shell maps", |s, t| {
         s.picture.shell = t
             .trim()
             .parse()
             .map_err(|_| format!("expected a whole number, got '{t}'"))?;
         Ok(())
-    }),
-    negative(def(
+    })),
+    for_page(negative(def(
         "view",
         Picture,
         Some("AZ,EL"),
@@ -658,7 +672,7 @@ pub static OPTIONS: &[OptionDef] = &[
             s.view = picture::parse_view(t).map_err(text_error)?;
             Ok(())
         },
-    )),
+    ))),
     negative(def(
         "views",
         Picture,
@@ -670,7 +684,7 @@ pub static OPTIONS: &[OptionDef] = &[
             Ok(())
         },
     )),
-    def(
+    for_page(def(
         "cut",
         Picture,
         None,
@@ -680,19 +694,19 @@ pub static OPTIONS: &[OptionDef] = &[
             s.picture.look.cut = switch(t)?;
             Ok(())
         },
-    ),
-    with_choices(
+    )),
+    for_page(with_choices(
         def("colormap", Picture, Some("COLORMAP"), Some("viridis"), "The colormap over [0, 1]", |s, t| {
             s.picture.look.colormap = named::<Colormap>(t)?;
             Ok(())
         }),
         choices!(Colormap),
-    ),
+    )),
     def("size", Picture, Some("W,H"), Some("1024,768"), "Picture size in pixels", |s, t| {
         s.picture.look.size = picture::parse_size(t).map_err(text_error)?;
         Ok(())
     }),
-    def(
+    for_page(def(
         "background",
         Picture,
         Some("BACKGROUND"),
@@ -702,7 +716,7 @@ pub static OPTIONS: &[OptionDef] = &[
             s.picture.look.background = picture::parse_background(t).map_err(text_error)?;
             Ok(())
         },
-    ),
+    )),
     with_choices(
         def(
             "projection",
@@ -736,6 +750,17 @@ pub static OPTIONS: &[OptionDef] = &[
         "Also write the map sphere (coloured as the picture), the object's points and the gripper's boxes at the best ok pose (with render's gripper-at, at that pose) as glTF 2.0 binary, for Blender, three.js and trimesh",
         |s, t| {
             s.picture.glb = Some(t.into());
+            Ok(())
+        },
+    ),
+    def(
+        "html",
+        Picture,
+        Some("FILE.html"),
+        None,
+        "Also write the map as one self-contained interactive page (turn the sphere, switch measures, click a direction for the gripper at its best roll and its row), as graspmap view does",
+        |s, t| {
+            s.picture.html = Some(t.into());
             Ok(())
         },
     ),

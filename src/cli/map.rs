@@ -66,6 +66,15 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     };
     bar.finish_and_clear();
     super::write_map(&mut map, &args.out, quiet)?;
+    if let Some(html) = &picture.html {
+        let c = &prepared.cloud;
+        graspmap::render::page::write_map_page(
+            &map, &c.points, &c.normals, &picture, &args.out, html,
+        )?;
+        if !quiet {
+            println!("wrote {}", html.display());
+        }
+    }
     if !args.no_render {
         let p = &picture;
         let c = &prepared.cloud;

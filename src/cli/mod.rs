@@ -19,6 +19,7 @@ mod scan;
 mod score;
 mod sweep;
 mod validate;
+mod view;
 
 use std::path::PathBuf;
 
@@ -67,6 +68,8 @@ pub(crate) enum Command {
     Gripper(gripper::GripperArgs),
     /// Draw a map folder as a sphere heat-map picture (PNG), like the paper's figures.
     Render(render::RenderArgs),
+    /// Write a map folder as one self-contained interactive HTML page: turn the sphere, switch measures, click a direction for the gripper at its best roll.
+    View(view::ViewArgs),
     /// Make the paper's figure set (2a, 3a, 3b, 4b, 4c, 4d) with captions.md.
     Figures(figures::FiguresArgs),
     /// Score physical trials and report Eq. 6's Correlated(%) for the measures.
@@ -98,6 +101,7 @@ pub(crate) fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(a) => plan::run(a, quiet),
         Command::Devices => devices::run(),
         Command::Render(a) => render::run(a, quiet),
+        Command::View(a) => view::run(a, quiet),
         Command::Figures(a) => figures::run(a, quiet),
         Command::Validate(a) => validate::run(a, quiet),
         Command::Compare(a) => compare::run(a, quiet),
@@ -145,7 +149,10 @@ pub(crate) struct LoadArgs {
     /// The values given.
     pub values: Vec<(&'static str, String)>,
 }
-options::group_args!(LoadArgs, graspmap::options::Group::Load);
+options::group_args!(
+    LoadArgs,
+    graspmap::options::group(graspmap::options::Group::Load)
+);
 
 impl LoadArgs {
     /// The library's load options.
@@ -162,7 +169,10 @@ pub(crate) struct ScoringArgs {
     /// The values given.
     pub values: Vec<(&'static str, String)>,
 }
-options::group_args!(ScoringArgs, graspmap::options::Group::Scoring);
+options::group_args!(
+    ScoringArgs,
+    graspmap::options::group(graspmap::options::Group::Scoring)
+);
 
 /// The pose grid `map` and `batch` share (SPEC §3): the library's `Grid` options.
 #[derive(Debug, Clone)]
@@ -170,7 +180,10 @@ pub(crate) struct GridArgs {
     /// The values given.
     pub values: Vec<(&'static str, String)>,
 }
-options::group_args!(GridArgs, graspmap::options::Group::Grid);
+options::group_args!(
+    GridArgs,
+    graspmap::options::group(graspmap::options::Group::Grid)
+);
 
 impl GridArgs {
     /// The directions, the shells and the rolls.

@@ -7,7 +7,7 @@
 use clap::builder::PossibleValue;
 use clap::parser::ValueSource;
 use clap::{Arg, ArgAction, ArgMatches, Command};
-use graspmap::options::{self, Group, OptionDef, Settings};
+use graspmap::options::{OptionDef, Settings};
 
 /// The clap argument of one option.
 pub(crate) fn arg(o: &'static OptionDef) -> Arg {
@@ -77,16 +77,19 @@ impl clap::builder::TypedValueParser for TableParser {
     }
 }
 
-/// `cmd` with the arguments of `group`.
-pub(crate) fn add(cmd: Command, group: Group) -> Command {
-    options::group(group).fold(cmd, |c, o| c.arg(arg(o)))
+/// `cmd` with the arguments of the options `set` (a group, or the page's options).
+pub(crate) fn add(cmd: Command, set: impl Iterator<Item = &'static OptionDef>) -> Command {
+    set.fold(cmd, |c, o| c.arg(arg(o)))
 }
 
-/// The values of `group` given on the command line (defaults are the table's, applied by
-/// [`Settings::new`]), in the table's order, each as its text.
-pub(crate) fn given(m: &ArgMatches, group: Group) -> Vec<(&'static str, String)> {
+/// The values of the options `set` given on the command line (defaults are the table's,
+/// applied by [`Settings::new`]), in the table's order, each as its text.
+pub(crate) fn given(
+    m: &ArgMatches,
+    set: impl Iterator<Item = &'static OptionDef>,
+) -> Vec<(&'static str, String)> {
     let mut out = Vec::new();
-    for o in options::group(group) {
+    for o in set {
         if o.is_switch() {
             if m.get_flag(o.name) {
                 out.push((o.name, "true".to_string()));
@@ -112,13 +115,14 @@ pub(crate) fn apply(
     Ok(())
 }
 
-/// Implements clap's `Args` for a struct `$t { values }` holding one group's given values.
+/// Implements clap's `Args` for a struct `$t { values }` holding the given values of the
+/// options `$set` (an iterator over the table: a group, or the page's options).
 macro_rules! group_args {
-    ($t:ident, $group:expr) => {
+    ($t:ident, $set:expr) => {
         impl clap::FromArgMatches for $t {
             fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
                 Ok($t {
-                    values: $crate::cli::options::given(m, $group),
+                    values: $crate::cli::options::given(m, $set),
                 })
             }
             fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
@@ -128,10 +132,10 @@ macro_rules! group_args {
         }
         impl clap::Args for $t {
             fn augment_args(cmd: clap::Command) -> clap::Command {
-                $crate::cli::options::add(cmd, $group)
+                $crate::cli::options::add(cmd, $set)
             }
             fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
-                $crate::cli::options::add(cmd, $group)
+                $crate::cli::options::add(cmd, $set)
             }
         }
     };

@@ -11,10 +11,31 @@ pub(crate) struct PictureArgs {
     /// The values given.
     pub values: Vec<(&'static str, String)>,
 }
-super::options::group_args!(PictureArgs, graspmap::options::Group::Picture);
+super::options::group_args!(
+    PictureArgs,
+    graspmap::options::group(graspmap::options::Group::Picture)
+);
 
 impl PictureArgs {
     /// The library's picture.
+    pub(crate) fn picture(&self) -> anyhow::Result<PictureSpec> {
+        let mut settings = graspmap::options::Settings::new("");
+        super::options::apply(&mut settings, &self.values)?;
+        Ok(settings.picture())
+    }
+}
+
+/// The interactive page's first look (SPEC §8's picture options it takes): the library's
+/// page options.
+#[derive(Debug, Clone)]
+pub(crate) struct PageArgs {
+    /// The values given.
+    pub values: Vec<(&'static str, String)>,
+}
+super::options::group_args!(PageArgs, graspmap::options::page_options());
+
+impl PageArgs {
+    /// The library's picture, holding the page's look.
     pub(crate) fn picture(&self) -> anyhow::Result<PictureSpec> {
         let mut settings = graspmap::options::Settings::new("");
         super::options::apply(&mut settings, &self.values)?;

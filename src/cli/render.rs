@@ -74,5 +74,11 @@ pub(super) fn run(args: RenderArgs, quiet: bool) -> anyhow::Result<()> {
     if !quiet {
         println!("drew {} ({engine})", args.out.display());
     }
+    if let Some(html) = &p.html {
+        graspmap::render::page::write_dir_page(&args.map_dir, args.cloud.as_deref(), &p, html)?;
+        if !quiet {
+            println!("wrote {}", html.display());
+        }
+    }
     Ok(())
 }

@@ -8,6 +8,7 @@ pub mod cpu;
 pub mod field;
 mod glb;
 pub mod gpu;
+pub mod page;
 pub mod picture;
 mod ply;
 pub mod scene;

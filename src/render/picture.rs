@@ -23,6 +23,8 @@ pub struct PictureSpec {
     pub ply: Option<PathBuf>,
     /// Also write the sphere, the object's points and the gripper as glTF binary here.
     pub glb: Option<PathBuf>,
+    /// Also write the interactive page here ([`super::page`]).
+    pub html: Option<PathBuf>,
 }
 
 impl Default for PictureSpec {
@@ -34,6 +36,7 @@ impl Default for PictureSpec {
             look: RenderOptions::default(),
             ply: None,
             glb: None,
+            html: None,
         }
     }
 }
