@@ -67,6 +67,37 @@ class Map(Mapping[str, npt.NDArray[Any]]):
     def write(self, dir: Union[str, PathLike[str]], format: Literal["csv", "parquet"] = "csv") -> None:
         """Writes ``dir/map.csv`` and ``dir/map.json`` as the CLI does, and
         ``dir/map.parquet`` (typed columns, zstd) with ``format="parquet"``."""
+    def to_html(
+        self,
+        path: Union[str, PathLike[str]],
+        cloud: Union[None, Cloud, str, PathLike[str]] = None,
+        *,
+        measure: str = "q_fs",
+        aggregate: str = "max",
+        shell: int = 0,
+        view: Union[str, Sequence[float]] = "30,20",
+        cut: bool = False,
+        colormap: Literal["viridis", "turbo", "gray"] = "viridis",
+        background: str = "white",
+    ) -> None:
+        """Writes the map as one self-contained interactive HTML page (``graspmap view``):
+        the sphere coloured by any measure, the object, the gripper at a clicked
+        direction's best roll and its row. ``cloud``: the object when not the file
+        ``info["cloud"]`` names; the options are the page's first look."""
+    def show(
+        self,
+        cloud: Union[None, Cloud, str, PathLike[str]] = None,
+        *,
+        measure: str = "q_fs",
+        aggregate: str = "max",
+        shell: int = 0,
+        view: Union[str, Sequence[float]] = "30,20",
+        cut: bool = False,
+        colormap: Literal["viridis", "turbo", "gray"] = "viridis",
+        background: str = "white",
+    ) -> Optional[str]:
+        """Shows the page of ``to_html``: inline in Jupyter (returns None), else written
+        to a temporary file opened in the web browser (returns its path)."""
 
 def map(
     cloud: Union[Cloud, str, PathLike[str], npt.ArrayLike],
@@ -115,6 +146,7 @@ def map(
     projection: Literal["sphere", "equirect", "mollweide"] = "sphere",
     ply: Union[None, str, PathLike[str]] = None,
     glb: Union[None, str, PathLike[str]] = None,
+    html: Union[None, str, PathLike[str]] = None,
 ) -> Map:
     """Scores every pose on shells about the object (``graspmap map``).
 
@@ -134,7 +166,8 @@ def map(
     points with the normals used (pcd_data: a .pcd's DATA). out: write map.csv, map.json and
     map.png there as the CLI does (no_render: no map.png). measure, aggregate, shell, view,
     views, cut, colormap, size, background, projection, ply, glb: map.png's picture (and the
-    sphere as PLY or glTF), as the CLI's ``render`` options. quiet: accepted.
+    sphere as PLY or glTF), as the CLI's ``render`` options. html: also write the map's
+    interactive page there (``Map.to_html``). quiet: accepted.
     """
 
 def load_map(dir: Union[str, PathLike[str]]) -> Map:
@@ -144,6 +177,10 @@ def best(map: Map, measure: str = "q_fs", top: int = 10, min_distance: Optional[
     """The ``top`` best ``ok`` poses by ``measure``, best first, as a Map of those rows; with
     ``min_distance`` (metres), a pose that close to a better one and within 15° of it is
     left out."""
+
+def colormap(name: Literal["viridis", "turbo", "gray"]) -> npt.NDArray[np.uint8]:
+    """The colormap as ``render`` and the page draw it: (256, 3) uint8, row k the colour of
+    the value k / 255."""
 
 class Scorer:
     """A scoring engine kept across calls (its GPU device, pipelines and buffers stay open)."""

@@ -47,6 +47,7 @@ fn graspmap_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(map::map, m)?)?;
     m.add_function(wrap_pyfunction!(map::load_map, m)?)?;
     m.add_function(wrap_pyfunction!(map::best, m)?)?;
+    m.add_function(wrap_pyfunction!(map::colormap, m)?)?;
     m.add_class::<cloud::Cloud>()?;
     m.add_class::<map::Map>()?;
     m.add_class::<scorer::Scorer>()?;

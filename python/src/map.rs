@@ -108,6 +108,14 @@ pub(crate) fn finish(
     } else {
         None
     };
+    if let Some(html) = &o.picture.html {
+        let (c, spec) = (&prepared.cloud, &o.picture);
+        let dir = o.out.clone().unwrap_or_default();
+        py.detach(|| {
+            graspmap::render::page::write_map_page(&map, &c.points, &c.normals, spec, &dir, html)
+        })
+        .map_err(py_error)?;
+    }
     let mut m = Map::of(map);
     if let Some(dir) = o.out.clone() {
         m.write(py, dir.clone(), "csv")?;
@@ -145,6 +153,54 @@ impl Map {
             info: map.to_json(),
             map: Some(map),
         }
+    }
+
+    /// The page's HTML, the object from `cloud` or the file `info["cloud"]` names.
+    fn html(
+        &self,
+        py: Python<'_>,
+        cloud: Option<&Bound<'_, PyAny>>,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<String> {
+        let spec = crate::options::page_picture(options)?;
+        let given: Option<CoreCloud> = match cloud {
+            Some(c) => match c.cast::<crate::cloud::Cloud>() {
+                Ok(c) => Some(c.get().cloud.clone()),
+                Err(_) => {
+                    let path: PathBuf = c.extract().map_err(|_| {
+                        value_error("invalid cloud: expected a Cloud or a file path")
+                    })?;
+                    Some(
+                        py.detach(|| {
+                            graspmap::render::scene::map_cloud(
+                                &self.info,
+                                Path::new("map.json"),
+                                Some(&path),
+                            )
+                        })
+                        .map_err(py_error)?,
+                    )
+                }
+            },
+            None => None,
+        };
+        py.detach(|| {
+            let object = match given {
+                Some(c) => c,
+                None => {
+                    graspmap::render::scene::map_cloud(&self.info, Path::new("map.json"), None)?
+                }
+            };
+            graspmap::render::page::page_html(&graspmap::render::page::PageInput {
+                table: &self.table,
+                json: &self.info,
+                points: &object.points,
+                normals: &object.normals,
+                spec: &spec,
+                source: Path::new("map.csv"),
+            })
+        })
+        .map_err(py_error)
     }
 
     fn column<'py>(&self, py: Python<'py>, c: &Column) -> PyResult<Bound<'py, PyAny>> {
@@ -251,6 +307,35 @@ impl Map {
         .map_err(py_error)
     }
 
+    /// The map as one self-contained interactive HTML page (what `graspmap view` writes),
+    /// written to `path`. `cloud`: the object (a `Cloud` or a file path) when not the file
+    /// `info["cloud"]` names. Options: the page's first look, as `graspmap view` takes them
+    /// (measure, aggregate, shell, view, cut, colormap, background).
+    #[pyo3(signature = (path, cloud=None, **options))]
+    fn to_html(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        cloud: Option<&Bound<'_, PyAny>>,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<()> {
+        let html = self.html(py, cloud, options)?;
+        graspmap::files::write_atomic(&path, html.as_bytes()).map_err(py_error)
+    }
+
+    /// Shows the page of `to_html`: inline in a Jupyter notebook, else written to a
+    /// temporary file and opened in the web browser (whose path is returned).
+    #[pyo3(signature = (cloud=None, **options))]
+    fn show<'py>(
+        &self,
+        py: Python<'py>,
+        cloud: Option<&Bound<'py, PyAny>>,
+        options: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let html = self.html(py, cloud, options)?;
+        py.import("graspmap._show")?.call_method1("show", (html,))
+    }
+
     fn __repr__(&self) -> String {
         let counts = &self.info["summary"]["counts"];
         format!(
@@ -324,4 +409,22 @@ pub(crate) fn best(
         info: map.info.clone(),
         map: None,
     })
+}
+
+/// The colormap `name` (viridis, turbo, gray) as `render` and the page draw it: a
+/// (256, 3) uint8 array, row k the colour of the value k / 255.
+#[pyfunction]
+pub(crate) fn colormap<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    use graspmap::names::Named;
+    let c = graspmap::render::Colormap::from_name(name)
+        .map_err(|e| value_error(format!("invalid colormap: {e}")))?;
+    let bytes: Vec<u8> = c
+        .table()
+        .iter()
+        .flat_map(|x| x.map(graspmap::render::view::to_byte))
+        .collect();
+    Ok(numpy::ndarray::Array2::from_shape_vec((256, 3), bytes)
+        .expect("256 × 3 values")
+        .into_pyarray(py)
+        .into_any())
 }

@@ -152,6 +152,30 @@ impl Options {
     }
 }
 
+/// The page's look (`Map.to_html`, `Map.show`) from the page's options in `kwargs` (the
+/// table's options marked for the page: measure, aggregate, shell, view, cut, colormap,
+/// background), over the CLI's defaults; any other keyword raises `TypeError`.
+pub(crate) fn page_picture(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<PictureSpec> {
+    let mut settings = Settings::new("");
+    let known: Vec<&str> = options::page_options().map(|o| o.name).collect();
+    for (key, value) in kwargs.into_iter().flat_map(|k| k.iter()) {
+        let key: String = key.extract()?;
+        let Some(o) = options::page_options().find(|o| o.name == key) else {
+            return Err(PyTypeError::new_err(format!(
+                "unknown option '{key}' (the page's options are {})",
+                known.join(", ")
+            )));
+        };
+        if value.is_none() {
+            continue;
+        }
+        for text in texts(&value, o)? {
+            settings.set(o.name, &text).map_err(py_error)?;
+        }
+    }
+    Ok(settings.picture())
+}
+
 /// The library's table of options, as `map` and `Scorer.score` take them: a list of dicts
 /// with `name`, `group` ("load", "scoring", "grid", "picture"), `default` (text or None),
 /// `help`, `value` (the value's name; None for a switch), `choices` and `repeated`.
@@ -175,6 +199,7 @@ pub(crate) fn options_table<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyD
             let choices: Vec<&str> = o.choices.iter().map(|(n, _)| *n).collect();
             d.set_item("choices", choices)?;
             d.set_item("repeated", o.repeated)?;
+            d.set_item("page", o.page)?;
             Ok(d)
         })
         .collect()
