@@ -220,7 +220,10 @@ def test_the_page_of_a_single_view_counts_its_statuses_as_map_json(browser, tmp_
 
 
 def test_names_that_look_like_markup_are_shown_as_text_and_run_nothing(browser, tmp_path):
-    cloud = tmp_path / "a\"b'</script><script>window.__pwned=1</script>c.ply"
+    # The path closes a script element and opens one; the name (the file's stem) is markup
+    # with quotes that would run script if it were ever parsed as HTML.
+    stem = "\"'<img src=x onerror=\"window.__pwned=2\">c"
+    cloud = tmp_path / "a\"b'</script><script>window.__pwned=1</script>" / f"{stem}.ply"
     cloud.parent.mkdir(parents=True)
     run("gen", "apple", "--points", "2000", "--out", cloud)
     run("map", cloud, "--directions", "200", "--rolls", "4", "--no-render", "--out", tmp_path / "m")
@@ -228,7 +231,8 @@ def test_names_that_look_like_markup_are_shown_as_text_and_run_nothing(browser, 
     o = Opened(browser, tmp_path / "x.html")
     assert o.page.evaluate("window.__pwned") is None
     assert o.page.text_content("#cloud") == f"cloud: {cloud}"
-    assert o.page.text_content("#title") == "script>c"
+    assert o.page.text_content("#title") == stem
+    assert o.page.title() == f"{stem} - graspmap"
     assert o.errors == []
     o.close()
 
