@@ -213,6 +213,11 @@ def test_the_command_a_map_its_trials_and_validate(tmp_path, sphere):
     assert emp["q_fs"].tolist() == m["q_fs"].tolist()
     cli(BIN, "render", out / "empirical", "--measure", "held", "--out", tmp_path / "held.png")
     assert (tmp_path / "held.png").stat().st_size > 0
+    # Its page offers the outcomes beside the measures, held drawn first.
+    cli(BIN, "view", out / "empirical", "--measure", "held", "--out", tmp_path / "held.html")
+    page = (tmp_path / "held.html").read_text()
+    meta = json.loads(page[page.index('id="meta">') + len('id="meta">'): page.index("</script>")])
+    assert {"held", "stable", "q_fs", "fca"} <= set(meta["measures"]) and meta["measure"] == "held"
     done = cli(BIN, "compare", tmp_path / "m", out / "empirical", "--measure", "q_fs",
                "--measure-b", "held", "--out", tmp_path / "c")
     assert "48 poses compared on q_fs against held" in done.stdout, done.stdout
