@@ -58,6 +58,15 @@ impl MapTable {
                 columns.insert(name.clone(), v);
             }
         }
+        // theta_max, a measure of the registry that map.csv writes as theta1 and theta2.
+        if let (Some(a), Some(b), false) = (
+            columns.get("theta1"),
+            columns.get("theta2"),
+            columns.contains_key("theta_max"),
+        ) {
+            let max = a.iter().zip(b).map(|(a, b)| a.max(*b)).collect();
+            columns.insert("theta_max".into(), max);
+        }
         let mut status = Vec::new();
         if let Some(Column::Text(names)) = table.get("status") {
             for (row, s) in names.iter().enumerate() {

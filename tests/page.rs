@@ -197,10 +197,17 @@ fn the_page_carries_each_directions_best_row_the_statuses_and_the_rows_as_map_cs
         .map(|k| json["com"][k].as_f64().unwrap() as f32)
         .collect();
     let measures = page.meta["measures"].as_array().unwrap();
-    assert!(measures.iter().any(|m| m == "q_fs") && measures.iter().any(|m| m == "fca"));
+    for m in ["q_fs", "fca", "theta_max"] {
+        assert!(measures.iter().any(|x| x == m), "{m}");
+    }
     for m in measures {
         let m = m.as_str().unwrap();
-        let value = |i: usize| rows[i][col(m)].parse::<f32>().unwrap();
+        // theta_max is the registry's max of theta1 and theta2, which map.csv writes.
+        let figure = |i: usize, c: &str| rows[i][col(c)].parse::<f32>().unwrap();
+        let value = |i: usize| match m {
+            "theta_max" => figure(i, "theta1").max(figure(i, "theta2")),
+            _ => figure(i, m),
+        };
         let ok = |i: usize| rows[i][col("status")] == "ok";
         let best = page.u32s(&format!("best:{m}"));
         let values = page.f32s(&format!("value:{m}"));
@@ -238,6 +245,8 @@ fn the_page_carries_each_directions_best_row_the_statuses_and_the_rows_as_map_cs
             .map(|&r| row_poses[r])
             .collect();
         assert_eq!(top, order[..10.min(order.len())]);
+        let top_value: Vec<f32> = top.iter().map(|&i| value(i)).collect();
+        assert_eq!(page.f32s(&format!("top_value:{m}")), top_value);
         // The field's colours: grey (not valid) exactly where no direction near is ok.
         let valid = page.u8s(&format!("valid:{m}"));
         let field = page.u8s(&format!("field:{m}"));

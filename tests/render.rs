@@ -538,3 +538,49 @@ fn the_glb_holds_the_sphere_the_points_and_the_gripper_at_the_best_pose() {
     assert_eq!(got.len(), 24);
     assert!(got.iter().zip(&want).all(|(a, b)| a.distance(*b) < 1e-6));
 }
+
+#[test]
+fn a_map_folder_offers_theta_max_as_the_map_in_memory_does() {
+    // `map --measure theta_max` draws from the registry; a folder has theta1 and theta2.
+    let dir = common::tempdir();
+    let bin = env!("CARGO_BIN_EXE_graspmap");
+    let cloud = dir.path().join("apple.ply");
+    let (c, m) = (cloud.to_str().unwrap(), dir.path().join("m"));
+    let run = |args: &[&str]| {
+        let done = std::process::Command::new(bin).args(args).output().unwrap();
+        assert!(
+            done.status.success(),
+            "{}",
+            String::from_utf8_lossy(&done.stderr)
+        );
+    };
+    run(&["-q", "gen", "apple", "--points", "2000", "--out", c]);
+    run(&[
+        "-q",
+        "map",
+        c,
+        "--directions",
+        "128",
+        "--rolls",
+        "4",
+        "--measure",
+        "theta_max",
+        "--out",
+        m.to_str().unwrap(),
+    ]);
+    let redrawn = dir.path().join("r.png");
+    run(&[
+        "-q",
+        "render",
+        m.to_str().unwrap(),
+        "--measure",
+        "theta_max",
+        "--out",
+        redrawn.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        std::fs::read(m.join("map.png")).unwrap(),
+        std::fs::read(&redrawn).unwrap(),
+        "the folder's theta_max is the map's"
+    );
+}

@@ -161,7 +161,10 @@ async function main() {
   const perMeasure = {};
   const measureData = (m) => {
     if (!perMeasure[m]) {
-      perMeasure[m] = { value: get(`value:${m}`), best: get(`best:${m}`), top: get(`top:${m}`), field: get(`field:${m}`), valid: get(`valid:${m}`) };
+      perMeasure[m] = {
+        value: get(`value:${m}`), best: get(`best:${m}`), top: get(`top:${m}`), topValue: get(`top_value:${m}`),
+        field: get(`field:${m}`), valid: get(`valid:${m}`),
+      };
     }
     return perMeasure[m];
   };
@@ -302,17 +305,16 @@ async function main() {
     $('barname').textContent = state.measure;
     const list = $('best');
     list.replaceChildren();
-    const column = columns[colIndex[state.measure]];
-    for (const r of d.top) {
+    d.top.forEach((r, k) => {
       const li = document.createElement('li');
       li.dataset.row = r;
-      li.textContent = `pose ${rowPose[r]}: ${state.measure} ${cellText(column, r)}`;
+      li.textContent = `pose ${rowPose[r]}: ${state.measure} ${f32text(d.topValue[k])}`;
       li.addEventListener('click', () => {
         state.group = null;
         showRow(r);
       });
       list.append(li);
-    }
+    });
     if (state.group !== null) selectGroup(state.group);
     requestRender();
   };

@@ -192,6 +192,11 @@ def test_the_pixel_of_a_direction_has_its_values_colour_and_clicking_lists_its_r
     row = rows[b[dirs[g]][0]]
     assert dict(cells) == dict(zip(header, row))
     assert dict(cells)["pose"] == str(b[dirs[g]][0])
+    # The best list: mu_min's ten best ok poses (ties by pose), each value as map.csv has it.
+    ok = [i for i, r in enumerate(rows) if r[col["status"]] == "ok"]
+    ranked = sorted(ok, key=lambda i: (-float(rows[i][col["mu_min"]]), i))[:10]
+    listed = o.page.eval_on_selector_all("#best li", "xs => xs.map(x => x.textContent)")
+    assert listed == [f"pose {i}: mu_min {rows[i][col['mu_min']]}" for i in ranked]
     assert o.errors == []
     o.close()
 
@@ -266,3 +271,31 @@ def test_map_to_html_is_the_pages_content_and_show_opens_it(tmp_path, monkeypatc
     # graspmap.map(..., html=) writes the page of the map it returns.
     made = graspmap.map(tmp_path / "apple.ply", directions=200, rolls=4, html=tmp_path / "made.html")
     assert made.rows == 800 and (tmp_path / "made.html").stat().st_size > 100_000
+
+
+def test_show_in_a_notebook_displays_the_page_inline(tmp_path, monkeypatch):
+    import html
+    import sys
+    import types
+
+    run("gen", "apple", "--points", "2000", "--out", tmp_path / "apple.ply")
+    run("map", tmp_path / "apple.ply", "--directions", "200", "--rolls", "4", "--no-render",
+        "--out", tmp_path / "m")
+    monkeypatch.chdir(tmp_path)
+    m = graspmap.load_map(tmp_path / "m")
+    m.to_html(tmp_path / "page.html")
+    # A stand-in IPython kernel: get_ipython() with an IPKernelApp config, and display().
+    shown = []
+    ipython = types.ModuleType("IPython")
+    ipython.get_ipython = lambda: types.SimpleNamespace(config={"IPKernelApp": {}})
+    display = types.ModuleType("IPython.display")
+    display.HTML = lambda text: ("HTML", text)
+    display.display = shown.append
+    monkeypatch.setitem(sys.modules, "IPython", ipython)
+    monkeypatch.setitem(sys.modules, "IPython.display", display)
+    monkeypatch.setattr("webbrowser.open", lambda url: pytest.fail("a notebook opens no browser"))
+    assert m.show() is None
+    [(kind, frame)] = shown
+    assert kind == "HTML" and frame.startswith('<iframe ') and frame.endswith("></iframe>")
+    srcdoc = frame[frame.index('srcdoc="') + len('srcdoc="'): frame.rindex('"')]
+    assert '"' not in srcdoc and html.unescape(srcdoc) == (tmp_path / "page.html").read_text()

@@ -251,6 +251,9 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         blob.u32(&format!("best:{}", d.name), &best);
         let top: Vec<u32> = d.top.iter().map(|&p| row_of(p)).collect();
         blob.u32(&format!("top:{}", d.name), &top);
+        let column = table.column(d.name)?;
+        let top_value: Vec<f32> = d.top.iter().map(|&p| column[p]).collect();
+        blob.f32(&format!("top_value:{}", d.name), &top_value);
         blob.u8(&format!("field:{}", d.name), &d.field);
         blob.u8(&format!("valid:{}", d.name), &d.valid);
     }
