@@ -117,11 +117,14 @@ async function main() {
   // The object's points.
   const pts = get('points');
   const nrm = get('normals');
+  // three.js sizes attenuated points as size × (half the canvas height) / depth; a square
+  // meta.point_size wide in the world needs that divided by tan(fov / 2).
+  const pointSize = (meta.point_size > 0 ? meta.point_size : radius * 0.01) / Math.tan(((camera.fov / 2) * Math.PI) / 180);
   const pointGeometry = new THREE.BufferGeometry();
   pointGeometry.setAttribute('position', new THREE.BufferAttribute(pts, 3));
   const pointColors = new THREE.BufferAttribute(new Uint8Array(pts.length), 3, true);
   pointGeometry.setAttribute('color', pointColors);
-  const points = new THREE.Points(pointGeometry, new THREE.PointsMaterial({ size: 3, sizeAttenuation: false, vertexColors: true }));
+  const points = new THREE.Points(pointGeometry, new THREE.PointsMaterial({ size: pointSize, vertexColors: true }));
   scene.add(points);
   $('pointcount').textContent = meta.points < meta.points_total ? `${meta.points} of ${meta.points_total} points drawn` : `${meta.points} points`;
   let zlo = Infinity;
@@ -130,6 +133,7 @@ async function main() {
     zlo = Math.min(zlo, pts[i]);
     zhi = Math.max(zhi, pts[i]);
   }
+  const light = eye.clone().add(new THREE.Vector3(0, 0, 1)).normalize();
   const colorPoints = (how) => {
     points.visible = how !== 'hide';
     const c = pointColors.array;
@@ -137,8 +141,10 @@ async function main() {
       if (how === 'normal') {
         for (let k = 0; k < 3; k++) c[i + k] = Math.round(((nrm[i + k] / 127 + 1) / 2) * 255);
       } else {
+        // Lighter higher up, and lit from above the first view so that the shape reads.
         const t = zhi > zlo ? (pts[i + 2] - zlo) / (zhi - zlo) : 0.5;
-        const s = 0.45 + 0.55 * t;
+        const lit = Math.max(0, (nrm[i] * light.x + nrm[i + 1] * light.y + nrm[i + 2] * light.z) / 127);
+        const s = (0.55 + 0.45 * t) * (0.45 + 0.55 * lit);
         c[i] = 219 * s;
         c[i + 1] = 199 * s;
         c[i + 2] = 168 * s;
@@ -270,11 +276,16 @@ async function main() {
       for (const s of ['1', '2']) {
         const p = new THREE.Vector3(cell(`p${s}x`, r), cell(`p${s}y`, r), cell(`p${s}z`, r));
         const n = new THREE.Vector3(cell(`n${s}x`, r), cell(`n${s}y`, r), cell(`n${s}z`, r));
-        const dot = new THREE.Mesh(new THREE.SphereGeometry(radius * 0.035, 12, 8), new THREE.MeshBasicMaterial({ color: 0xe8175d }));
+        const dot = new THREE.Mesh(new THREE.SphereGeometry(radius * 0.04, 12, 8), new THREE.MeshBasicMaterial({ color: 0xe8175d }));
         dot.position.copy(p);
         contacts.add(dot);
         if (n.lengthSq() > 0) contacts.add(new THREE.ArrowHelper(n.normalize(), p, radius * 0.35, 0xe8175d, radius * 0.08, radius * 0.05));
       }
+      // The contacts are drawn over everything: they lie on the object's points.
+      contacts.traverse((x) => {
+        if (x.material) x.material.depthTest = false;
+        x.renderOrder = 10;
+      });
     }
     selection.visible = true;
     for (const li of $('best').children) li.classList.toggle('on', Number(li.dataset.row) === r);

@@ -268,6 +268,12 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         .flat_map(|&i| input.points[i].to_array())
         .collect();
     blob.f32("points", &points);
+    // Each point a square as wide as the discs of the pictures (SPEC §8's splats): twice
+    // the median disc radius of the points drawn, in metres.
+    let kept: Vec<Vec3> = keep.iter().map(|&i| input.points[i]).collect();
+    let mut radii = super::scene::splat_radii(&kept);
+    radii.sort_unstable_by(f32::total_cmp);
+    let point_size = 2.0 * radii.get(radii.len() / 2).copied().unwrap_or(0.0);
     let normals: Vec<u8> = keep
         .iter()
         .flat_map(|&i| {
@@ -328,6 +334,7 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         "columns": columns,
         "sphere": { "lats": SPHERE_LATS, "lons": SPHERE_LONS },
         "points": keep.len(),
+        "point_size": point_size,
         "points_total": input.points.len(),
         "arrays": blob.arrays,
         "generator": concat!("graspmap ", env!("CARGO_PKG_VERSION")),
