@@ -218,33 +218,7 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
     blob.f32("group_dir", &group_dir);
     let row_poses: Vec<u32> = rows.iter().map(|&r| r as u32).collect();
     blob.u32("rows", &row_poses);
-    let mut columns = Vec::new();
-    for (name, c) in input.table.names.iter().zip(&input.table.columns) {
-        let key = format!("col:{name}");
-        match c {
-            Column::Int(v) => {
-                let x: Vec<f64> = rows.iter().map(|&r| v[r] as f64).collect();
-                blob.push(&key, "f64", 8, bytemuck::cast_slice(&x));
-                columns.push(json!({ "name": name, "type": "int" }));
-            }
-            Column::Float(v) => {
-                let x: Vec<f32> = rows.iter().map(|&r| v[r]).collect();
-                blob.f32(&key, &x);
-                columns.push(json!({ "name": name, "type": "f32" }));
-            }
-            Column::Text(v) => {
-                let mut texts: Vec<&str> = rows.iter().map(|&r| v[r].as_str()).collect();
-                texts.sort_unstable();
-                texts.dedup();
-                let codes: Vec<u32> = rows
-                    .iter()
-                    .map(|&r| texts.binary_search(&v[r].as_str()).expect("listed") as u32)
-                    .collect();
-                blob.u32(&key, &codes);
-                columns.push(json!({ "name": name, "type": "text", "texts": texts }));
-            }
-        }
-    }
+    let columns = carry_rows(&mut blob, input.table, &rows);
     for d in &per_measure {
         blob.f32(&format!("value:{}", d.name), &d.values);
         let best: Vec<u32> = d.best.iter().map(|&p| row_of(p)).collect();
@@ -262,41 +236,7 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         let lut: Vec<u8> = c.table().iter().flat_map(|x| x.map(to_byte)).collect();
         blob.u8(&format!("lut:{name}"), &lut);
     }
-    let keep = strided(input.points.len(), MAX_POINTS);
-    let points: Vec<f32> = keep
-        .iter()
-        .flat_map(|&i| input.points[i].to_array())
-        .collect();
-    blob.f32("points", &points);
-    // Each point a square as wide as the discs of the pictures (SPEC §8's splats): twice
-    // the median disc radius of the points drawn, in metres.
-    let kept: Vec<Vec3> = keep.iter().map(|&i| input.points[i]).collect();
-    let mut radii = super::scene::splat_radii(&kept);
-    radii.sort_unstable_by(f32::total_cmp);
-    let point_size = 2.0 * radii.get(radii.len() / 2).copied().unwrap_or(0.0);
-    let normals: Vec<u8> = keep
-        .iter()
-        .flat_map(|&i| {
-            let n = input.normals.get(i).copied().unwrap_or(Vec3::Z);
-            n.to_array()
-                .map(|x| ((x.clamp(-1.0, 1.0) * 127.0).round() as i8) as u8)
-        })
-        .collect();
-    blob.push("normals", "i8", 1, &normals);
-    let gripper: Option<crate::Gripper> =
-        serde_json::from_value(input.json["gripper"].clone()).ok();
-    let at_rest = Pose {
-        origin: Vec3::ZERO,
-        rotation: Quat::IDENTITY,
-    };
-    let hand: Vec<f32> = gripper
-        .map(|g| hand_at(&g, &at_rest))
-        .unwrap_or_default()
-        .iter()
-        .flatten()
-        .flat_map(|c| c.to_array())
-        .collect();
-    blob.f32("hand", &hand);
+    let (kept, point_size) = carry_object(&mut blob, input);
 
     let cloud = input.json["cloud"].as_str().unwrap_or("").to_string();
     let occluded = table
@@ -333,38 +273,13 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         "statuses": Status::ALL.map(Status::name),
         "columns": columns,
         "sphere": { "lats": SPHERE_LATS, "lons": SPHERE_LONS },
-        "points": keep.len(),
+        "points": kept,
         "point_size": point_size,
         "points_total": input.points.len(),
         "arrays": blob.arrays,
         "generator": concat!("graspmap ", env!("CARGO_PKG_VERSION")),
     });
-    let [core, module, orbit] = three_packed();
-    let data = packed(&blob.bytes);
-    let mut out = String::with_capacity(TEMPLATE.len() + data.len() + 2_000_000);
-    let mut rest = TEMPLATE;
-    while let Some(start) = rest.find("{{") {
-        let end = start
-            + rest[start..]
-                .find("}}")
-                .expect("template placeholders close");
-        out.push_str(&rest[..start]);
-        out.push_str(
-            match &rest[start + 2..end] {
-                "META" => script_json(&meta),
-                "DATA" => data.clone(),
-                "THREE_CORE" => core.clone(),
-                "THREE_MODULE" => module.clone(),
-                "ORBIT_CONTROLS" => orbit.clone(),
-                "APP" => format!("{F32TEXT}\n{APP}"),
-                other => unreachable!("unknown placeholder {other}"),
-            }
-            .as_str(),
-        );
-        rest = &rest[end + 2..];
-    }
-    out.push_str(rest);
-    Ok(out)
+    Ok(fill_template(&meta, &blob.bytes))
 }
 
 /// Writes the page of `input` to `path` (through a temporary file renamed into place).
@@ -425,6 +340,112 @@ pub fn write_dir_page(
             source: &csv,
         },
     )
+}
+
+/// `viewer/page.html` with its placeholders filled: the manifest, the data and three.js
+/// packed, the page's script.
+fn fill_template(meta: &Value, bytes: &[u8]) -> String {
+    let [core, module, orbit] = three_packed();
+    let data = packed(bytes);
+    let mut out = String::with_capacity(TEMPLATE.len() + data.len() + 2_000_000);
+    let mut rest = TEMPLATE;
+    while let Some(start) = rest.find("{{") {
+        let end = start
+            + rest[start..]
+                .find("}}")
+                .expect("template placeholders close");
+        out.push_str(&rest[..start]);
+        out.push_str(
+            match &rest[start + 2..end] {
+                "META" => script_json(meta),
+                "DATA" => data.clone(),
+                "THREE_CORE" => core.clone(),
+                "THREE_MODULE" => module.clone(),
+                "ORBIT_CONTROLS" => orbit.clone(),
+                "APP" => format!("{F32TEXT}\n{APP}"),
+                other => unreachable!("unknown placeholder {other}"),
+            }
+            .as_str(),
+        );
+        rest = &rest[end + 2..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Stores every column of `table` for the `rows` the page can list (f32 figures as f32,
+/// whole numbers as f64, text as indices into the column's texts) and returns the
+/// manifest's column entries.
+fn carry_rows(blob: &mut Blob, table: &Table, rows: &[usize]) -> Vec<Value> {
+    let mut columns = Vec::new();
+    for (name, c) in table.names.iter().zip(&table.columns) {
+        let key = format!("col:{name}");
+        match c {
+            Column::Int(v) => {
+                let x: Vec<f64> = rows.iter().map(|&r| v[r] as f64).collect();
+                blob.push(&key, "f64", 8, bytemuck::cast_slice(&x));
+                columns.push(json!({ "name": name, "type": "int" }));
+            }
+            Column::Float(v) => {
+                let x: Vec<f32> = rows.iter().map(|&r| v[r]).collect();
+                blob.f32(&key, &x);
+                columns.push(json!({ "name": name, "type": "f32" }));
+            }
+            Column::Text(v) => {
+                let mut texts: Vec<&str> = rows.iter().map(|&r| v[r].as_str()).collect();
+                texts.sort_unstable();
+                texts.dedup();
+                let codes: Vec<u32> = rows
+                    .iter()
+                    .map(|&r| texts.binary_search(&v[r].as_str()).expect("listed") as u32)
+                    .collect();
+                blob.u32(&key, &codes);
+                columns.push(json!({ "name": name, "type": "text", "texts": texts }));
+            }
+        }
+    }
+    columns
+}
+
+/// Stores the object's points (at most [`MAX_POINTS`]), their normals (i8) and the
+/// gripper's boxes at rest; returns how many points and their square's width in metres.
+fn carry_object(blob: &mut Blob, input: &PageInput<'_>) -> (usize, f32) {
+    let keep = strided(input.points.len(), MAX_POINTS);
+    let points: Vec<f32> = keep
+        .iter()
+        .flat_map(|&i| input.points[i].to_array())
+        .collect();
+    blob.f32("points", &points);
+    // Each point a square as wide as the discs of the pictures (SPEC §8's splats): twice
+    // the median disc radius of the points drawn, in metres.
+    let kept: Vec<Vec3> = keep.iter().map(|&i| input.points[i]).collect();
+    let mut radii = super::scene::splat_radii(&kept);
+    radii.sort_unstable_by(f32::total_cmp);
+    let point_size = 2.0 * radii.get(radii.len() / 2).copied().unwrap_or(0.0);
+    let normals: Vec<u8> = keep
+        .iter()
+        .flat_map(|&i| {
+            let n = input.normals.get(i).copied().unwrap_or(Vec3::Z);
+            n.to_array()
+                .map(|x| ((x.clamp(-1.0, 1.0) * 127.0).round() as i8) as u8)
+        })
+        .collect();
+    blob.push("normals", "i8", 1, &normals);
+    let gripper: Option<crate::Gripper> =
+        serde_json::from_value(input.json["gripper"].clone()).ok();
+    let at_rest = Pose {
+        origin: Vec3::ZERO,
+        rotation: Quat::IDENTITY,
+    };
+    let hand: Vec<f32> = gripper
+        .map(|g| hand_at(&g, &at_rest))
+        .unwrap_or_default()
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_array())
+        .collect();
+    blob.f32("hand", &hand);
+    (keep.len(), point_size)
 }
 
 /// `m` evenly strided indices of `0..n` (all of them when `n ≤ m`).
