@@ -11,18 +11,6 @@ use std::path::Path;
 use base64::Engine as _;
 use serde_json::Value;
 
-fn graspmap(args: &[&str]) {
-    let done = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        done.status.success(),
-        "graspmap {args:?}: {}",
-        String::from_utf8_lossy(&done.stderr)
-    );
-}
-
 /// A page read back: its manifest, its data bytes and its text.
 struct Page {
     meta: Value,
@@ -106,8 +94,8 @@ fn view_map(dir: &Path, cloud_name: &str) -> (std::path::PathBuf, std::path::Pat
         m.to_str().unwrap(),
         page.to_str().unwrap(),
     );
-    graspmap(&["-q", "gen", "apple", "--points", "3000", "--out", c]);
-    graspmap(&[
+    common::graspmap(&["-q", "gen", "apple", "--points", "3000", "--out", c]);
+    common::graspmap(&[
         "-q",
         "map",
         c,
@@ -121,7 +109,7 @@ fn view_map(dir: &Path, cloud_name: &str) -> (std::path::PathBuf, std::path::Pat
         "--out",
         ms,
     ]);
-    graspmap(&["-q", "view", ms, "--measure", "fca", "--out", p]);
+    common::graspmap(&["-q", "view", ms, "--measure", "fca", "--out", p]);
     (m, page)
 }
 

@@ -445,7 +445,6 @@ fn a_gripper_at_a_pose_is_drawn_as_the_wire_frame_of_its_boxes() {
 #[test]
 fn the_glb_holds_the_sphere_the_points_and_the_gripper_at_the_best_pose() {
     let dir = common::tempdir();
-    let bin = env!("CARGO_BIN_EXE_graspmap");
     let cloud = dir.path().join("apple.ply");
     let m = dir.path().join("m");
     let glb = dir.path().join("map.glb");
@@ -481,15 +480,7 @@ fn the_glb_holds_the_sphere_the_points_and_the_gripper_at_the_best_pose() {
             dir.path().join("r.png").to_str().unwrap(),
         ],
     ] {
-        let done = std::process::Command::new(bin)
-            .args(&args)
-            .output()
-            .unwrap();
-        assert!(
-            done.status.success(),
-            "{}",
-            String::from_utf8_lossy(&done.stderr)
-        );
+        common::graspmap(&args);
     }
     // The container: "glTF", version 2, its length; a JSON chunk, then a BIN chunk.
     let bytes = std::fs::read(&glb).unwrap();
@@ -543,19 +534,10 @@ fn the_glb_holds_the_sphere_the_points_and_the_gripper_at_the_best_pose() {
 fn a_map_folder_offers_theta_max_as_the_map_in_memory_does() {
     // `map --measure theta_max` draws from the registry; a folder has theta1 and theta2.
     let dir = common::tempdir();
-    let bin = env!("CARGO_BIN_EXE_graspmap");
     let cloud = dir.path().join("apple.ply");
     let (c, m) = (cloud.to_str().unwrap(), dir.path().join("m"));
-    let run = |args: &[&str]| {
-        let done = std::process::Command::new(bin).args(args).output().unwrap();
-        assert!(
-            done.status.success(),
-            "{}",
-            String::from_utf8_lossy(&done.stderr)
-        );
-    };
-    run(&["-q", "gen", "apple", "--points", "2000", "--out", c]);
-    run(&[
+    common::graspmap(&["-q", "gen", "apple", "--points", "2000", "--out", c]);
+    common::graspmap(&[
         "-q",
         "map",
         c,
@@ -569,7 +551,7 @@ fn a_map_folder_offers_theta_max_as_the_map_in_memory_does() {
         m.to_str().unwrap(),
     ]);
     let redrawn = dir.path().join("r.png");
-    run(&[
+    common::graspmap(&[
         "-q",
         "render",
         m.to_str().unwrap(),

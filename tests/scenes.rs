@@ -359,23 +359,10 @@ fn write_scene(path: &std::path::Path, camera: Vec3) -> Vec<(Vec<Vec3>, Vec<Vec3
     objects
 }
 
-fn plan_cli(args: &[&str]) -> std::process::Output {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
 /// `graspmap scan --scene SCENE --camera CAMERA`: the labelled view, beside the scene file.
 fn scan_view(scene: &std::path::Path, camera: &str) -> std::path::PathBuf {
     let view = scene.with_file_name("view.ply");
-    plan_cli(&[
+    common::graspmap(&[
         "-q",
         "scan",
         "--scene",
@@ -395,7 +382,7 @@ fn plan_returns_the_best_grasps_none_of_which_hits_the_table_or_another_object()
     let objects = write_scene(&scene, CAMERA);
     let out = dir.path().join("plan");
     let run = |out: &std::path::Path| {
-        plan_cli(&[
+        common::graspmap(&[
             "-q",
             "plan",
             scene.to_str().unwrap(),
@@ -494,7 +481,7 @@ fn plan_says_why_there_is_no_grasp() {
         .collect();
     std::fs::write(&bare, text).unwrap();
     let out = dir.path().join("bare-plan");
-    let said = plan_cli(&[
+    let said = common::graspmap(&[
         "plan",
         bare.to_str().unwrap(),
         "--backend",
@@ -514,7 +501,7 @@ fn plan_says_why_there_is_no_grasp() {
     let scene = dir.path().join("scene.ply");
     write_scene(&scene, CAMERA);
     let out = dir.path().join("small");
-    let said = plan_cli(&[
+    let said = common::graspmap(&[
         "plan",
         scene.to_str().unwrap(),
         "--backend",
@@ -791,7 +778,7 @@ fn plan_takes_the_labels_of_a_scanned_scene() {
     let scene = scene_file(dir.path(), 0.0);
     let view = scan_view(&scene, "0.4,0.0,0.5");
     let out = dir.path().join("plan");
-    plan_cli(&[
+    common::graspmap(&[
         "-q",
         "plan",
         view.to_str().unwrap(),
@@ -899,7 +886,7 @@ fn no_grasp_planned_in_a_view_collides_with_the_whole_scene() {
     let scene = scene_file(dir.path(), 0.0);
     let view = scan_view(&scene, "0.4,0.0,0.5");
     let out = dir.path().join("plan");
-    plan_cli(&[
+    common::graspmap(&[
         "-q",
         "plan",
         view.to_str().unwrap(),
@@ -979,7 +966,7 @@ fn no_grasp_planned_in_a_view_collides_with_the_whole_scene() {
             format!("px,py,pz,qx,qy,qz,qw\n{}\n", poses.join("\n")),
         )
         .unwrap();
-        plan_cli(&[
+        common::graspmap(&[
             "-q",
             "score",
             d.join("object.ply").to_str().unwrap(),
@@ -1098,7 +1085,7 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
     let camera = "0.45,0.0,0.5";
     let view = scan_view(&scene, camera);
     let out = dir.path().join("plan");
-    plan_cli(&[
+    common::graspmap(&[
         "-q",
         "plan",
         view.to_str().unwrap(),
@@ -1146,7 +1133,7 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
         std::fs::create_dir_all(&d).unwrap();
         std::fs::write(d.join("object.ply"), ply(points, normals)).unwrap();
         std::fs::write(d.join("others.ply"), ply(others, other_normals)).unwrap();
-        plan_cli(&[
+        common::graspmap(&[
             "-q",
             "map",
             d.join("object.ply").to_str().unwrap(),

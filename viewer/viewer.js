@@ -32,9 +32,6 @@ function array(bytes, meta, name) {
   return new Kind(out.buffer);
 }
 
-/** Faces of a box whose corner k has bit 0 for +x, bit 1 for +y, bit 2 for +z. */
-const BOX_TRIANGLES = [0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5];
-const BOX_EDGES = [0, 1, 2, 3, 4, 5, 6, 7, 0, 2, 1, 3, 4, 6, 5, 7, 0, 4, 1, 5, 2, 6, 3, 7];
 /** The marker colour of each status that is not ok. */
 const STATUS_COLORS = { collision: '#d62728', empty: '#7f7f7f', degenerate: '#9467bd', unreachable: '#ff7f0e', occluded: '#1f77b4' };
 
@@ -231,9 +228,11 @@ async function main() {
     const boxes = hand.length / 24;
     const faces = [];
     const edges = [];
+    // A box's corner k has bit 0 for +x, bit 1 for +y, bit 2 for +z; its faces and edges
+    // come from the library (the .glb's triangles, the pictures' wire frame).
     for (let b = 0; b < boxes; b++) {
-      faces.push(...BOX_TRIANGLES.map((k) => 8 * b + k));
-      edges.push(...BOX_EDGES.map((k) => 8 * b + k));
+      faces.push(...meta.box_triangles.flat().map((k) => 8 * b + k));
+      edges.push(...meta.box_edges.flat().map((k) => 8 * b + k));
     }
     const g = new THREE.BufferGeometry();
     g.setAttribute('position', new THREE.BufferAttribute(hand, 3));

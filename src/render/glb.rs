@@ -18,7 +18,7 @@ const GRIPPER_COLOR: [f32; 4] = [0.7, 0.7, 0.72, 1.0];
 
 /// The faces of a box whose corner `k` has bit 0 for +x, bit 1 for +y, bit 2 for +z (as
 /// [`crate::gripper::GripperBox::corners`] lists them), two triangles each, wound outward.
-const BOX_TRIANGLES: [[u32; 3]; 12] = [
+pub(super) const BOX_TRIANGLES: [[u32; 3]; 12] = [
     [0, 2, 1],
     [1, 2, 3],
     [4, 5, 6],

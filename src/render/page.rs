@@ -245,6 +245,7 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         .filter(|s| **s == Status::Occluded)
         .count() as u64;
     let view = spec.look.views.first().copied().unwrap_or((30.0, 20.0));
+    let rolls = table.json["sampling"]["rolls"].as_u64().unwrap_or(1) as usize;
     let current = Colormap::CHOICES
         .iter()
         .find(|(c, _, _)| *c == spec.look.colormap)
@@ -257,10 +258,8 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         "radius": radius,
         "poses": table.len(),
         "directions": dirs.len(),
-        "rolls": table.json["sampling"]["rolls"].as_u64().unwrap_or(1),
-        "aggregate": spec.aggregate.describe(
-            table.json["sampling"]["rolls"].as_u64().unwrap_or(1) as usize
-        ),
+        "rolls": rolls,
+        "aggregate": spec.aggregate.describe(rolls),
         "shell": spec.shell,
         "measure": spec.measure,
         "measures": measures,
@@ -273,6 +272,8 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         "statuses": Status::ALL.map(Status::name),
         "columns": columns,
         "sphere": { "lats": SPHERE_LATS, "lons": SPHERE_LONS },
+        "box_triangles": super::glb::BOX_TRIANGLES,
+        "box_edges": super::EDGES,
         "points": kept,
         "point_size": point_size,
         "points_total": input.points.len(),
@@ -496,15 +497,8 @@ fn measure_data(
             direction: g.direction,
             value: v,
         });
-        let top = g
-            .poses
-            .iter()
-            .copied()
-            .filter(|&i| value(i).is_some())
-            .fold(None, |b: Option<usize>, i| match b {
-                Some(b) if column[b] >= column[i] => Some(b),
-                _ => Some(i),
-            });
+        let top =
+            super::scene::best_ok(g.poses.iter().copied(), |i| table.status[i], |i| column[i]);
         best.push(top.unwrap_or(g.poses[0]));
     }
     let top = crate::map_table::best(

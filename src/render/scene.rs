@@ -61,7 +61,7 @@ pub fn hand_at(gripper: &crate::Gripper, pose: &crate::Pose) -> Vec<[Vec3; 8]> {
 pub fn pose_named(table: &MapTable, which: &str, measure: &str) -> Result<usize> {
     if which == "best" {
         let values = table.column(measure)?;
-        return best_ok(table.len(), |i| table.status[i], |i| values[i])
+        return best_ok(0..table.len(), |i| table.status[i], |i| values[i])
             .ok_or_else(|| Error::invalid("gripper-at", "the map has no ok pose"));
     }
     let i: usize = which.parse().map_err(|_| {
@@ -79,13 +79,14 @@ pub fn pose_named(table: &MapTable, which: &str, measure: &str) -> Result<usize>
     Ok(i)
 }
 
-/// The `ok` pose of `n` with the largest value, the first of equals.
-fn best_ok(
-    n: usize,
+/// The `ok` pose of `poses` with the largest value, the first of equals.
+pub(crate) fn best_ok(
+    poses: impl IntoIterator<Item = usize>,
     status: impl Fn(usize) -> Status,
     value: impl Fn(usize) -> f32,
 ) -> Option<usize> {
-    (0..n)
+    poses
+        .into_iter()
         .filter(|&i| status(i) == Status::Ok)
         .fold(None, |best: Option<usize>, i| match best {
             Some(b) if value(b) >= value(i) => Some(b),
@@ -183,7 +184,7 @@ impl MapScene {
             map.info.sampling.rolls.unwrap_or(1),
         )?;
         let r = &map.results;
-        if let Some(i) = best_ok(r.len(), |i| r[i].status, |i| get(&r[i])) {
+        if let Some(i) = best_ok(0..r.len(), |i| r[i].status, |i| get(&r[i])) {
             scene.best_hand = hand_at(&map.info.gripper, &map.poses.poses[i]);
         }
         Ok(scene)

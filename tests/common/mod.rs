@@ -29,6 +29,21 @@ pub(crate) fn ycb(name: &str) -> Option<PathBuf> {
     None
 }
 
+/// Runs the graspmap binary with `args`, asserting that it succeeds (its stderr the
+/// message when not), and returns its output.
+pub(crate) fn graspmap(args: &[&str]) -> std::process::Output {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "graspmap {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// A Fibonacci sphere of `n` points with exact normals.
 pub(crate) fn sphere(n: usize, radius: f32) -> (Vec<Vec3>, Vec<Vec3>) {
     graspmap::cloud::generate::generate(graspmap::cloud::generate::Shape::Sphere(radius), n, 0.0, 0)
