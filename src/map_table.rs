@@ -29,6 +29,28 @@ pub struct MapTable {
     columns: HashMap<String, Vec<f32>>,
 }
 
+/// A `map.json`'s content, `Null` when there is none; bad JSON is an error naming its line.
+pub fn read_json(path: &Path) -> Result<serde_json::Value> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => serde_json::from_str(&text)
+            .map_err(|e| Error::parse(path, format!("line {}", e.line()), e.to_string())),
+        Err(_) => Ok(serde_json::Value::Null),
+    }
+}
+
+/// A map folder's rows (`map.csv`, else `map.parquet`) and `map.json` ([`read_json`]),
+/// with the path of `map.csv` for messages.
+pub fn read_folder(dir: &Path) -> Result<(std::path::PathBuf, Table, serde_json::Value)> {
+    let csv = dir.join("map.csv");
+    let parquet = dir.join("map.parquet");
+    let table = if csv.is_file() || !parquet.is_file() {
+        Table::read_csv(&csv)?
+    } else {
+        Table::read_parquet(&parquet)?
+    };
+    Ok((csv, table, read_json(&dir.join("map.json"))?))
+}
+
 impl MapTable {
     /// Reads `DIR/map.csv` (or a CSV file given directly).
     pub fn read(path: &Path) -> Result<Self> {
@@ -38,13 +60,7 @@ impl MapTable {
             path.to_path_buf()
         };
         let table = Table::read_csv(&path)?;
-        let json_path = path.with_file_name("map.json");
-        let json = match std::fs::read_to_string(&json_path) {
-            Ok(text) => serde_json::from_str(&text).map_err(|e| {
-                Error::parse(&json_path, format!("line {}", e.line()), e.to_string())
-            })?,
-            Err(_) => serde_json::Value::Null,
-        };
+        let json = read_json(&path.with_file_name("map.json"))?;
         Self::from_table(&path, &table, json)
     }
 

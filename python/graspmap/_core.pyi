@@ -242,7 +242,8 @@ is the better grasp."""
 
 def options_table() -> list[dict[str, Any]]:
     """The library's table of options (what ``map`` and ``Scorer.score`` take): ``name``,
-    ``group``, ``default``, ``help``, ``value``, ``choices``, ``repeated``."""
+    ``group``, ``default``, ``help``, ``value``, ``choices``, ``repeated``, ``page`` (the
+    page's ``Map.to_html`` takes it too)."""
 
 DEFAULT_FORCE: float
 """Each finger's closing force, newtons, of a gripper whose TOML has no ``force`` (SPEC §13)."""

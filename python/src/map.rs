@@ -10,7 +10,7 @@ use graspmap::map_table::MapTable;
 use graspmap::render::{picture, MapScene};
 use graspmap::table::{Column, Table};
 use graspmap::workflows::best::{best as rank, BestOptions};
-use graspmap::{Cloud as CoreCloud, Error, GraspMap};
+use graspmap::{Cloud as CoreCloud, GraspMap};
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
@@ -352,19 +352,7 @@ impl Map {
 #[pyfunction]
 pub(crate) fn load_map(py: Python<'_>, dir: PathBuf) -> PyResult<Map> {
     py.detach(|| -> graspmap::Result<Map> {
-        let csv = dir.join("map.csv");
-        let table = if csv.is_file() {
-            Table::read_csv(&csv)?
-        } else {
-            Table::read_parquet(&dir.join("map.parquet"))?
-        };
-        let json_path = dir.join("map.json");
-        let info = match std::fs::read_to_string(&json_path) {
-            Ok(t) => serde_json::from_str(&t).map_err(|e| {
-                Error::parse(&json_path, format!("line {}", e.line()), e.to_string())
-            })?,
-            Err(_) => serde_json::Value::Null,
-        };
+        let (_, table, info) = graspmap::map_table::read_folder(&dir)?;
         Ok(Map {
             table,
             info,

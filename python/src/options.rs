@@ -178,7 +178,8 @@ pub(crate) fn page_picture(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Pictu
 
 /// The library's table of options, as `map` and `Scorer.score` take them: a list of dicts
 /// with `name`, `group` ("load", "scoring", "grid", "picture"), `default` (text or None),
-/// `help`, `value` (the value's name; None for a switch), `choices` and `repeated`.
+/// `help`, `value` (the value's name; None for a switch), `choices`, `repeated` and `page`
+/// (whether `Map.to_html` and `graspmap view` take it too).
 #[pyfunction]
 pub(crate) fn options_table<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
     options::OPTIONS

@@ -19,10 +19,15 @@ super::options::group_args!(
 impl PictureArgs {
     /// The library's picture.
     pub(crate) fn picture(&self) -> anyhow::Result<PictureSpec> {
-        let mut settings = graspmap::options::Settings::new("");
-        super::options::apply(&mut settings, &self.values)?;
-        Ok(settings.picture())
+        picture_of(&self.values)
     }
+}
+
+/// The library's picture from the given values of picture options.
+fn picture_of(values: &[(&'static str, String)]) -> anyhow::Result<PictureSpec> {
+    let mut settings = graspmap::options::Settings::new("");
+    super::options::apply(&mut settings, values)?;
+    Ok(settings.picture())
 }
 
 /// The interactive page's first look (SPEC §8's picture options it takes): the library's
@@ -37,9 +42,7 @@ super::options::group_args!(PageArgs, graspmap::options::page_options());
 impl PageArgs {
     /// The library's picture, holding the page's look.
     pub(crate) fn picture(&self) -> anyhow::Result<PictureSpec> {
-        let mut settings = graspmap::options::Settings::new("");
-        super::options::apply(&mut settings, &self.values)?;
-        Ok(settings.picture())
+        picture_of(&self.values)
     }
 }
 

@@ -319,17 +319,8 @@ pub fn write_dir_page(
     spec: &PictureSpec,
     out: &Path,
 ) -> Result<()> {
-    let csv = dir.join("map.csv");
-    let table = if csv.is_file() || !dir.join("map.parquet").is_file() {
-        Table::read_csv(&csv)?
-    } else {
-        Table::read_parquet(&dir.join("map.parquet"))?
-    };
-    let json_path = dir.join("map.json");
-    let text = std::fs::read_to_string(&json_path).map_err(|e| Error::io(&json_path, e))?;
-    let json: Value = serde_json::from_str(&text)
-        .map_err(|e| Error::parse(&json_path, format!("line {}", e.line()), e.to_string()))?;
-    let object = super::scene::map_cloud(&json, &json_path, cloud)?;
+    let (csv, table, json) = crate::map_table::read_folder(dir)?;
+    let object = super::scene::map_cloud(&json, &dir.join("map.json"), cloud)?;
     write_page(
         out,
         &PageInput {
