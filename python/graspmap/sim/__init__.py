@@ -29,7 +29,7 @@ from .. import _core
 from . import mesh as _mesh
 from . import model as _model
 
-__all__ = ["simulate", "Trials", "OUTCOME_COLUMNS", "POSE_COLUMNS"]
+__all__ = ["simulate", "pick", "Trials", "Picks", "OUTCOME_COLUMNS", "POSE_COLUMNS"]
 
 POSE_COLUMNS = ("px", "py", "pz", "qx", "qy", "qz", "qw")
 #: The outcome columns of `trials.csv`, after `pose` and the pose columns.
@@ -301,6 +301,7 @@ def simulate(
     which: str = "ok",
     units: str = "m",
     progress: Optional[Callable[[int, int], Any]] = None,
+    table: Optional[float] = None,
 ) -> Trials:
     """Executes poses on the object's mesh in MuJoCo (SPEC §13) and returns their `Trials`.
 
@@ -318,6 +319,10 @@ def simulate(
         decomposition), ``"hull"`` or ``"decompose"``.
     shake: whether the lift is followed by the shake. workers: processes [all cores];
         the trials are the same for any number. progress: called with (done, total).
+    table: the height of a table's top in the mesh frame, for pick trials (SPEC §13): the
+        object stands on it as its mesh frame places it, settles for 0.5 s under gravity,
+        and every trial starts from there with gravity on; a gripper touching the table is
+        blocked too. None (default): the object floats.
     """
     src = _poses_of(poses)
     if not isinstance(which, str):
@@ -333,8 +338,17 @@ def simulate(
     t0 = time.perf_counter()
     shape = _mesh.shape(mesh, collision, int(seed), units)
     m_kg = _mesh.mass_of(shape, None if mass is None else _positive("mass", mass, "kilograms"), density)
-    settings = _model.Settings(gripper=g, mu=mu, force=f, mass=m_kg, shake=bool(shake))
-    xml = _model.build_xml(shape, settings)
+    if table is not None:
+        table = float(table)
+        if not np.isfinite(table):
+            raise ValueError(f"table must be a finite height, got {table}")
+    settings = _model.Settings(gripper=g, mu=mu, force=f, mass=m_kg, shake=bool(shake), table=table)
+    settled = None
+    if table is None:
+        xml = _model.build_xml(shape, settings)
+    else:
+        settled = _settle_on(shape, m_kg, settings, table)
+        xml = _model.build_xml([(shape, m_kg)], settings, placed=settled)
     _init_worker(xml, settings)  # compile errors surface here; one worker runs in this process
     t_model = time.perf_counter() - t0
     pose_array = np.stack([src.poses[c][rows].astype(np.float64) for c in POSE_COLUMNS], axis=1)
@@ -354,10 +368,29 @@ def simulate(
         cols[c] = v[rows]
 
     info = _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, n_workers)
+    if settled is not None:
+        p, q = settled[0]
+        info["settled"] = {"position": p.tolist(), "quaternion_wxyz": q.tolist()}
     empirical = None
     if which == "all" and src.map is not None:
         empirical = (src.map, cols["held"], cols["stable"])
     return Trials(cols, info, empirical)
+
+
+#: How far a mesh may reach below the table it stands on (contact softness), metres.
+TABLE_TOLERANCE_M = 0.001
+
+
+def _settle_on(shape, mass: float, settings, table: float) -> list:
+    """The object as it rests on the table after settling: [(position, quaternion w,x,y,z)]."""
+    low = float(shape.collision_vertices()[:, 2].min())
+    if low < table - TABLE_TOLERANCE_M:
+        raise ValueError(
+            f"{shape.name}: the object reaches {1000 * (table - low):.1f} mm below the table "
+            f"(top at z = {table:g}); place it on the table, not through it"
+        )
+    start = [(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))]
+    return _model.settle(_model.build_xml([(shape, mass)], settings, hand=False, placed=start), 1)
 
 
 def _execute(xml, settings, poses: np.ndarray, workers: int, progress) -> list:
@@ -414,6 +447,7 @@ def _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, w
             "collision": shape.collision,
             "shake": settings.shake,
             "seed": int(seed),
+            "table": settings.table,
         },
         "protocol": {
             "timestep_s": _model.DT,
@@ -424,6 +458,8 @@ def _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, w
             "shake_hz": _model.SHAKE_HZ,
             "shake_m": _model.SHAKE_M,
             "shake_deg": _model.SHAKE_DEG,
+            "shake_ramp_s": _model.SHAKE_RAMP_S,
+            "settle_s": _model.SETTLE_S if settings.table is not None else 0.0,
             "held_slip_m": _model.HELD_SLIP_M,
             "stable_slip_m": _model.STABLE_SLIP_M,
             "stable_deg": _model.STABLE_DEG,
@@ -443,3 +479,6 @@ def _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, w
         "trials_per_s": round(trials / t_trials, 2) if t_trials > 0 and trials else None,
         "workers": workers,
     }
+
+
+from .picks import Picks, pick  # noqa: E402  (pick uses the helpers above)

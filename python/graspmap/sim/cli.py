@@ -1,5 +1,7 @@
 """``graspmap-sim MAP_DIR|POSES.csv --mesh MESH --out DIR``: the poses executed in MuJoCo
-(SPEC §13), written as ``DIR/trials.csv`` and ``DIR/sim.json``."""
+(SPEC §13), written as ``DIR/trials.csv`` and ``DIR/sim.json``; ``graspmap-sim pick OBJECT...
+--out DIR``: pick trials on a table (SPEC §13), written as ``DIR/picks.csv`` and
+``DIR/pick.json``."""
 
 from __future__ import annotations
 
@@ -15,7 +17,8 @@ from . import simulate
 class Progress:
     """A progress bar on stderr: redrawn in place on a terminal, every tenth elsewhere."""
 
-    def __init__(self) -> None:
+    def __init__(self, what: str = "trials") -> None:
+        self.what = what
         self.start = time.perf_counter()
         self.tty = sys.stderr.isatty()
         self.shown = -1
@@ -28,7 +31,7 @@ class Progress:
         rate = done / max(1e-9, time.perf_counter() - self.start)
         bar = "#" * (3 * tenth) + "." * (30 - 3 * tenth)
         end = "\n" if done == total or not self.tty else ""
-        sys.stderr.write(f"\r  trials [{bar}] {done}/{total} ({rate:.1f} trials/s){end}")
+        sys.stderr.write(f"\r  {self.what} [{bar}] {done}/{total} ({rate:.1f} {self.what}/s){end}")
         sys.stderr.flush()
 
 
@@ -38,7 +41,9 @@ def parser() -> argparse.ArgumentParser:
         description="Execute a map's poses in MuJoCo (SPEC §13): close, lift 0.10 m, shake; "
         "writes DIR/trials.csv (one trial a pose: held, stable, blocked, slip, rotation, "
         "Q_B, Q_S, the map's measures) and DIR/sim.json (settings, counts, and per measure "
-        "the held rate of its top 1/5/10/20 and ROC AUC).",
+        "the held rate of its top 1/5/10/20 and ROC AUC). "
+        "graspmap-sim pick OBJECT... --out DIR runs pick trials on a table instead "
+        "(graspmap-sim pick --help).",
     )
     p.add_argument("poses", metavar="MAP_DIR|POSES.csv", help="a map folder or a poses CSV (px,py,pz,qx,qy,qz,qw)")
     p.add_argument("--mesh", metavar="MESH", help="the object's mesh (PLY, OBJ, STL) in the map's frame [the map's cloud, when it is a mesh]")
@@ -52,6 +57,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--units", choices=["m", "mm"], default="m", help="the mesh's units [m]")
     p.add_argument("--collision", choices=["auto", "hull", "decompose"], default="auto", help="the object's collision shape: the convex hull when the mesh fills ≥ 95 %% of it, else a CoACD decomposition [auto]")
     p.add_argument("--shake", choices=["on", "off"], default="on", help="shake after the lift [on]")
+    p.add_argument("--table", type=float, metavar="Z", help="pick trials: the object stands on a table whose top is at height Z in the mesh frame, settles, and is picked from it (gravity on; a gripper touching the table is blocked) [none: it floats]")
     p.add_argument("--workers", type=int, help="worker processes [all cores]; any number gives the same trials")
     p.add_argument("--seed", type=int, default=0, help="seed of sample:N and of the decomposition [0]")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
@@ -71,6 +77,9 @@ def _mesh_of(args) -> str:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["pick"]:
+        return pick_main(argv[1:])
     args = parser().parse_args(argv)
     try:
         trials = simulate(
@@ -88,6 +97,7 @@ def main(argv=None) -> int:
             which=args.which,
             units=args.units,
             progress=None if args.quiet else Progress(),
+            table=args.table,
         )
         trials.write(args.out)
     except (ValueError, ImportError, OSError) as e:
@@ -107,4 +117,112 @@ def main(argv=None) -> int:
             auc = "-" if r["auc"] is None else f"{r['auc']:.3f}"
             print(f"  {name:<10} {tops}  AUC {auc}")
         print(f"wrote {args.out}/trials.csv and sim.json")
+    return 0
+
+
+def pick_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="graspmap-sim pick",
+        description="Pick trials (SPEC §13): each object alone on a table (or a scene's objects "
+        "together) settles, is seen by a simulated depth camera (graspmap scan), planned on "
+        "(graspmap plan VIEW --camera file) and its best grasps executed in MuJoCo in rank order, "
+        "each from the same settled start. Writes DIR/picks.csv (one row per view and rank) and "
+        "DIR/pick.json (per object and in total: top1_held_rate, held_within_top5, "
+        "blocked_rate, no_grasp_rate, plan_ms p50/p95). graspmap comes from GRASPMAP_BIN or "
+        "the PATH.",
+    )
+    p.add_argument("objects", nargs="*", metavar="OBJECT", help="closed meshes (PLY, OBJ, STL), each placed alone on the table as its frame stands (+z up)")
+    p.add_argument("--scene", metavar="SCENE.toml", help="a scene (SPEC §15's format) instead: all its objects on the table, each grasp judged on the object it is for")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--cameras", type=int, default=4, metavar="N", help="views around each object, azimuths spread evenly and turned by the object's index [4]")
+    p.add_argument("--camera", action="append", metavar="X,Y,Z", help="a camera position in the table's frame instead (repeatable)")
+    p.add_argument("--camera-distance", type=float, default=0.55, metavar="M", help="the cameras' distance from the object's centre, metres [0.55]")
+    p.add_argument("--elevation", type=float, default=35.0, metavar="DEG", help="the cameras' elevation above the table, degrees [35]")
+    p.add_argument("--noise", default="0", metavar="SIGMA|kinect", help="depth noise, as graspmap scan takes it [0]")
+    p.add_argument("--plan-args", default="", metavar='"FLAGS"', help="more graspmap plan flags, in one string (--camera file is always given)")
+    p.add_argument("--whole", action="store_true", help="plan on the whole object instead: its mesh sampled to --sample points with the table's, no camera")
+    p.add_argument("--sample", type=int, default=20000, metavar="N", help="points of each whole object [20000]")
+    p.add_argument("--gripper", default="jaw-100", metavar="PRESET|FILE.toml", help="the gripper, for plan and the trials [jaw-100]")
+    p.add_argument("--mu", type=float, default=0.5, help="friction coefficient, for plan and the trials [0.5]")
+    p.add_argument("--force", type=float, help="closing force of each finger, newtons [the gripper's force]")
+    p.add_argument("--top", type=int, default=5, metavar="K", help="grasps executed per view, in rank order [5]")
+    p.add_argument("--mass", type=float, metavar="KG", help="every object's mass, kg")
+    p.add_argument("--masses", metavar="CSV", help="a masses table: columns object (the mesh file's stem) and mass_kg")
+    p.add_argument("--density", type=float, metavar="KG/M3", help="kg/m³ × volume for objects without a mass [500 without --masses]")
+    p.add_argument("--table", type=float, default=0.0, metavar="Z", help="the table top's height for lone objects [0]")
+    p.add_argument("--units", choices=["m", "mm"], default="m", help="the meshes' units [m]")
+    p.add_argument("--collision", choices=["auto", "hull", "decompose"], default="auto", help="the objects' collision shapes [auto]")
+    p.add_argument("--shake", choices=["on", "off"], default="on", help="shake after the lift [on]")
+    p.add_argument("--workers", type=int, help="worker processes [all cores]; any number gives the same picks")
+    p.add_argument("--seed", type=int, default=0, help="seed of the depth noise and the decompositions [0]")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    return p
+
+
+def _joined(argv: list) -> list:
+    """`--plan-args FLAGS` and `--camera -X,Y,Z` as one token each, so that a value starting
+    with a minus is taken as the value it is."""
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in ("--plan-args", "--camera") and i + 1 < len(argv):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+def pick_main(argv) -> int:
+    import shlex
+
+    from .picks import pick
+
+    args = pick_parser().parse_args(_joined(list(argv)))
+    try:
+        picks = pick(
+            args.objects,
+            scene=args.scene,
+            cameras=args.cameras,
+            camera=args.camera,
+            camera_distance=args.camera_distance,
+            elevation=args.elevation,
+            noise=args.noise,
+            plan_args=args.plan_args,
+            gripper=args.gripper,
+            mu=args.mu,
+            force=args.force,
+            top=args.top,
+            mass=args.mass,
+            masses=args.masses,
+            density=args.density,
+            whole=args.whole,
+            sample=args.sample,
+            table=args.table,
+            collision=args.collision,
+            shake=args.shake == "on",
+            units=args.units,
+            workers=args.workers,
+            seed=args.seed,
+            progress=None if args.quiet else Progress("views"),
+            command=shlex.join(["graspmap-sim", "pick", *argv]),
+        )
+        picks.write(args.out)
+    except (ValueError, ImportError, OSError) as e:
+        print(f"graspmap-sim pick: error: {e}", file=sys.stderr)
+        return 2 if isinstance(e, ValueError) else 1
+    except RuntimeError as e:
+        print(f"graspmap-sim pick: error: {e}", file=sys.stderr)
+        return 1
+    if not args.quiet:
+        t = picks.info["total"]
+        pct = lambda v: "-" if v is None else f"{100 * v:.0f} %"  # noqa: E731
+        print(
+            f"{t['views']} views: first grasp held {pct(t['top1_held_rate'])}, some grasp of the "
+            f"top 5 {pct(t['held_within_top5'])}, blocked {pct(t['blocked_rate'])}, no grasp "
+            f"{pct(t['no_grasp_rate'])}; plan p50 {t['plan_ms']['p50']:.0f} ms, p95 "
+            f"{t['plan_ms']['p95']:.0f} ms"
+        )
+        print(f"wrote {args.out}/picks.csv and pick.json")
     return 0

@@ -104,6 +104,13 @@ class Shape:
     collision: str
     parts: list = field(default_factory=list)
 
+    def collision_vertices(self) -> np.ndarray:
+        """The vertices of the collision shape: its convex parts', else the mesh's (whose
+        hull has the same vertices' extremes)."""
+        if self.collision == "decompose" and self.parts:
+            return np.vstack([pv for pv, _ in self.parts])
+        return self.vertices
+
     @property
     def fill(self) -> float:
         """Mesh volume over hull volume (0 for an open mesh)."""
@@ -124,8 +131,9 @@ class Shape:
         }
 
 
-def shape(mesh, collision: str = "auto", seed: int = 0, units: str = "m") -> Shape:
-    """Reads and checks the object, and chooses its collision shape (SPEC §13)."""
+def shape(mesh, collision: str = "auto", seed: int = 0, units: str = "m", parts: bool = True) -> Shape:
+    """Reads and checks the object, and chooses its collision shape (SPEC §13); with
+    ``parts=False`` a decomposition is left for later (``decompose_parts``)."""
     if collision not in COLLISIONS:
         raise ValueError(f"collision must be one of {', '.join(COLLISIONS)}, got '{collision}'")
     v, f, name = load(mesh, units)
@@ -154,9 +162,15 @@ def shape(mesh, collision: str = "auto", seed: int = 0, units: str = "m") -> Sha
     if collision == "auto":
         chosen = "hull" if volume >= HULL_FILL * hull else "decompose"
     s = Shape(name, v, f, closed, volume, hull, chosen)
-    if chosen == "decompose":
-        s.parts = decompose(v, f, seed)
+    if parts:
+        decompose_parts(s, seed)
     return s
+
+
+def decompose_parts(s: Shape, seed: int) -> None:
+    """Gives a shape whose collision is ``decompose`` its convex parts (once)."""
+    if s.collision == "decompose" and not s.parts:
+        s.parts = decompose(s.vertices, s.faces, seed)
 
 
 _PARTS: dict = {}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional, Sequence, Union
 
 import numpy as np
 
@@ -34,46 +35,116 @@ DROPPED_M = 0.05
 GRIP_TRAVEL_M = 0.005  # the position error at which a finger's force reaches `force`
 
 
+SHAKE_RAMP_S = 0.25  # the shake's amplitude rises as ½(1 − cos(π t / 0.25)) over this
+SETTLE_S = 0.5  # pick trials: the objects settle on the table this long before the hand comes
+TABLE_SIZE_M = 1.0  # the table box's top face is 1 m square
+TABLE_THICKNESS_M = 0.05
+# The hand waits here, far from everything, while objects settle (pick trials).
+HAND_AWAY = np.array([0.0, 0.0, 10.0])
+
+
 @dataclass(frozen=True)
 class Settings:
-    """The physics settings of a run (what `sim.json` records)."""
+    """The physics settings of a run (what `sim.json` records). ``table``: the height of a
+    static table's top face (pick trials, SPEC §13: gravity on from the start), or None for
+    a floating object (gravity off while closing)."""
 
     gripper: dict
     mu: float
     force: float
     mass: float
     shake: bool
+    table: Optional[float] = None
 
 
 def _f(x) -> str:
     return " ".join(f"{float(v):.9g}" for v in np.atleast_1d(x))
 
 
-def build_xml(shape: Shape, s: Settings) -> str:
-    """The MJCF model: world frame = object frame, +z up (gravity switched on per phase)."""
+# Collision classes: the gripper's geoms (contype 1, conaffinity 2) touch objects and the
+# table, never each other; objects (2, 3) touch the gripper, the table and each other; the
+# table (4, 3) touches the gripper and the objects.
+_GRIPPER_CLASS = 'contype="1" conaffinity="2"'
+_OBJECT_CLASS = 'contype="2" conaffinity="3"'
+_TABLE_CLASS = 'contype="4" conaffinity="3"'
+
+
+def _object_body(i: int, shape: Shape, mass: float, fr: str, pos=None, quat=None) -> tuple[list, str]:
+    """The assets and the free body of object `i` (body ``object`` for the first, else
+    ``object{i}``), its frame the mesh's; placed at `pos`/`quat` (w, x, y, z) when given."""
+    name = object_name(i)
+    col = f'{_OBJECT_CLASS} condim="4" friction="{fr}"'
+    inertia = "exact" if shape.closed else "convex"
+    assets = [mesh_xml(name, shape.vertices, shape.faces, inertia)]
+    if shape.collision == "hull":
+        geoms = [f'<geom name="{name}" type="mesh" mesh="{name}" mass="{mass:.9g}" {col}/>']
+    else:
+        geoms = [
+            f'<geom name="{name}" type="mesh" mesh="{name}" mass="{mass:.9g}" '
+            'contype="0" conaffinity="0" group="3"/>'
+        ]
+        for k, (pv, pf) in enumerate(shape.parts):
+            assets.append(mesh_xml(f"{name}_part{k}", pv, pf, "convex"))
+            geoms.append(
+                f'<geom name="{name}_part{k}" type="mesh" mesh="{name}_part{k}" density="0" {col}/>'
+            )
+    at = "" if pos is None else f' pos="{_f(pos)}" quat="{_f(quat)}"'
+    return assets, f'<body name="{name}"{at}><freejoint name="{name}"/>{"".join(geoms)}</body>'
+
+
+def object_name(i: int) -> str:
+    """The MuJoCo body (and free joint) of object `i`."""
+    return "object" if i == 0 else f"object{i}"
+
+
+def build_xml(
+    shape: Union[Shape, Sequence[tuple[Shape, float]]],
+    s: Settings,
+    hand: bool = True,
+    placed: Optional[Sequence[tuple[np.ndarray, np.ndarray]]] = None,
+) -> str:
+    """The MJCF model: world frame = object frame (or the table's), +z up (gravity switched
+    on per phase). ``shape``: the object, of mass ``s.mass``, or several objects with their
+    masses (a scene on a table); ``hand``: whether the gripper is in the world (not while
+    objects settle); ``placed``: each object's pose (position, quaternion w, x, y, z)."""
+    objects = [(shape, s.mass)] if isinstance(shape, Shape) else list(shape)
+    fr = f"{s.mu:.9g} {TORSION_M} 0.0001"
+    assets, bodies = [], []
+    for i, (sh, mass) in enumerate(objects):
+        pos, quat = placed[i] if placed is not None else (None, None)
+        a, b = _object_body(i, sh, mass, fr, pos, quat)
+        assets += a
+        bodies.append(b)
+    table = ""
+    if s.table is not None:
+        half = (TABLE_SIZE_M / 2, TABLE_SIZE_M / 2, TABLE_THICKNESS_M / 2)
+        table = (
+            f'<geom name="table" type="box" pos="0 0 {s.table - TABLE_THICKNESS_M / 2:.9g}" '
+            f'size="{_f(half)}" {_TABLE_CLASS} condim="4" friction="{fr}"/>'
+        )
+    gravity = "0 0 -9.81" if s.table is not None else "0 0 0"
+    hand_xml, equality, actuators = _hand_xml(s, fr) if hand else ("", "", "")
+    return f"""<mujoco model="graspmap-trial">
+<compiler angle="radian" autolimits="true"/>
+<default><geom solref="{CONTACT_SOLREF}"/></default>
+<option timestep="{DT}" integrator="implicitfast" cone="elliptic" impratio="10" gravity="{gravity}">
+<flag multiccd="enable"/></option>
+<asset>{"".join(assets)}</asset>
+<worldbody>
+{table}{"".join(bodies)}
+{hand_xml}
+</worldbody>
+{equality}
+{actuators}
+</mujoco>"""
+
+
+def _hand_xml(s: Settings, fr: str) -> tuple[str, str, str]:
+    """The mocap target and the hand (palm boxes, two fingers on prismatic joints), their
+    weld and coupling, and the fingers' servos."""
     g = s.gripper
     h = g["pad"]["opening"] / 2
-    fr = f"{s.mu:.9g} {TORSION_M} 0.0001"
-    assets = []
-    obj_geoms = []
-    # Collision: gripper geoms are class 1, the object's class 2; each collides only with
-    # the other.
-    col_obj = f'contype="2" conaffinity="1" condim="4" friction="{fr}"'
-    inertia = "exact" if shape.closed else "convex"
-    assets.append(mesh_xml("object", shape.vertices, shape.faces, inertia))
-    if shape.collision == "hull":
-        obj_geoms.append(f'<geom name="object" type="mesh" mesh="object" mass="{s.mass:.9g}" {col_obj}/>')
-    else:
-        obj_geoms.append(
-            f'<geom name="object" type="mesh" mesh="object" mass="{s.mass:.9g}" '
-            'contype="0" conaffinity="0" group="3"/>'
-        )
-        for i, (pv, pf) in enumerate(shape.parts):
-            assets.append(mesh_xml(f"part{i}", pv, pf, "convex"))
-            obj_geoms.append(
-                f'<geom name="part{i}" type="mesh" mesh="part{i}" density="0" {col_obj}/>'
-            )
-    col_grip = f'contype="1" conaffinity="2" condim="4" friction="{fr}"'
+    col_grip = f'{_GRIPPER_CLASS} condim="4" friction="{fr}"'
     kp = s.force / GRIP_TRAVEL_M
     kv = 2.0 * math.sqrt(kp * FINGER_KG)
     travel = h + GRIP_TRAVEL_M * 2
@@ -103,25 +174,23 @@ def build_xml(shape: Shape, s: Settings) -> str:
         f'ctrlrange="0 {travel:.9g}" forcerange="{-s.force:.9g} {s.force:.9g}"/>'
         for n in ("finger_plus", "finger_minus")
     )
-    return f"""<mujoco model="graspmap-trial">
-<compiler angle="radian" autolimits="true"/>
-<default><geom solref="{CONTACT_SOLREF}"/></default>
-<option timestep="{DT}" integrator="implicitfast" cone="elliptic" impratio="10" gravity="0 0 0">
-<flag multiccd="enable"/></option>
-<asset>{"".join(assets)}</asset>
-<worldbody>
-<body name="object"><freejoint name="object"/>{"".join(obj_geoms)}</body>
-<body name="target" mocap="true"/>
+    hand = f"""<body name="target" mocap="true"/>
 <body name="hand" gravcomp="1"><freejoint name="hand"/>
 <inertial pos="{_f(hand_com)}" mass="{HAND_KG}" diaginertia="1e-3 1e-3 1e-3"/>
 {palm_geoms}
 {"".join(fingers)}
-</body>
-</worldbody>
-<equality><weld body1="hand" body2="target" relpose="0 0 0 1 0 0 0" solref="0.01 1"/>
-<joint joint1="finger_minus" joint2="finger_plus" polycoef="0 1 0 0 0"/></equality>
-<actuator>{actuators}</actuator>
-</mujoco>"""
+</body>"""
+    equality = """<equality><weld body1="hand" body2="target" relpose="0 0 0 1 0 0 0" solref="0.01 1"/>
+<joint joint1="finger_minus" joint2="finger_plus" polycoef="0 1 0 0 0"/></equality>"""
+    return hand, equality, f"<actuator>{actuators}</actuator>"
+
+
+def shake_envelope(t: float) -> float:
+    """The shake's amplitude factor `e(t)` (SPEC §13): ½(1 − cos(π t / 0.25)) for its first
+    0.25 s, then 1, so that neither position nor speed jumps when the shake starts."""
+    if t >= SHAKE_RAMP_S:
+        return 1.0
+    return 0.5 * (1.0 - math.cos(math.pi * t / SHAKE_RAMP_S))
 
 
 def _box(b: dict, sign: float):
@@ -136,17 +205,6 @@ def _box(b: dict, sign: float):
     qz = (math.cos(y / 2), 0.0, 0.0, math.sin(y / 2))
     q = _qmul(qz, _qmul(qy, qx))
     return (cx, cy, cz), q, tuple(float(v) / 2 for v in b["size"])
-
-
-def _qmul(a, b):
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    )
 
 
 def quat_wxyz(q_xyzw: np.ndarray) -> np.ndarray:
@@ -177,7 +235,8 @@ def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class Runner:
-    """One compiled model and its data: runs trials one after another, each from a reset."""
+    """One compiled model and its data: runs trials one after another, each from a reset
+    (on a table: from the objects' settled poses, where the model places them)."""
 
     def __init__(self, xml: str, settings: Settings):
         import mujoco
@@ -188,49 +247,57 @@ class Runner:
         self.settings = settings
         m = self.model
         bid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
-        self.object_body = bid("object")
+        jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
+        self.objects = []
+        while bid(object_name(len(self.objects))) >= 0:
+            self.objects.append(bid(object_name(len(self.objects))))
         self.hand_body = bid("hand")
         body_geoms = lambda b: [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid(b)]  # noqa: E731
         self.plus = body_geoms("finger_plus")
         self.minus = body_geoms("finger_minus")
-        self.gripper_geoms = set(body_geoms("hand") + self.plus + self.minus)
-        self.hand_qpos = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "hand")]
+        self.gripper_geoms = np.array(body_geoms("hand") + self.plus + self.minus)
+        self.hand_qpos = m.jnt_qposadr[jid("hand")]
         self.travel = float(m.actuator_ctrlrange[0, 1])
         self.opening = float(settings.gripper["pad"]["opening"])
-        self.finger_qpos = m.jnt_qposadr[
-            mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "finger_plus")
-        ]
+        self.finger_qpos = m.jnt_qposadr[jid("finger_plus")]
 
-    def _touching(self) -> tuple[bool, bool, bool]:
-        """(any gripper geom, the + finger, the − finger) in contact with the object."""
+    def _touching(self, target: int) -> tuple[bool, bool, bool]:
+        """(any gripper geom touches anything, the + finger touches the target, the − finger
+        touches the target)."""
         d = self.data
         n = d.ncon
         if n == 0:
             return False, False, False
         g = d.contact.geom[:n]
-        body = self.model.geom_bodyid
-        obj = (body[g[:, 0]] == self.object_body) | (body[g[:, 1]] == self.object_body)
-        other = np.where(body[g[:, 0]] == self.object_body, g[:, 1], g[:, 0])[obj]
-        grip = np.isin(other, list(self.gripper_geoms))
+        grip0 = np.isin(g[:, 0], self.gripper_geoms)
+        grip1 = np.isin(g[:, 1], self.gripper_geoms)
+        with_grip = grip0 ^ grip1
+        other = np.where(grip0, g[:, 1], g[:, 0])[with_grip]
+        mine = np.where(grip0, g[:, 0], g[:, 1])[with_grip]
+        on_target = self.model.geom_bodyid[other] == self.objects[target]
         return (
-            bool(grip.any()),
-            bool(np.isin(other, self.plus).any()),
-            bool(np.isin(other, self.minus).any()),
+            bool(with_grip.any()),
+            bool(np.isin(mine[on_target], self.plus).any()),
+            bool(np.isin(mine[on_target], self.minus).any()),
         )
 
-    def _object_in_hand(self) -> tuple[np.ndarray, np.ndarray]:
+    def _object_in_hand(self, target: int) -> tuple[np.ndarray, np.ndarray]:
         d = self.data
+        body = self.objects[target]
         rh = d.xmat[self.hand_body].reshape(3, 3)
         ph = d.xpos[self.hand_body]
-        ro = d.xmat[self.object_body].reshape(3, 3)
-        com = d.xipos[self.object_body]
+        ro = d.xmat[body].reshape(3, 3)
+        com = d.xipos[body]
         return rh.T @ (com - ph), rh.T @ ro
 
-    def run(self, origin: np.ndarray, q_xyzw: np.ndarray) -> dict:
-        """One trial of the pose `(origin, q)`: SPEC §13's motion and outcome."""
+    def run(self, origin: np.ndarray, q_xyzw: np.ndarray, target: int = 0) -> dict:
+        """One trial of the pose `(origin, q)` on object `target`: SPEC §13's motion and
+        outcome (a floating object, or a pick from the table when the world has one)."""
         mj, m, d = self.mj, self.model, self.data
+        on_table = self.settings.table is not None
+        # The objects start where the model places them (on a table: where they settled).
         mj.mj_resetData(m, d)
-        m.opt.gravity[:] = 0.0
+        m.opt.gravity[:] = (0.0, 0.0, -9.81) if on_table else 0.0
         q0 = quat_wxyz(q_xyzw)
         o = np.asarray(origin, dtype=np.float64)
         a = self.hand_qpos
@@ -240,14 +307,14 @@ class Runner:
         d.mocap_quat[0] = q0
         d.ctrl[:] = 0.0
         mj.mj_forward(m, d)
-        if self._touching()[0]:
+        if self._touching(target)[0]:
             return {"blocked": 1, "held": 0, "stable": 0, "slip": 0.0, "rotation": 0.0, "gap_closed": self.opening}
         close_steps = round(CLOSE_S / DT)
         ramp = round(CLOSE_RAMP_S / DT)
         for k in range(close_steps):
             d.ctrl[:] = self.travel * min(1.0, (k + 1) / ramp)
             mj.mj_step(m, d)
-        p_close, r_close = self._object_in_hand()
+        p_close, r_close = self._object_in_hand(target)
         # The distance between the pads' inner faces once closed (the joints are coupled).
         gap_closed = self.opening - 2.0 * float(d.qpos[self.finger_qpos])
         m.opt.gravity[:] = (0.0, 0.0, -9.81)
@@ -264,21 +331,21 @@ class Runner:
                 d.mocap_pos[0] = o + (0, 0, LIFT_M * (10 * tau**3 - 15 * tau**4 + 6 * tau**5))
             else:
                 ts = (k + 1 - lift_steps) * DT
-                wave = math.sin(2 * math.pi * SHAKE_HZ * ts)
+                wave = shake_envelope(ts) * math.sin(2 * math.pi * SHAKE_HZ * ts)
                 d.mocap_pos[0] = o + (0, 0, LIFT_M) + SHAKE_M * wave * SHAKE_DIRECTION
                 turn = _axis_angle_wxyz(b_axis, math.radians(SHAKE_DEG) * wave)
                 d.mocap_quat[0] = _qmul(turn, q0)
             mj.mj_step(m, d)
             if k % 50 == 49:
-                p, _ = self._object_in_hand()
+                p, _ = self._object_in_hand(target)
                 slip = float(np.linalg.norm(p - p_close))
                 if slip > DROPPED_M:
                     break
-        p_end, r_end = self._object_in_hand()
+        p_end, r_end = self._object_in_hand(target)
         slip = float(np.linalg.norm(p_end - p_close))
         turned = r_close.T @ r_end
         rotation = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(turned) - 1) / 2))))
-        _, plus, minus = self._touching()
+        _, plus, minus = self._touching(target)
         held = int(plus and minus and slip < HELD_SLIP_M)
         stable = int(held and slip < STABLE_SLIP_M and rotation < STABLE_DEG)
         return {
@@ -289,3 +356,21 @@ class Runner:
             "rotation": rotation,
             "gap_closed": gap_closed,
         }
+
+
+def settle(xml: str, count: int, seconds: float = SETTLE_S) -> list:
+    """The objects of a world without a hand (``build_xml(..., hand=False)``, on a table)
+    after `seconds` under gravity: each one's (position, quaternion w, x, y, z)."""
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    for _ in range(round(seconds / DT)):
+        mujoco.mj_step(m, d)
+    out = []
+    for i in range(count):
+        a = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, object_name(i))]
+        q = np.array(d.qpos[a + 3 : a + 7])
+        out.append((np.array(d.qpos[a : a + 3]), q / np.linalg.norm(q)))
+    return out
