@@ -44,6 +44,11 @@ impl Plane {
         })
     }
 
+    /// The point of the plane's top surface nearest to `p` (its shadow along the normal).
+    pub fn project(&self, p: Vec3) -> Vec3 {
+        p - (self.normal.dot(p) + self.offset) * self.normal
+    }
+
     /// `[a, b, c, d]`, the normal a unit vector.
     pub fn to_array(&self) -> [f32; 4] {
         [self.normal.x, self.normal.y, self.normal.z, self.offset]

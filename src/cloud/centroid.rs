@@ -16,6 +16,9 @@ pub enum ComSource {
     MeshSurface,
     /// The mean of the points.
     Points,
+    /// The volume centroid of the convex hull of a view's points and their shadow on the
+    /// support plane (`plan`'s objects, SPEC §15–16).
+    Hull,
 }
 
 /// The mean of the points (accumulated in f64).
@@ -36,9 +39,13 @@ fn is_closed(faces: &[[u32; 3]]) -> bool {
     !edges.is_empty() && edges.values().all(|&n| n == 2)
 }
 
-/// The centre of mass of a mesh: its volume centroid when closed with positive volume,
-/// otherwise its area-weighted surface centroid; `None` when the faces have no area.
-pub(super) fn mesh_centroid(positions: &[Vec3], faces: &[[u32; 3]]) -> Option<(Vec3, ComSource)> {
+/// The centre of mass of a mesh: its volume centroid when closed with positive volume
+/// (and that volume, m³), otherwise its area-weighted surface centroid; `None` when the
+/// faces have no area.
+pub(super) fn mesh_centroid(
+    positions: &[Vec3],
+    faces: &[[u32; 3]],
+) -> Option<(Vec3, ComSource, Option<f64>)> {
     let corner = |f: &[u32; 3], k: usize| positions[f[k] as usize].as_dvec3();
     if is_closed(faces) {
         let (mut volume, mut moment) = (0.0f64, DVec3::ZERO);
@@ -49,7 +56,11 @@ pub(super) fn mesh_centroid(positions: &[Vec3], faces: &[[u32; 3]]) -> Option<(V
             moment += v * (a + b + c) / 4.0;
         }
         if volume > 0.0 {
-            return Some(((moment / volume).as_vec3(), ComSource::MeshVolume));
+            return Some((
+                (moment / volume).as_vec3(),
+                ComSource::MeshVolume,
+                Some(volume),
+            ));
         }
     }
     let (mut area, mut moment) = (0.0f64, DVec3::ZERO);
@@ -59,5 +70,5 @@ pub(super) fn mesh_centroid(positions: &[Vec3], faces: &[[u32; 3]]) -> Option<(V
         area += w;
         moment += w * (a + b + c) / 3.0;
     }
-    (area > 0.0).then(|| ((moment / area).as_vec3(), ComSource::MeshSurface))
+    (area > 0.0).then(|| ((moment / area).as_vec3(), ComSource::MeshSurface, None))
 }

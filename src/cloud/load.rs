@@ -217,9 +217,10 @@ pub fn from_raw(name: &Path, raw: RawCloud, options: &LoadOptions) -> Result<Clo
         }
         None => (raw.positions.clone(), raw.normals.clone(), false),
     };
+    let volume = mesh_com.and_then(|(_, _, v)| v);
     let (com, com_source) = match (options.com, mesh_com) {
         (Some(c), _) => (c, ComSource::User),
-        (None, Some(m)) => m,
+        (None, Some((c, source, _))) => (c, source),
         (None, None) => (point_centroid(&points), ComSource::Points),
     };
     let orientation = match options.viewpoint {
@@ -276,6 +277,7 @@ pub fn from_raw(name: &Path, raw: RawCloud, options: &LoadOptions) -> Result<Clo
         face_count: raw.faces.len(),
         com,
         com_source,
+        volume,
         r_max,
         normals_source,
         bad_normals,

@@ -2,6 +2,7 @@
 
 mod centroid;
 pub mod generate;
+pub mod hull;
 mod load;
 mod lzf;
 mod normals;
@@ -268,6 +269,8 @@ pub struct Cloud {
     pub com: Vec3,
     /// How `com` was found.
     pub com_source: ComSource,
+    /// The volume of a closed mesh input (m³), for the object's mass (SPEC §16).
+    pub volume: Option<f64>,
     /// `R_max = max |p − c_m|`.
     pub r_max: f32,
     /// Where the normals came from.

@@ -99,7 +99,10 @@ pub fn segment_plane(
     let tol = o.plane_tolerance as f64;
     let mut rng = SplitMix64::new(o.seed);
     let n = points.len();
-    let mut best: Option<(usize, DVec3, f64)> = None;
+    // MSAC (Torr & Zisserman 2000): each hypothesis costs the sum of its squared
+    // residuals capped at the tolerance², so that of two planes with the same points within
+    // the tolerance the tighter wins (a thin object's top does not lift the table's plane).
+    let mut best: Option<(f64, DVec3, f64)> = None;
     if n >= 3 {
         // Hypotheses are counted on a seeded sample of at most RANSAC_SAMPLE points (the best
         // is then taken to the whole cloud), so a 300 000-point view costs what 2 000 do.
@@ -117,27 +120,32 @@ pub fn segment_plane(
             let Some((normal, d)) = plane_of(a, b, c) else {
                 continue;
             };
-            let count = sample
+            let cost: f64 = sample
                 .iter()
-                .filter(|p| (normal.dot(**p) + d).abs() <= tol)
-                .count();
-            if best.is_none_or(|(c, _, _)| count > c) {
-                best = Some((count, normal, d));
+                .map(|p| (normal.dot(*p) + d).powi(2).min(tol * tol))
+                .sum();
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, normal, d));
             }
         }
     }
-    let inliers = |normal: DVec3, d: f64| -> Vec<usize> {
+    let within = |normal: DVec3, d: f64, tol: f64| -> Vec<usize> {
         (0..n)
             .into_par_iter()
             .filter(|&i| (normal.dot(points[i].as_dvec3()) + d).abs() <= tol)
             .collect()
     };
-    let best = best.map(|(_, normal, d)| inliers(normal, d));
+    let inliers = |normal: DVec3, d: f64| within(normal, d, tol);
+    let best = best.map(|(_, normal, d)| (normal, d, inliers(normal, d)));
     let (plane, on_plane) = match best {
-        Some(first) if first.len() >= o.min_cluster.max(3) => {
-            let (normal, d) = fit(points, &first);
+        Some((normal, d, first)) if first.len() >= o.min_cluster.max(3) => {
+            // Least squares on the points within half the tolerance (the table's own, not
+            // the feet of what stands on it), twice; the inliers are then those within it.
+            let core = within(normal, d, tol / 2.0);
+            let (normal, d) = fit(points, if core.len() >= 3 { &core } else { &first });
+            let core = within(normal, d, tol / 2.0);
+            let (normal, d) = fit(points, if core.len() >= 3 { &core } else { &first });
             let on = inliers(normal, d);
-            let (normal, d) = fit(points, &on);
             let side = match toward {
                 Some(c) => normal.dot(c.as_dvec3()) + d,
                 None => {
