@@ -41,6 +41,7 @@ fn main() -> graspmap::Result<()> {
             com: glam::Vec3::ZERO,
             largest_feature: 0.08,
             peduncle: glam::Vec3::Z,
+            hold: Default::default(),
         };
         let poses = sampling.poses(params.com, params.peduncle).poses;
         let start = Instant::now();

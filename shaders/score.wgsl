@@ -1,6 +1,7 @@
 // graspmap's GPU scorer: SPEC §4–5 with one invocation per pose.
 //
-// CPU twin: src/score/cpu.rs (passes), src/score/measures.rs (measures) and
+// CPU twin: src/score/cpu.rs (passes), src/score/measures.rs (measures),
+// src/score/hold.rs (holding, hold_probability: SPEC §16) and
 // src/score/robust.rs (the means over noise samples), with the same names: apply, rotate,
 // sphere_touches, closing, collides, extremes, ray_box_exit, box_unseen, box_occluded,
 // occlusion, patches, finish, line_angle, measures, accumulate, robust_mean (score_samples
@@ -14,7 +15,8 @@
 // dispatch (Mesa's llvmpipe silently stops an invocation after 65 535 loop iterations) and
 // no binding outgrows its limit. Twins also of: sphere_between_fingers, sphere_touches_closing, skippable,
 // extremes_leaf, outermost_leaf, and of the box gripper's (SPEC §14) sphere_touches_group,
-// box_coordinates, in_box, sphere_touches_box, boxes_touched, jaw_boxes and plane_collides (cpu.rs; its box_collides is
+// box_coordinates, in_box, sphere_touches_box, boxes_touched, jaw_boxes, plane_collides and
+// plane_clearance (cpu.rs; its box_collides is
 // the per-point reference the leaf's box-by-box test agrees with), whose
 // boxes (SolidBox, BoxGroup) are prepared by src/gripper (Solid).
 
@@ -40,6 +42,22 @@ const OCCLUSION_BOXES: u32 = 50u;
 const SKIP_SLACK: f32 = 1e-6;
 const NONE: u32 = 4294967295u;
 
+// Rust twins: score::hold::{MAX_HOLD_TERMS, TRANSFORMS}.
+const MAX_HOLD_TERMS: u32 = 8u;
+const TRANSFORM_LOG: u32 = 1u;
+
+// Rust twin: score::gpu::GpuHoldTerm (score::hold::HoldTerm).
+struct HoldTerm {
+    feature: u32,
+    transform: u32,
+    offset: f32,
+    lo: f32,
+    hi: f32,
+    mean: f32,
+    scale: f32,
+    weight: f32,
+}
+
 // Rust twin: score::gpu::GpuParams.
 struct Params {
     h: f32,
@@ -63,6 +81,13 @@ struct Params {
     has_plane: u32,
     _pad0: u32,
     plane: vec4<f32>,
+    gravity: vec3<f32>,
+    hold_bias: f32,
+    grip_ratio: f32,
+    torque_scale: f32,
+    tips: f32,
+    hold_terms: u32,
+    terms: array<HoldTerm, MAX_HOLD_TERMS>,
 }
 
 // Rust twin: gripper::SolidBox. A point's coordinates along the box's axes are
@@ -180,11 +205,19 @@ struct PoseResult {
     fca_mean: f32,
     q_fs_mean: f32,
     q_fsp_mean: f32,
+    tau_g: f32,
+    grip_ratio: f32,
+    tip_depth: f32,
+    opposition: f32,
+    torque_ratio: f32,
+    p_hold: f32,
     pairs: u32,
     nodes: u32,
     patch_pairs: u32,
     evaluations: u32,
-    _pad: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -309,20 +342,24 @@ fn lowest(m: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
 }
 
 fn plane_collides(f: PoseFrame) -> bool {
+    return plane_clearance(f) < 0.0;
+}
+
+// How far the gripper's lowest point lies above the plane (negative: below it).
+fn plane_clearance(f: PoseFrame) -> f32 {
     let n = rotate(f, params.plane.xyz);
     let base = dot(n, vec3<f32>(f.c.w, f.b.w, f.a.w)) + params.plane.w;
     if (params.box_count == 0u) {
         let j = jaw_boxes();
-        return base + lowest(n, j[0], j[1]) < 0.0 || base + lowest(n, j[2], j[3]) < 0.0 || base + lowest(n, j[4], j[5]) < 0.0;
+        return min(min(base + lowest(n, j[0], j[1]), base + lowest(n, j[2], j[3])), base + lowest(n, j[4], j[5]));
     }
+    var low = FAR;
     for (var k = 0u; k < params.box_count; k++) {
         let b = hand.boxes[k];
         let m = box_coordinates(b, n);
-        if (base + lowest(m, vec3<f32>(b.x.w, b.y.w, b.z.w), b.hi.xyz) < 0.0) {
-            return true;
-        }
+        low = min(low, base + lowest(m, vec3<f32>(b.x.w, b.y.w, b.z.w), b.hi.xyz));
     }
-    return false;
+    return low;
 }
 
 // A fresh state, before the first chunk.
@@ -787,8 +824,47 @@ fn line_angle(u: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(atan2(across, along), tangent);
 }
 
-// SPEC §5 on the contacts p_i, n_i ("+") and p_j, n_j ("−") of a pose with y axis b.
-fn measures(b: vec3<f32>, width: f32, p_i: vec3<f32>, n_i: vec3<f32>, p_j: vec3<f32>, n_j: vec3<f32>) -> PoseResult {
+// Rust twin: score::hold::Hold.
+struct Hold {
+    tau_g: f32,
+    grip_ratio: f32,
+    tip_depth: f32,
+    opposition: f32,
+    torque_ratio: f32,
+    p_hold: f32,
+}
+
+// A model's probability for the features laid out as score::hold::MODEL_FEATURES.
+fn hold_probability(x: array<f32, 9>) -> f32 {
+    var features = x;
+    var z = params.hold_bias;
+    for (var k = 0u; k < params.hold_terms; k++) {
+        let t = params.terms[k];
+        let v = clamp(features[t.feature], t.lo, t.hi) + t.offset;
+        var y = v;
+        if (t.transform == TRANSFORM_LOG) {
+            y = log(v);
+        }
+        z += t.weight * (y - t.mean) / t.scale;
+    }
+    return 1.0 / (1.0 + exp(-z));
+}
+
+// SPEC §16's holding features of an ok pose f, then p_hold.
+fn holding(f: PoseFrame, p_i: vec3<f32>, n_i: vec3<f32>, p_j: vec3<f32>, n_j: vec3<f32>, mu_min: f32, fca: f32, sd: f32, width: f32) -> Hold {
+    let u = normalize(p_j - p_i);
+    let mid = 0.5 * (p_i + p_j);
+    let tau_g = abs(dot(cross(params.com - mid, params.gravity), u));
+    let tip_depth = max(params.tips - (dot(f.a.xyz, mid) - f.a.w), 0.0);
+    var h = Hold(tau_g, params.grip_ratio, tip_depth, -dot(n_i, n_j), tau_g * params.torque_scale, 0.0);
+    h.p_hold = hold_probability(array<f32, 9>(h.tau_g, h.grip_ratio, h.tip_depth, h.opposition, h.torque_ratio, mu_min, fca, sd, width));
+    return h;
+}
+
+// SPEC §5 on the contacts p_i, n_i ("+") and p_j, n_j ("−") of the pose f, then §16's
+// holding.
+fn measures(f: PoseFrame, width: f32, p_i: vec3<f32>, n_i: vec3<f32>, p_j: vec3<f32>, n_j: vec3<f32>) -> PoseResult {
+    let b = f.b.xyz;
     let line = p_j - p_i;
     let dist = length(line);
     let u = line / dist;
@@ -825,7 +901,9 @@ fn measures(b: vec3<f32>, width: f32, p_i: vec3<f32>, n_i: vec3<f32>, p_j: vec3<
         q_fw = 0.5 * fca + 0.5 * sdw;
     }
     let fc = select(0.0, 1.0, theta <= friction);
-    return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, max(a1.y, a2.y), q_fw, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u, 0u, 0u);
+    let mu_min = max(a1.y, a2.y);
+    let h = holding(f, p_i, n_i, p_j, n_j, mu_min, fca, sd, width);
+    return PoseResult(p_i, STATUS_OK, n_i, width, p_j, a1.x, n_j, a2.x, fca, sd, sdw, sdl, pao, q_fs, q_fsp, fc, mu_min, q_fw, 0.0, 0.0, 0.0, 0.0, 0.0, h.tau_g, h.grip_ratio, h.tip_depth, h.opposition, h.torque_ratio, h.p_hold, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
 }
 
 // Pass 4: status and measures, one invocation per pose.
@@ -836,7 +914,7 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let st = states[pose];
-    var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u, 0u, 0u);
+    var r = PoseResult(vec3<f32>(0.0), STATUS_EMPTY, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
     if (st.hit != 0u) {
         r.status = STATUS_COLLISION;
     } else if (st.occluded != 0u) {
@@ -849,7 +927,7 @@ fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (distance(p_i, p_j) < 1e-6 || l1 < 1e-12 || l2 < 1e-12) {
             r.status = STATUS_DEGENERATE;
         } else {
-            r = measures(poses[pose].b.xyz, st.x_max - st.x_min, p_i, st.sum_n1 / l1, p_j, st.sum_n2 / l2);
+            r = measures(poses[pose], st.x_max - st.x_min, p_i, st.sum_n1 / l1, p_j, st.sum_n2 / l2);
         }
     }
     r.pairs = st.pairs;

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::gpu::{list_adapters, AdapterFilter};
-use crate::map::{WorkInfo, MEASURES};
+use crate::map::{map_measures, WorkInfo};
 use crate::poses::Pose;
 use crate::score::gpu::GpuScorer;
 use crate::score::{score_cpu, Noise, PoseResult, Scene, ScoreParams, Work};
@@ -48,7 +48,7 @@ pub struct BenchRow {
     pub max_measure_difference: f64,
 }
 
-/// The largest difference of any [`MEASURES`] value between two result lists, over poses
+/// The largest difference of any [`map_measures`] value between two result lists, over poses
 /// of the same status: absolute up to 1, relative above (so that `mu_min`'s large tangents
 /// compare by their digits).
 pub fn max_measure_difference(a: &[PoseResult], b: &[PoseResult]) -> f64 {
@@ -56,7 +56,7 @@ pub fn max_measure_difference(a: &[PoseResult], b: &[PoseResult]) -> f64 {
         .zip(b)
         .filter(|(x, y)| x.status == y.status)
         .flat_map(|(x, y)| {
-            MEASURES.iter().map(move |(_, read)| {
+            map_measures().map(move |(_, read)| {
                 let (u, v) = (read(x) as f64, read(y) as f64);
                 (u - v).abs() / u.abs().max(v.abs()).max(1.0)
             })
@@ -221,6 +221,7 @@ pub fn soak(calls: usize, every: usize, mark: &mut dyn FnMut(&SoakMark)) -> Resu
         com: glam::Vec3::ZERO,
         largest_feature: 0.08,
         peduncle: glam::Vec3::Z,
+        hold: Default::default(),
     };
     let start = Instant::now();
     let mut marks = Vec::new();

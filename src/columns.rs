@@ -11,6 +11,17 @@ pub const COLUMNS: [&str; 43] = [
 /// The columns SPEC §11 adds after [`COLUMNS`] when the map has pose noise.
 pub const ROBUST_COLUMNS: [&str; 5] = ["p_ok", "p_fc", "fca_mean", "q_fs_mean", "q_fsp_mean"];
 
+/// The columns SPEC §16 adds after every other column of a map: holding's features and
+/// `p_hold` (0 for a pose that is not `ok`).
+pub const HOLD_COLUMNS: [&str; 6] = [
+    "tau_g",
+    "grip_ratio",
+    "tip_depth",
+    "opposition",
+    "torque_ratio",
+    "p_hold",
+];
+
 /// The outcome columns of an empirical map (SPEC §13: `graspmap-sim --poses all` writes its
 /// map folder with them), drawn and compared as measures of a map folder.
 pub const OUTCOME_COLUMNS: [&str; 2] = ["held", "stable"];

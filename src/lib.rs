@@ -22,6 +22,7 @@
 //!     com: Vec3::ZERO,
 //!     largest_feature: 0.06,
 //!     peduncle: Vec3::Z,
+//!     hold: Default::default(),
 //! };
 //! // From above, fingertips 30 mm past the centre, closing along x.
 //! let pose = Pose::from_axes(Vec3::new(0.0, 0.0, 0.03), Vec3::X, -Vec3::Z);

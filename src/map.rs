@@ -11,7 +11,7 @@ use crate::poses::{Pose, PoseSet};
 use crate::score::{PoseResult, Status};
 use crate::table::{Column, Table};
 
-pub use crate::columns::{COLUMNS, OUTCOME_COLUMNS, ROBUST_COLUMNS};
+pub use crate::columns::{COLUMNS, HOLD_COLUMNS, OUTCOME_COLUMNS, ROBUST_COLUMNS};
 
 /// Reads one figure of a result.
 pub type Measure = fn(&PoseResult) -> f32;
@@ -48,7 +48,17 @@ pub const RESULT_COLUMNS: [(&str, Measure); 25] = [
     ("q_fw", |r| r.q_fw),
 ];
 
-/// The measures summarised in `map.json`, with how to read each from a result.
+/// The columns of [`HOLD_COLUMNS`], with how to read each from a result.
+pub const HOLD_MEASURES: [(&str, Measure); 6] = [
+    ("tau_g", |r| r.hold.tau_g),
+    ("grip_ratio", |r| r.hold.grip_ratio),
+    ("tip_depth", |r| r.hold.tip_depth),
+    ("opposition", |r| r.hold.opposition),
+    ("torque_ratio", |r| r.hold.torque_ratio),
+    ("p_hold", |r| r.hold.p_hold),
+];
+
+/// SPEC §5's measures (and `width`, `theta_max`), with how to read each from a result.
 pub const MEASURES: [(&str, Measure); 12] = [
     ("fca", |r| r.fca),
     ("sd", |r| r.sd),
@@ -64,6 +74,12 @@ pub const MEASURES: [(&str, Measure); 12] = [
     ("theta_max", |r| r.theta1.max(r.theta2)),
 ];
 
+/// Every measure of every map, summarised in `map.json`: [`MEASURES`], then
+/// [`HOLD_MEASURES`].
+pub fn map_measures() -> impl Iterator<Item = &'static (&'static str, Measure)> {
+    MEASURES.iter().chain(HOLD_MEASURES.iter())
+}
+
 /// The robust measures (SPEC §11), summarised in `map.json` when the map has pose noise.
 pub const ROBUST_MEASURES: [(&str, Measure); 5] = [
     ("p_ok", |r| r.robust.p_ok),
@@ -75,14 +91,12 @@ pub const ROBUST_MEASURES: [(&str, Measure); 5] = [
 
 /// The reader of a measure by its `map.csv` name.
 pub fn measure_reader(name: &str) -> Result<Measure> {
-    MEASURES
-        .iter()
+    map_measures()
         .chain(&ROBUST_MEASURES)
         .find(|(n, _)| *n == name)
         .map(|(_, f)| *f)
         .ok_or_else(|| {
-            let names: Vec<&str> = MEASURES
-                .iter()
+            let names: Vec<&str> = map_measures()
                 .chain(&ROBUST_MEASURES)
                 .map(|(n, _)| *n)
                 .collect();
@@ -91,6 +105,16 @@ pub fn measure_reader(name: &str) -> Result<Measure> {
                 format!("unknown measure '{name}' (one of {})", names.join(", ")),
             )
         })
+}
+
+/// The reader of a result figure of `map.csv` by its column name: [`RESULT_COLUMNS`],
+/// [`HOLD_MEASURES`] (and `theta_max`, which has no column).
+pub fn figure_reader(name: &str) -> Result<Measure> {
+    RESULT_COLUMNS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, f)| Ok(*f))
+        .unwrap_or_else(|| measure_reader(name))
 }
 
 /// How the poses were made: a grid (`map`) or a file (`score`).
@@ -255,6 +279,42 @@ pub struct MapInfo {
     /// The settings `graspmap batch` made the map with (a rerun compares them).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub batch_settings: Option<String>,
+    /// Holding's inputs and model (SPEC §16).
+    pub hold: HoldInfo,
+}
+
+/// What `map.json` records of holding (SPEC §16).
+#[derive(Clone, Debug, Serialize)]
+pub struct HoldInfo {
+    /// The object's mass, kg.
+    pub mass_kg: f32,
+    /// Where the mass came from.
+    pub mass_source: String,
+    /// Gravity's direction.
+    pub gravity: [f32; 3],
+    /// Each finger's force, newtons.
+    pub force_n: f32,
+    /// The model: its file (or `default`), features, and its `trained_on` and `validation`.
+    pub model: serde_json::Value,
+}
+
+impl HoldInfo {
+    /// The record of `hold`.
+    pub fn new(hold: &crate::score::HoldParams) -> Self {
+        let m = &hold.model;
+        HoldInfo {
+            mass_kg: hold.mass,
+            mass_source: hold.mass_source.clone(),
+            gravity: hold.gravity.to_array(),
+            force_n: hold.force,
+            model: serde_json::json!({
+                "source": m.source,
+                "features": m.feature_names(),
+                "trained_on": m.about["trained_on"],
+                "validation": m.about["validation"],
+            }),
+        }
+    }
 }
 
 /// A scored map.
@@ -288,7 +348,7 @@ impl GraspMap {
 
     /// The map's rows as typed columns, in `map.csv`'s order: [`COLUMNS`], then
     /// [`ROBUST_COLUMNS`] with pose noise, then the extra input columns (text; `radius` of
-    /// `--radius auto` as a figure).
+    /// `--radius auto` as a figure), then [`HOLD_COLUMNS`].
     pub fn to_table(&self) -> Table {
         use rayon::prelude::*;
         let poses = &self.poses.poses;
@@ -368,6 +428,13 @@ impl GraspMap {
                 figures.map_or(Column::Text(values), Column::Float),
             );
         }
+        let columns: Vec<Vec<f32>> = HOLD_MEASURES
+            .par_iter()
+            .map(|(_, get)| self.results.iter().map(get).collect())
+            .collect();
+        for (&(name, _), column) in HOLD_MEASURES.iter().zip(columns) {
+            t.push(name, Column::Float(column));
+        }
         t
     }
 
@@ -403,7 +470,7 @@ impl GraspMap {
         } else {
             &[]
         };
-        for &(name, get) in MEASURES.iter().chain(robust) {
+        for &(name, get) in map_measures().chain(robust) {
             let sum: f64 = ok.iter().map(|r| get(r) as f64).sum();
             mean.insert(
                 name,

@@ -418,6 +418,64 @@ pub static OPTIONS: &[OptionDef] = &[
             Ok(())
         },
     )),
+    negative(def(
+        "mass",
+        Scoring,
+        Some("KG"),
+        None,
+        "The object's mass in kg, for holding (SPEC §16) [default: --density × the volume of the closed mesh, else of the convex hull of the points (and their shadow on --plane)]",
+        |s, t| {
+            let m = number(t)?;
+            if !(m.is_finite() && m > 0.0) {
+                return Err(format!("must be a finite number of kilograms > 0, got {t}"));
+            }
+            s.inputs.mass = Some(m);
+            Ok(())
+        },
+    )),
+    negative(def(
+        "density",
+        Scoring,
+        Some("KG_M3"),
+        Some("500"),
+        "kg/m³ times the object's volume, its mass when --mass is not given",
+        |s, t| {
+            let d = number(t)?;
+            if !(d.is_finite() && d > 0.0) {
+                return Err(format!("must be a finite number of kg/m³ > 0, got {t}"));
+            }
+            s.inputs.density = d;
+            Ok(())
+        },
+    )),
+    negative(def(
+        "gravity",
+        Scoring,
+        Some("X,Y,Z"),
+        None,
+        "Gravity's direction in the cloud's frame, for holding [default: 0,0,-1; plan: minus the support plane's normal]",
+        |s, t| {
+            let g = vec3(t)?;
+            if !(g.is_finite() && g.length() > 1e-9) {
+                return Err(format!("must be a non-zero finite vector, got '{t}'"));
+            }
+            s.inputs.gravity = Some(g.normalize());
+            Ok(())
+        },
+    )),
+    def(
+        "hold_model",
+        Scoring,
+        Some("FILE.json"),
+        None,
+        "The p_hold model (SPEC §16; graspmap calibrate fits one) [default: the shipped model, fitted on the shared YCB meshes and generated shapes]",
+        |s, t| {
+            s.inputs.hold_model = std::sync::Arc::new(
+                crate::score::HoldModel::read(std::path::Path::new(t)).map_err(|e| e.to_string())?,
+            );
+            Ok(())
+        },
+    ),
     with_choices(
         def(
             "backend",

@@ -19,6 +19,9 @@ pub const DEFAULT_OCCLUSION_MARGIN: f32 = 0.002;
 /// Clearance of the default shell: the palm face stays this far outside the object's sphere.
 pub const DEFAULT_CLEARANCE: f32 = 0.005;
 
+/// How far above a support plane the approach stops the gripper's lowest point (metres).
+const PLANE_SLACK: f32 = 0.0005;
+
 /// Where the shells lie (`--radius`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum RadiusSpec {
@@ -142,6 +145,15 @@ pub struct Inputs {
     /// The wrist's pose error: when set, every pose's noise samples are scored too and
     /// `map.csv` gains SPEC §11's columns.
     pub pose_noise: Option<PoseNoise>,
+    /// The object's mass (kg), when known (SPEC §16).
+    pub mass: Option<f32>,
+    /// kg/m³ times the object's volume, when its mass is not given.
+    pub density: f32,
+    /// Gravity's direction in the cloud's frame [`(0, 0, −1)`; `plan` gives minus the
+    /// support plane's normal].
+    pub gravity: Option<Vec3>,
+    /// The `p_hold` model.
+    pub hold_model: std::sync::Arc<crate::score::HoldModel>,
 }
 
 impl Inputs {
@@ -166,8 +178,77 @@ impl Inputs {
             strict_occlusion: false,
             complete: Completion::None,
             pose_noise: None,
+            mass: None,
+            density: DEFAULT_DENSITY,
+            gravity: None,
+            hold_model: std::sync::Arc::new(crate::score::HoldModel::default()),
         }
     }
+}
+
+/// kg/m³ of an object whose mass is not given (SPEC §16): a light household object.
+pub const DEFAULT_DENSITY: f32 = 500.0;
+
+/// The object's mass and where it came from (SPEC §16): `mass`, else `density` × the volume
+/// of the closed mesh, else of the convex hull of the points together with their shadow on
+/// the support plane when there is one, else of the points' hull; a cloud spanning no
+/// volume takes its bounding box, each side at least 1 mm.
+pub fn object_mass(inputs: &Inputs, cloud: &Cloud) -> Result<(f32, String)> {
+    if let Some(m) = inputs.mass {
+        return Ok((m, "given".into()));
+    }
+    let d = inputs.density;
+    if !(d.is_finite() && d > 0.0) {
+        return Err(Error::invalid(
+            "density",
+            format!("must be a finite number of kg/m³ > 0, got {d}"),
+        ));
+    }
+    let shadow = "density × the convex hull of the points and their shadow on the plane";
+    if let Some(v) = cloud.volume {
+        let source = match cloud.com_source {
+            crate::cloud::ComSource::Hull => shadow,
+            _ => "density × the closed mesh's volume",
+        };
+        return Ok((d * v as f32, source.into()));
+    }
+    let source = if inputs.plane.is_some() {
+        shadow
+    } else {
+        "density × the points' convex hull"
+    };
+    match crate::cloud::hull::shadow_hull(&cloud.points, inputs.plane.as_ref()) {
+        Some((v, _)) => Ok((d * v as f32, source.into())),
+        None => {
+            let (lo, hi) = cloud.bounds();
+            let size = (hi - lo).max(Vec3::splat(0.001));
+            Ok((
+                d * size.x * size.y * size.z,
+                "density × the bounding box (the points span no volume)".into(),
+            ))
+        }
+    }
+}
+
+/// The holding parameters (SPEC §16) of `inputs` for `cloud`.
+pub fn hold_params(inputs: &Inputs, cloud: &Cloud) -> Result<crate::score::HoldParams> {
+    let (mass, mass_source) = object_mass(inputs, cloud)?;
+    let gravity = inputs.gravity.unwrap_or(Vec3::NEG_Z);
+    let Some(gravity) = gravity.try_normalize().filter(|g| g.is_finite()) else {
+        return Err(Error::invalid(
+            "gravity",
+            format!("must be a non-zero finite vector, got {gravity}"),
+        ));
+    };
+    let hold = crate::score::HoldParams {
+        mass,
+        mass_source,
+        gravity,
+        force: inputs.gripper.force(),
+        model: inputs.hold_model.clone(),
+    };
+    hold.validate()?;
+    Ok(hold)
 }
 
 /// A loaded object, ready to score any pose set.
@@ -320,6 +401,7 @@ fn prepare_with(
         com: cloud.com,
         largest_feature: inputs.largest_feature.unwrap_or(2.0 * cloud.r_max),
         peduncle: inputs.peduncle.normalize(),
+        hold: hold_params(inputs, &cloud)?,
     };
     params.validate()?;
     let mut scene = Scene::new(&cloud.points, &cloud.normals, &obstacles);
@@ -472,7 +554,8 @@ impl Prepared {
     }
 
     /// The candidate shells of `--radius auto:STEP`: from the innermost surface point's
-    /// distance to `R_max + 5 mm`, every `step`.
+    /// distance (the palm touching the object) to `R_max` plus the pad's end (the
+    /// fingertips touching the object's bounding sphere), every `step`.
     pub fn auto_radii(&self, step: f32) -> Result<Vec<f32>> {
         if !(step.is_finite() && step > 0.0) {
             return Err(Error::invalid(
@@ -486,7 +569,8 @@ impl Prepared {
             .iter()
             .map(|p| p.distance(self.cloud.com))
             .fold(f32::INFINITY, f32::min);
-        let outer = self.default_radius();
+        let pad = self.params.gripper.pad();
+        let outer = self.cloud.r_max + pad.z0 + pad.length;
         let mut radii = Vec::new();
         let mut r = inner;
         while r < outer - 1e-6 && radii.len() < 1000 {
@@ -497,9 +581,86 @@ impl Prepared {
         Ok(radii)
     }
 
-    /// Approach until contact (`--radius auto:STEP`): scores every candidate shell and keeps,
-    /// for each direction and roll, the innermost shell whose pose is `ok` (else the
-    /// outermost). The result is a one-shell map whose rows carry a `radius` column.
+    /// Approach until contact (`--radius auto:STEP`, `plan`'s coarse map): for each
+    /// direction and roll, the candidate radii of [`Prepared::auto_radii`] inside out — and,
+    /// with a support plane, the deepest radius at which no box reaches below it (so that
+    /// the fingertips of a low object's grasp stop at the table) — until one gives an `ok`
+    /// pose; the innermost `ok` pose, else the outermost, with its radius. Each round
+    /// scores, through `score`, only the poses still without an `ok` one, in grid order.
+    pub fn approach(
+        &self,
+        directions: crate::poses::Directions,
+        rolls: usize,
+        step: f32,
+        mut score: impl FnMut(Vec<Pose>) -> Result<Vec<PoseResult>>,
+    ) -> Result<Vec<(Pose, PoseResult, f32)>> {
+        let radii = self.auto_radii(step)?;
+        let (com, up) = (self.params.com, self.params.peduncle);
+        let unit = Sampling {
+            directions,
+            radii: vec![1.0],
+            rolls,
+        }
+        .poses(com, up)
+        .poses;
+        let at = |pose: &Pose, r: f32| Pose {
+            origin: com + (pose.origin - com) * r,
+            rotation: pose.rotation,
+        };
+        // Each pose's candidate radii, inside out.
+        let candidates: Vec<Vec<f32>> = unit
+            .iter()
+            .map(|pose| {
+                let mut c = radii.clone();
+                if let Some(plane) = &self.scene.plane {
+                    let d = pose.origin - com;
+                    let rise = plane.normal.dot(d);
+                    if rise > 1e-6 {
+                        let h = crate::score::cpu::clearance_of(
+                            &self.params,
+                            plane,
+                            &at(pose, 1.0).frame(),
+                        );
+                        let r = 1.0 - h / rise + PLANE_SLACK;
+                        let last = radii[radii.len() - 1];
+                        if r > radii[0] && r < last {
+                            c.retain(|&x| x > r);
+                            c.insert(0, r);
+                        }
+                    }
+                }
+                c
+            })
+            .collect();
+        let mut chosen: Vec<Option<(Pose, PoseResult, f32)>> = vec![None; unit.len()];
+        let mut open: Vec<usize> = (0..unit.len()).collect();
+        let mut round = 0;
+        while !open.is_empty() {
+            let poses: Vec<Pose> = open
+                .iter()
+                .map(|&i| at(&unit[i], candidates[i][round]))
+                .collect();
+            let scored = score(poses.clone())?;
+            let mut still = Vec::new();
+            for ((&i, pose), r) in open.iter().zip(poses).zip(scored) {
+                let last = round + 1 == candidates[i].len();
+                if r.status == Status::Ok || last {
+                    chosen[i] = Some((pose, r, candidates[i][round]));
+                } else {
+                    still.push(i);
+                }
+            }
+            open = still;
+            round += 1;
+        }
+        Ok(chosen
+            .into_iter()
+            .map(|c| c.expect("every pose chosen"))
+            .collect())
+    }
+
+    /// Approach until contact (`--radius auto:STEP`): [`Prepared::approach`] over the grid;
+    /// the result is a one-shell map whose rows carry a `radius` column.
     pub fn map_auto(
         &self,
         directions: crate::poses::Directions,
@@ -519,35 +680,57 @@ impl Prepared {
         step: f32,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<GraspMap> {
-        let radii = self.auto_radii(step)?;
-        let sampling = Sampling {
+        Sampling {
             directions,
-            radii: radii.clone(),
+            radii: vec![self.default_radius()],
             rolls,
-        };
-        let mut all = self.map_with(scorer, &sampling, progress)?;
-        let per_shell = directions.count() * rolls;
+        }
+        .validate()?;
+        let start = Instant::now();
+        let mut last: Option<GraspMap> = None;
+        let mut work = crate::score::Work::default();
+        let chosen = self.approach(directions, rolls, step, |poses| {
+            let n = poses.len();
+            let set = PoseSet {
+                index: vec![crate::poses::GridIndex::NONE; n],
+                extra: vec![Vec::new(); n],
+                poses,
+                extra_header: Vec::new(),
+            };
+            let info = SamplingInfo {
+                kind: format!("auto:{step}"),
+                directions: Some(directions.describe()),
+                direction_count: Some(directions.count()),
+                rolls: Some(rolls),
+                radii: Some(self.auto_radii(step)?),
+                poses_file: None,
+            };
+            let m = self.score_with(scorer, set, info, progress)?;
+            work.add(&crate::score::Work::total(&m.results));
+            let results = m.results.clone();
+            last = Some(m);
+            Ok(results)
+        })?;
+        let mut map = last.expect("at least one round");
         let mut poses = PoseSet {
             extra_header: vec!["radius".into()],
             ..Default::default()
         };
-        let mut results = Vec::with_capacity(per_shell);
-        for i in 0..per_shell {
-            let shell = (0..radii.len())
-                .find(|&s| all.results[s * per_shell + i].status == Status::Ok)
-                .unwrap_or(radii.len() - 1);
-            let k = shell * per_shell + i;
-            let mut index = all.poses.index[k];
-            index.shell = 0;
-            poses.poses.push(all.poses.poses[k]);
-            poses.index.push(index);
-            poses.extra.push(vec![radii[shell].to_string()]);
-            results.push(all.results[k]);
+        for (i, (pose, _, r)) in chosen.iter().enumerate() {
+            poses.poses.push(*pose);
+            poses.index.push(crate::poses::GridIndex {
+                shell: 0,
+                dir: (i / rolls) as i32,
+                roll: (i % rolls) as i32,
+            });
+            poses.extra.push(vec![r.to_string()]);
         }
-        all.info.sampling.kind = format!("auto:{step}");
-        all.poses = poses;
-        all.results = results;
-        Ok(all)
+        map.results = chosen.into_iter().map(|(_, r, _)| r).collect();
+        map.poses = poses;
+        map.info.timings_s.score = start.elapsed().as_secs_f64();
+        map.info.work =
+            crate::map::WorkInfo::new(&work, self.cloud.points.len() + self.obstacle_points);
+        Ok(map)
     }
 
     /// Scores the poses of a file (or any pose set) with `info` describing where they came from.
@@ -635,6 +818,7 @@ impl Prepared {
                 noise_generator: NoiseInfo::GENERATOR.into(),
             }),
             batch_settings: None,
+            hold: crate::map::HoldInfo::new(&self.params.hold),
         };
         Ok(GraspMap {
             poses,

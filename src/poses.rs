@@ -375,6 +375,7 @@ pub fn read_poses_from(path: &Path, input: impl std::io::Read) -> Result<(PoseSe
                 && !carried.contains(&header[*i].as_str())
                 && !crate::columns::COLUMNS.contains(&header[*i].as_str())
                 && !crate::columns::ROBUST_COLUMNS.contains(&header[*i].as_str())
+                && !crate::columns::HOLD_COLUMNS.contains(&header[*i].as_str())
         })
         .collect();
     let mut set = PoseSet {

@@ -157,9 +157,16 @@ fn extra_pose_columns_are_carried_through() {
     );
     let text = std::fs::read_to_string(out.join("map.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert!(lines[0].ends_with(",mu_min,q_fw,label"), "{}", lines[0]);
-    assert!(lines[1].ends_with(",\"top, slanted\""), "{}", lines[1]);
-    assert!(lines[3].contains(",empty,") && lines[3].ends_with(",far"));
+    // The extra column follows today's columns, and SPEC §16's holding columns follow it.
+    let hold = graspmap::map::HOLD_COLUMNS.join(",");
+    assert!(
+        lines[0].ends_with(&format!(",mu_min,q_fw,label,{hold}")),
+        "{}",
+        lines[0]
+    );
+    let zeros = ",0".repeat(graspmap::map::HOLD_COLUMNS.len());
+    assert!(lines[1].contains(",\"top, slanted\","), "{}", lines[1]);
+    assert!(lines[3].contains(",empty,") && lines[3].ends_with(&format!(",far{zeros}")));
 }
 
 #[test]
@@ -176,7 +183,7 @@ fn gripper_show_prints_toml_that_reads_back() {
 }
 
 #[test]
-fn a_gripper_force_is_kept_and_recorded_but_changes_no_measure() {
+fn a_gripper_force_is_kept_and_recorded_and_changes_only_holding() {
     let dir = common::tempdir();
     let jaw = ok(&["gripper", "--show", "jaw-100"]);
     assert!(
@@ -224,9 +231,27 @@ fn a_gripper_force_is_kept_and_recorded_but_changes_no_measure() {
     };
     let (plain, plain_json) = map("plain", "jaw-100");
     let (strong, strong_json) = map("strong", path.to_str().unwrap());
-    assert_eq!(plain, strong, "the force changes no status or measure");
+    // SPEC §5's columns are the same bytes; grip_ratio = 2 μ F / (m g) grows with F.
+    let (a, b) = (
+        String::from_utf8(plain).unwrap(),
+        String::from_utf8(strong).unwrap(),
+    );
+    let width = graspmap::map::COLUMNS.len();
+    let head = |line: &str| line.split(',').take(width).collect::<Vec<_>>().join(",");
+    for (x, y) in a.lines().zip(b.lines()) {
+        assert_eq!(head(x), head(y), "the force changes no SPEC §5 figure");
+    }
     assert!(plain_json["gripper"].get("force").is_none());
     assert_eq!(strong_json["gripper"]["force"], 35.0);
+    assert_eq!(
+        (
+            plain_json["hold"]["force_n"].as_f64(),
+            strong_json["hold"]["force_n"].as_f64()
+        ),
+        (Some(20.0), Some(35.0))
+    );
+    let ratio = |j: &serde_json::Value| j["summary"]["max"]["grip_ratio"].as_f64().unwrap();
+    assert!((ratio(&strong_json) / ratio(&plain_json) - 1.75).abs() < 1e-5);
 }
 
 #[test]
@@ -713,14 +738,20 @@ fn pose_noise_adds_its_columns_and_every_workflow_reads_them() {
         rows(&dir.path().join("plain/map.csv")),
         rows(&dir.path().join("noisy/map.csv")),
     );
-    // SPEC §11's columns follow the existing ones; the pose's own columns are unchanged.
-    assert_eq!(noisy[0][..plain[0].len()], plain[0][..]);
+    // SPEC §11's columns follow SPEC §9's, then SPEC §16's; the pose's own columns are
+    // unchanged.
+    let n = graspmap::map::COLUMNS.len();
+    let hold = graspmap::map::HOLD_COLUMNS.len();
+    assert_eq!(noisy[0][..n], plain[0][..n]);
     assert_eq!(
-        noisy[0][plain[0].len()..],
+        noisy[0][n..n + 5],
         ["p_ok", "p_fc", "fca_mean", "q_fs_mean", "q_fsp_mean"]
     );
+    assert_eq!(noisy[0][n + 5..], plain[0][n..]);
+    assert_eq!(plain[0].len(), n + hold);
     for (a, b) in plain.iter().zip(&noisy).skip(1) {
-        assert_eq!(a[..], b[..a.len()]);
+        assert_eq!(a[..n], b[..n]);
+        assert_eq!(a[n..], b[n + 5..]);
     }
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("noisy/map.json")).unwrap())
@@ -965,4 +996,108 @@ fn cli_habits_negative_values_broken_pipes_quiet_drivers_and_derived_values() {
     // Usage errors exit 2, failures 1.
     assert_eq!(graspmap(&["map"]).status.code(), Some(2));
     assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn holding_inputs_are_recorded_and_bad_ones_refused_with_nothing_written() {
+    let dir = common::tempdir();
+    let s = |p: &str| dir.path().join(p).to_str().unwrap().to_string();
+    ok(&["gen", "box", "--mesh", "--out", &s("box.ply")]);
+    let grid = [
+        "--directions",
+        "16",
+        "--rolls",
+        "2",
+        "--backend",
+        "cpu",
+        "--no-render",
+    ];
+    let map = |out: &str, extra: &[&str]| {
+        let mut args = vec!["map", &s("box.ply")[..]]
+            .into_iter()
+            .map(String::from)
+            .collect::<Vec<_>>();
+        args.extend(grid.iter().chain(extra).map(|a| a.to_string()));
+        args.extend(["--out".to_string(), s(out)]);
+        graspmap(&args.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    assert!(map("default", &[]).status.success());
+    let json = |out: &str| -> serde_json::Value {
+        serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(out).join("map.json")).unwrap(),
+        )
+        .unwrap()
+    };
+    // The 6 × 4 × 10 cm box at 500 kg/m³ (its hull is itself), gravity down, 20 N.
+    let h = json("default")["hold"].clone();
+    assert!(
+        (h["mass_kg"].as_f64().unwrap() - 500.0 * 0.06 * 0.04 * 0.1).abs() < 1e-4,
+        "{h}"
+    );
+    assert!(h["mass_source"].as_str().unwrap().starts_with("density"));
+    assert_eq!(h["gravity"], serde_json::json!([0.0, 0.0, -1.0]));
+    assert_eq!(h["force_n"], 20.0);
+    assert_eq!(h["model"]["source"], "default");
+    assert!(map("given", &["--mass", "0.5", "--gravity", "0,-2,0"])
+        .status
+        .success());
+    let h = json("given")["hold"].clone();
+    assert_eq!(
+        (h["mass_kg"].as_f64(), h["mass_source"].as_str()),
+        (Some(0.5), Some("given"))
+    );
+    assert_eq!(h["gravity"], serde_json::json!([0.0, -1.0, 0.0]));
+    for (args, needles) in [
+        (vec!["--mass", "0"], vec!["--mass", "kilograms > 0"]),
+        (vec!["--mass", "-1"], vec!["--mass"]),
+        (vec!["--density", "0"], vec!["--density", "> 0"]),
+        (vec!["--gravity", "0,0,0"], vec!["--gravity", "non-zero"]),
+    ] {
+        let out = format!("bad{}", args.join("_").replace(',', "."));
+        let mut a: Vec<String> = vec!["map".into(), s("box.ply")];
+        a.extend(grid.iter().chain(&args).map(|x| x.to_string()));
+        a.extend(["--out".to_string(), s(&out)]);
+        fails(
+            &a.iter().map(String::as_str).collect::<Vec<_>>(),
+            &dir.path().join(&out),
+            &needles,
+        );
+    }
+    let model = graspmap::score::hold::DEFAULT_MODEL;
+    for (name, text, key) in [
+        ("broken.json", "{\"version\": 1,".to_string(), "line"),
+        (
+            "v2.json",
+            model.replacen("\"version\": 1", "\"version\": 2", 1),
+            "key version",
+        ),
+        (
+            "unknown.json",
+            model.replacen("\"tip_depth\"", "\"finger_count\"", 1),
+            "key features",
+        ),
+    ] {
+        std::fs::write(dir.path().join(name), text).unwrap();
+        let out = format!("out-{name}");
+        fails(
+            &[
+                "map",
+                &s("box.ply"),
+                "--hold-model",
+                &s(name),
+                "--out",
+                &s(&out),
+            ],
+            &dir.path().join(&out),
+            &["--hold-model", name, key],
+        );
+    }
+    // A model file that reads is used and recorded.
+    std::fs::write(dir.path().join("mine.json"), model).unwrap();
+    assert!(map("mine", &["--hold-model", &s("mine.json")])
+        .status
+        .success());
+    assert_eq!(json("mine")["hold"]["model"]["source"], s("mine.json"));
+    let csv = |out: &str| std::fs::read_to_string(dir.path().join(out).join("map.csv")).unwrap();
+    assert_eq!(csv("mine"), csv("default"), "the same model, the same map");
 }

@@ -200,3 +200,76 @@ fn results_do_not_depend_on_the_thread_count() {
     assert_eq!(serial, parallel);
     assert!(serial.iter().filter(|r| r.status == Status::Ok).count() > 100);
 }
+
+#[test]
+fn holding_features_of_a_box_pinched_from_above_match_their_closed_forms() {
+    use graspmap::score::hold::{hold_probability, HoldParams, STANDARD_GRAVITY};
+    // A 6 × 5 × 4 cm box centred at the origin, gripped across x from above with the palm
+    // 5 mm over its top: the contacts' midpoint is the top's centre line, 4.5 cm below the
+    // palm face.
+    let size = Vec3::new(0.06, 0.05, 0.04);
+    let (points, normals) = generate(Shape::Box(size), 3700, 0.0, 0);
+    let scene = common::scene(&points, &normals);
+    let mut params = common::params(size.length(), 0.0005);
+    params.hold = HoldParams {
+        mass: 0.3,
+        // Gravity tilted in the y–z plane: it has a lever about the contact line (along x)
+        // for a centre of mass off the line.
+        gravity: Vec3::new(0.0, 0.6, -0.8),
+        ..HoldParams::default()
+    };
+    let (mu, force, width) = (params.mu, params.hold.force, params.gripper.pad().width);
+    for (dy, com_z) in [(0.0f32, 0.0f32), (0.006, -0.01), (-0.01, 0.005)] {
+        params.com = Vec3::new(0.0, 0.0, com_z);
+        let palm = size.z / 2.0 + 0.005;
+        let pose = top_down(Vec3::new(0.0, dy, palm), Vec3::X);
+        let r = cpu::score_pose(&scene, &params, &pose.frame());
+        assert_eq!(r.status, Status::Ok);
+        let h = r.hold;
+        let mid = 0.5 * (r.p1 + r.p2);
+        // tau_g = |((c_m − c̄) × ĝ) · u|, u = x: with c̄ = (0, y, z), c_m = (0, 0, com_z),
+        // (c_m − c̄) × ĝ has x component (−y)(−0.8) − (com_z − z)(0.6).
+        let lever = ((-mid.y) * -0.8 - (com_z - mid.z) * 0.6).abs();
+        assert!(
+            (h.tau_g - lever).abs() < 1e-6,
+            "tau_g {} vs {lever}",
+            h.tau_g
+        );
+        let ratio = 2.0 * mu * force / (0.3 * STANDARD_GRAVITY);
+        assert!((h.grip_ratio - ratio).abs() < 1e-5 * ratio);
+        let torque = 0.3 * STANDARD_GRAVITY * lever / (mu * force * width);
+        assert!((h.torque_ratio - torque).abs() < 1e-5 * torque.max(1.0));
+        // The fingertips reach 6 cm below the palm face; the midpoint lies palm − z down.
+        let tip = params.gripper.pad().length - (palm - mid.z);
+        assert!(
+            (h.tip_depth - tip).abs() < 1e-6,
+            "tip_depth {} vs {tip}",
+            h.tip_depth
+        );
+        assert!(
+            (h.opposition - 1.0).abs() < 1e-5,
+            "flat parallel faces face each other"
+        );
+        let features = [
+            h.tau_g,
+            h.grip_ratio,
+            h.tip_depth,
+            h.opposition,
+            h.torque_ratio,
+            r.mu_min,
+            r.fca,
+            r.sd,
+            r.width,
+        ];
+        assert_eq!(h.p_hold, hold_probability(&params.hold.model, &features));
+        assert!(h.p_hold > 0.0 && h.p_hold < 1.0);
+    }
+    // Every figure of a pose that is not ok is 0.
+    let empty = cpu::score_pose(
+        &scene,
+        &params,
+        &top_down(Vec3::new(0.0, 0.0, 0.3), Vec3::X).frame(),
+    );
+    assert_eq!(empty.status, Status::Empty);
+    assert_eq!(empty.hold, Default::default());
+}

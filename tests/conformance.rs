@@ -220,9 +220,25 @@ fn check(
         ] {
             assert!(v.is_finite() && v >= 0.0, "{name}: pose {i}: {g:?}");
         }
-        for v in [g.fca, g.sdw, g.sdl, g.pao, g.q_fs, g.q_fsp, g.fc, g.q_fw] {
+        for v in [
+            g.fca,
+            g.sdw,
+            g.sdl,
+            g.pao,
+            g.q_fs,
+            g.q_fsp,
+            g.fc,
+            g.q_fw,
+            g.hold.p_hold,
+        ] {
             assert!(v <= 1.0, "{name}: pose {i}: {g:?}");
         }
+        let h = &g.hold;
+        for v in [h.tau_g, h.grip_ratio, h.tip_depth, h.torque_ratio, h.p_hold] {
+            assert!(v.is_finite() && v >= 0.0, "{name}: pose {i}: {g:?}");
+        }
+        assert!(h.opposition.abs() <= 1.0 + 1e-6, "{name}: pose {i}: {g:?}");
+        let relative = |a: f32, b: f32| (a - b).abs() <= 1e-4 * b.abs().max(1.0);
         let close = |a: f32, b: f32| (a - b).abs() <= 1e-4;
         let same = g.status == c.status
             && [
@@ -242,6 +258,16 @@ fn check(
             .iter()
             .all(|(a, b)| close(*a, *b))
             && (g.mu_min - c.mu_min).abs() <= 1e-4 * c.mu_min.max(1.0)
+            && [
+                (g.hold.tau_g, c.hold.tau_g),
+                (g.hold.tip_depth, c.hold.tip_depth),
+                (g.hold.opposition, c.hold.opposition),
+                (g.hold.p_hold, c.hold.p_hold),
+            ]
+            .iter()
+            .all(|(a, b)| close(*a, *b))
+            && relative(g.hold.grip_ratio, c.hold.grip_ratio)
+            && relative(g.hold.torque_ratio, c.hold.torque_ratio)
             && [(g.p1, c.p1), (g.p2, c.p2), (g.n1, c.n1), (g.n2, c.n2)]
                 .iter()
                 .all(|(a, b)| (*a - *b).abs().max_element() <= 1e-4);

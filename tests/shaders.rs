@@ -110,8 +110,21 @@ fn gpu_structs_match_their_wgsl_twins() {
             z0,
             box_count,
             has_plane,
-            plane
+            plane,
+            gravity,
+            hold_bias,
+            grip_ratio,
+            torque_scale,
+            tips,
+            hold_terms,
+            terms
         ]
+    );
+    check_layout!(
+        module,
+        graspmap::score::gpu::GpuHoldTerm,
+        "HoldTerm",
+        [feature, transform, offset, lo, hi, mean, scale, weight]
     );
     check_layout!(
         module,
@@ -206,12 +219,47 @@ fn gpu_structs_match_their_wgsl_twins() {
             fca_mean,
             q_fs_mean,
             q_fsp_mean,
+            tau_g,
+            grip_ratio,
+            tip_depth,
+            opposition,
+            torque_ratio,
+            p_hold,
             pairs,
             nodes,
             patch_pairs,
             evaluations
         ]
     );
+}
+
+#[test]
+fn the_hold_model_constants_are_the_cpu_twins() {
+    use graspmap::score::hold::{MAX_HOLD_TERMS, MODEL_FEATURES, TRANSFORMS};
+    assert_eq!(
+        wgsl_const("MAX_HOLD_TERMS").parse::<usize>().unwrap(),
+        MAX_HOLD_TERMS
+    );
+    assert_eq!(
+        wgsl_const("TRANSFORM_LOG").parse::<usize>().unwrap(),
+        TRANSFORMS.iter().position(|t| *t == "log").unwrap()
+    );
+    // The WGSL feature array is laid out as MODEL_FEATURES: its length, and the order in
+    // which `holding` fills it.
+    assert!(
+        SHADER.contains(&format!("x: array<f32, {}>", MODEL_FEATURES.len())),
+        "hold_probability takes MODEL_FEATURES.len() features"
+    );
+    let fill = SHADER
+        .lines()
+        .find(|l| l.contains("h.p_hold = hold_probability(array<f32"))
+        .expect("holding fills the features");
+    let args = fill.split(">(").nth(1).unwrap().trim_end_matches("));");
+    let names: Vec<&str> = args
+        .split(',')
+        .map(|a| a.trim().trim_start_matches("h."))
+        .collect();
+    assert_eq!(names, MODEL_FEATURES, "the order of the features");
 }
 
 /// The value of `const NAME: TYPE = VALUE;` in score.wgsl, as text.

@@ -139,10 +139,10 @@ def test_map_is_a_mapping_and_a_dataframe(apple):
 
     assert isinstance(m, Mapping)
     df = pd.DataFrame(dict(m))
-    assert df.shape == (384, 43)
+    assert df.shape == (384, 49)  # SPEC §9 and q_fw, then SPEC §16's six holding columns
     assert list(df.columns[:4]) == ["pose", "shell", "dir", "roll"]
     assert set(df["status"]) <= {"ok", "collision", "empty", "degenerate"}
-    assert m.rows == 384 and len(m) == 43 and "q_fs" in m
+    assert m.rows == 384 and len(m) == 49 and "q_fs" in m and "p_hold" in m
 
 
 @pytest.mark.parametrize("fmt", ["csv", "parquet"])

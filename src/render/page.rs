@@ -53,8 +53,7 @@ const ORBIT_CONTROLS: &str = include_str!("../../viewer/three/OrbitControls.js")
 
 /// The measures a page offers, in this order, where `map.csv` has their column.
 fn measure_names() -> impl Iterator<Item = &'static str> {
-    crate::map::MEASURES
-        .iter()
+    crate::map::map_measures()
         .chain(&crate::map::ROBUST_MEASURES)
         .map(|(n, _)| *n)
         .chain(crate::map::OUTCOME_COLUMNS)

@@ -884,6 +884,12 @@ pub fn occlusion(views: &Views, regions: &Regions<'_>, t: &Transform, ex: &Extre
 /// point at `Σ_k min(m_k lo_k, m_k hi_k)`, `m` the normal in those coordinates; the
 /// gripper's origin is `n · o + d` above the plane.
 pub fn plane_collides(regions: &Regions<'_>, plane: &Plane, t: &Transform) -> bool {
+    plane_clearance(regions, plane, t) < 0.0
+}
+
+/// How far the gripper's lowest point lies above the plane (negative: below it), the
+/// smallest of its boxes' lowest points.
+pub fn plane_clearance(regions: &Regions<'_>, plane: &Plane, t: &Transform) -> f32 {
     let n = t.rotate(plane.normal);
     let base = n.dot(t.offset) + plane.offset;
     let lowest = |m: Vec3, lo: Vec3, hi: Vec3| {
@@ -894,13 +900,23 @@ pub fn plane_collides(regions: &Regions<'_>, plane: &Plane, t: &Transform) -> bo
         None => r
             .jaw_boxes()
             .iter()
-            .any(|&(lo, hi)| base + lowest(n, lo, hi) < 0.0),
-        Some(solid) => solid.boxes.iter().any(|b| {
-            let m = box_coordinates(b, n);
-            let lo = Vec3::new(b.x[3], b.y[3], b.z[3]);
-            base + lowest(m, lo, Vec3::from_slice(&b.hi[..3])) < 0.0
-        }),
+            .map(|&(lo, hi)| base + lowest(n, lo, hi))
+            .fold(f32::INFINITY, f32::min),
+        Some(solid) => solid
+            .boxes
+            .iter()
+            .map(|b| {
+                let m = box_coordinates(b, n);
+                let lo = Vec3::new(b.x[3], b.y[3], b.z[3]);
+                base + lowest(m, lo, Vec3::from_slice(&b.hi[..3]))
+            })
+            .fold(f32::INFINITY, f32::min),
     }
+}
+
+/// [`plane_clearance`] of the pose `frame` for the scorer's gripper.
+pub fn clearance_of(params: &ScoreParams, plane: &Plane, frame: &Frame) -> f32 {
+    plane_clearance(&Regions::new(params), plane, &Transform::new(frame))
 }
 
 /// Status and measures from the passes.
@@ -940,7 +956,7 @@ pub fn finish(
     }
     measures(
         params,
-        frame.b,
+        frame,
         ex.x_max - ex.x_min,
         p_i,
         p.sum_n1 / l1,

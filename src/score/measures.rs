@@ -3,7 +3,9 @@
 
 use glam::Vec3;
 
+use super::hold::{holding, HoldDerived};
 use super::{PoseResult, ScoreParams, Status};
+use crate::poses::Frame;
 
 /// `mu_min` when a contact line is perpendicular to a normal (tan 90°).
 pub const MU_MIN_CAP: f32 = 1e6;
@@ -44,11 +46,11 @@ pub fn line_angle(u: Vec3, n: Vec3) -> (f32, f32) {
     (across.atan2(along), tangent)
 }
 
-/// The measures of the contacts `p_i, n_i` ("+") and `p_j, n_j` ("−") of a pose whose
-/// gripper y axis is `b`; `width = x_max − x_min`.
+/// The measures of the contacts `p_i, n_i` ("+") and `p_j, n_j` ("−") of the pose `frame`;
+/// `width = x_max − x_min`. SPEC §5's, then §16's holding features and `p_hold`.
 pub fn measures(
     params: &ScoreParams,
-    b: Vec3,
+    frame: &Frame,
     width: f32,
     p_i: Vec3,
     n_i: Vec3,
@@ -82,7 +84,7 @@ pub fn measures(
     } else {
         0.0
     };
-    let pao = b.dot(params.peduncle).abs().min(1.0);
+    let pao = frame.b.dot(params.peduncle).abs().min(1.0);
     let q_fs = if fca > 0.0 && sdl > 0.0 {
         0.5 * fca + 0.5 * sdl
     } else {
@@ -98,6 +100,18 @@ pub fn measures(
     } else {
         0.0
     };
+    let mu_min = tan1.max(tan2);
+    let hold = holding(
+        params.com,
+        &params.hold,
+        &HoldDerived::new(params.mu, &params.gripper, &params.hold),
+        frame,
+        p_i,
+        n_i,
+        p_j,
+        n_j,
+        [mu_min, fca, sd, width],
+    );
     PoseResult {
         status: Status::Ok,
         width,
@@ -115,9 +129,10 @@ pub fn measures(
         q_fs,
         q_fsp,
         fc: if theta <= friction { 1.0 } else { 0.0 },
-        mu_min: tan1.max(tan2),
+        mu_min,
         q_fw,
         robust: Default::default(),
+        hold,
         work: Default::default(),
     }
 }

@@ -2,6 +2,7 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod hold;
 pub mod measures;
 pub mod robust;
 pub mod scene;
@@ -13,6 +14,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 pub use crate::plane::Plane;
+pub use hold::{Hold, HoldModel, HoldParams};
 pub use robust::{Noise, PoseNoise, Robust};
 pub use scene::Scene;
 pub use views::Views;
@@ -112,6 +114,8 @@ pub struct PoseResult {
     /// SPEC §11's means over the pose's noise samples; zero unless it was scored with
     /// pose noise.
     pub robust: Robust,
+    /// SPEC §16's holding features and `p_hold`.
+    pub hold: Hold,
     /// What scoring the pose (and its noise samples) took; not a measure.
     pub work: Work,
 }
@@ -124,7 +128,7 @@ impl PartialEq for PoseResult {
 
 impl PoseResult {
     /// Every field but `work`, for comparisons.
-    fn outcome(&self) -> (Status, [f32; 13], [Vec3; 4], Robust) {
+    fn outcome(&self) -> (Status, [f32; 13], [Vec3; 4], Robust, Hold) {
         (
             self.status,
             [
@@ -144,6 +148,7 @@ impl PoseResult {
             ],
             [self.p1, self.n1, self.p2, self.n2],
             self.robust,
+            self.hold,
         )
     }
 }
@@ -196,11 +201,15 @@ pub struct ScoreParams {
     pub largest_feature: f32,
     /// Peduncle axis `u_p` (unit).
     pub peduncle: Vec3,
+    /// What holding needs: mass, gravity, force and the `p_hold` model (SPEC §16).
+    pub hold: HoldParams,
 }
 
 impl ScoreParams {
-    /// Checks μ, δ, L and the peduncle axis (a [`Gripper`] is valid once built).
+    /// Checks μ, δ, L, the peduncle axis and holding's inputs (a [`Gripper`] is valid once
+    /// built).
     pub fn validate(&self) -> Result<()> {
+        self.hold.validate()?;
         if !(self.mu.is_finite() && self.mu > 0.0) {
             return Err(Error::invalid(
                 "mu",

@@ -58,6 +58,7 @@ pub(crate) fn params(largest_feature: f32, contact_depth: f32) -> ScoreParams {
         com: Vec3::ZERO,
         largest_feature,
         peduncle: Vec3::Z,
+        hold: Default::default(),
     }
 }
 

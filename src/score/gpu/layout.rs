@@ -6,6 +6,9 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use crate::error::{Error, Result};
+#[cfg(doc)]
+use crate::score::hold::HoldDerived;
+use crate::score::hold::{Hold, HoldTerm, MAX_HOLD_TERMS};
 use crate::score::robust::Robust;
 use crate::score::scene::Node;
 use crate::score::{PoseResult, Status, Work};
@@ -57,6 +60,58 @@ pub struct GpuParams {
     pub _pad: u32,
     /// The plane `[a, b, c, d]` (unit normal towards the free side).
     pub plane: [f32; 4],
+    /// Gravity's direction `ĝ` (SPEC §16).
+    pub gravity: [f32; 3],
+    /// The hold model's intercept.
+    pub hold_bias: f32,
+    /// `2 μ F / (m g)` ([`HoldDerived`]).
+    pub grip_ratio: f32,
+    /// `m g / (μ F W)`.
+    pub torque_scale: f32,
+    /// The fingertips along the approach: the pad's `z0 + length`.
+    pub tips: f32,
+    /// The hold model's terms in use.
+    pub hold_terms: u32,
+    /// The hold model's terms (the first `hold_terms`).
+    pub terms: [GpuHoldTerm; MAX_HOLD_TERMS],
+}
+
+/// One term of the hold model ([`HoldTerm`]). WGSL twin: `HoldTerm`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuHoldTerm {
+    /// Index into `MODEL_FEATURES`.
+    pub feature: u32,
+    /// Index into `TRANSFORMS`.
+    pub transform: u32,
+    /// Added after clamping.
+    pub offset: f32,
+    /// Lower clamp.
+    pub lo: f32,
+    /// Upper clamp.
+    pub hi: f32,
+    /// Standardisation's mean.
+    pub mean: f32,
+    /// Standardisation's scale.
+    pub scale: f32,
+    /// Weight.
+    pub weight: f32,
+}
+
+impl GpuHoldTerm {
+    /// The GPU's copy of `t`.
+    pub fn new(t: &HoldTerm) -> Self {
+        GpuHoldTerm {
+            feature: t.feature as u32,
+            transform: t.transform as u32,
+            offset: t.offset,
+            lo: t.min,
+            hi: t.max,
+            mean: t.mean,
+            scale: t.scale,
+            weight: t.weight,
+        }
+    }
 }
 
 /// One dispatch's tree and range of blocks (a [`Tree`]). WGSL twin: `Chunk`.
@@ -211,6 +266,18 @@ pub struct GpuResult {
     pub q_fs_mean: f32,
     /// q_fsp_mean.
     pub q_fsp_mean: f32,
+    /// tau_g (SPEC §16).
+    pub tau_g: f32,
+    /// grip_ratio.
+    pub grip_ratio: f32,
+    /// tip_depth.
+    pub tip_depth: f32,
+    /// opposition.
+    pub opposition: f32,
+    /// torque_ratio.
+    pub torque_ratio: f32,
+    /// p_hold.
+    pub p_hold: f32,
     /// Pairs classified by `extremes` (with noise: the pose's and its samples', saturating).
     pub pairs: u32,
     /// Nodes tested.
@@ -219,8 +286,8 @@ pub struct GpuResult {
     pub patch_pairs: u32,
     /// Evaluations: the pose and its samples.
     pub evaluations: u32,
-    /// Padding to 144 bytes.
-    pub _pad: u32,
+    /// Padding to 176 bytes.
+    pub _pad: [u32; 3],
 }
 
 /// Invocations per workgroup of every compute entry point of `score.wgsl`.
@@ -289,6 +356,14 @@ impl GpuResult {
             mu_min: self.mu_min,
             q_fw: self.q_fw,
             robust,
+            hold: Hold {
+                tau_g: self.tau_g,
+                grip_ratio: self.grip_ratio,
+                tip_depth: self.tip_depth,
+                opposition: self.opposition,
+                torque_ratio: self.torque_ratio,
+                p_hold: self.p_hold,
+            },
             work,
         })
     }

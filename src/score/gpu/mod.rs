@@ -8,7 +8,8 @@ use glam::Vec3;
 mod layout;
 
 pub use layout::{
-    GpuChunk, GpuNode, GpuParams, GpuPose, GpuResult, GpuState, STATUS_CODES, WORKGROUP_SIZE,
+    GpuChunk, GpuHoldTerm, GpuNode, GpuParams, GpuPose, GpuResult, GpuState, STATUS_CODES,
+    WORKGROUP_SIZE,
 };
 
 use super::cpu::Regions;
@@ -314,6 +315,11 @@ impl GpuScorer {
         params.validate()?;
         let r = Regions::new(params);
         let derived = Derived::new(params);
+        let hold = crate::score::hold::HoldDerived::new(params.mu, &params.gripper, &params.hold);
+        let mut terms = [GpuHoldTerm::default(); crate::score::hold::MAX_HOLD_TERMS];
+        for (slot, t) in terms.iter_mut().zip(&params.hold.model.terms) {
+            *slot = GpuHoldTerm::new(t);
+        }
         let gpu_params = GpuParams {
             h: r.h,
             outer: r.outer,
@@ -336,6 +342,13 @@ impl GpuScorer {
             has_plane: scene.plane.is_some() as u32,
             _pad: 0,
             plane: scene.plane.map_or([0.0; 4], |p| p.to_array()),
+            gravity: params.hold.gravity.to_array(),
+            hold_bias: params.hold.model.bias,
+            grip_ratio: hold.grip_ratio,
+            torque_scale: hold.torque_scale,
+            tips: hold.tips,
+            hold_terms: params.hold.model.terms.len() as u32,
+            terms,
         };
         let hand = hand_bytes(r.solid);
         let views = &scene.views;
