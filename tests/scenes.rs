@@ -1093,9 +1093,14 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
         "labels",
         "--camera",
         "file",
-        // Every object's best grasp listed (the ranking is across objects).
+        // Every object's best grasp listed (the ranking is across objects), with no
+        // clearance and distinct grasps of any distance, as the dense map has them.
         "--top",
         "100000",
+        "--clearance",
+        "0",
+        "--min-distance",
+        "0",
         "--backend",
         "cpu",
         "--out",
@@ -1109,6 +1114,11 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
         .unwrap()
         .iter()
         .map(|v| v.to_string())
+        .collect();
+    // Gravity as plan takes it: minus the plane's normal.
+    let gravity: Vec<String> = json["plane"].as_array().unwrap()[..3]
+        .iter()
+        .map(|v| (-v.as_f64().unwrap()).to_string())
         .collect();
     let cloud = graspmap::cloud::load(&view, &Default::default()).unwrap();
     let labels = cloud.labels.clone().unwrap();
@@ -1149,6 +1159,8 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
             d.join("others.ply").to_str().unwrap(),
             "--plane",
             &plane.join(","),
+            "--gravity",
+            &gravity.join(","),
             "--no-render",
             "--backend",
             "cpu",
@@ -1157,10 +1169,10 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
         ]);
         let dense = best_ok(
             &std::fs::read_to_string(d.join("map").join("map.csv")).unwrap(),
-            "q_fs",
+            "p_hold",
             None,
         );
-        let planned = best_ok(&plan_csv, "q_fs", Some(("object", &label.to_string())));
+        let planned = best_ok(&plan_csv, "p_hold", Some(("object", &label.to_string())));
         eprintln!("object {label}: plan {planned}, dense map {dense}");
         found.push((label, planned, dense));
     }
@@ -1168,7 +1180,139 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
         assert!(dense > 0.0, "object {label}: the dense map finds a grasp");
         assert!(
             planned >= 0.98 * dense,
-            "object {label}: plan's best q_fs {planned} < 98 % of the dense map's {dense}"
+            "object {label}: plan's best p_hold {planned} < 98 % of the dense map's {dense}"
         );
     }
+}
+
+/// The rows of a `plan.csv` as (pose, contact midpoint).
+fn planned(csv: &str) -> Vec<(Pose, Vec3)> {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    csv.lines()
+        .skip(1)
+        .map(|l| {
+            let r: Vec<f32> = l
+                .split(',')
+                .map(|v| v.parse().unwrap_or(f32::NAN))
+                .collect();
+            let v =
+                |names: [&str; 3]| Vec3::new(r[col(names[0])], r[col(names[1])], r[col(names[2])]);
+            let pose = Pose {
+                origin: v(["px", "py", "pz"]),
+                rotation: Quat::from_xyzw(r[col("qx")], r[col("qy")], r[col("qz")], r[col("qw")]),
+            };
+            (
+                pose,
+                0.5 * (v(["p1x", "p1y", "p1z"]) + v(["p2x", "p2y", "p2z"])),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_die_and_a_plate_on_the_table_get_fingertip_grasps_that_clear_it() {
+    use graspmap::cloud::{encode_mesh, generate::mesh};
+    // A 17 mm die and a 6 mm plate of 8 × 5 cm, each alone on the table: the palm cannot
+    // come within R_max + 5 mm of them and keep its 60 mm fingers above the table, so only
+    // fingertip grasps, stopped at the table, take them.
+    for (name, size) in [
+        ("die", Vec3::splat(0.017)),
+        ("plate", Vec3::new(0.08, 0.05, 0.006)),
+    ] {
+        let dir = common::tempdir();
+        let (vertices, faces) = mesh(Shape::Box(size));
+        std::fs::write(
+            dir.path().join("box.ply"),
+            encode_mesh(&vertices, None, &faces),
+        )
+        .unwrap();
+        let scene = dir.path().join("scene.toml");
+        std::fs::write(
+            &scene,
+            format!(
+                "[table]\nheight = 0.0\nsize = [0.6, 0.6]\n\n[[object]]\nmesh = \"box.ply\"\nposition = [0.0, 0.0, {}]\n",
+                size.z / 2.0
+            ),
+        )
+        .unwrap();
+        let view = scan_view(&scene, "0.35,0.1,0.35");
+        let out = dir.path().join("plan");
+        common::graspmap(&[
+            "-q",
+            "plan",
+            view.to_str().unwrap(),
+            "--camera",
+            "file",
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let grasps = planned(&std::fs::read_to_string(out.join("plan.csv")).unwrap());
+        assert!(!grasps.is_empty(), "{name}: a grasp");
+        let table = Plane::new(Vec3::Z, 0.0).unwrap();
+        let params = common::params(0.1, 0.001);
+        for (k, (pose, _)) in grasps.iter().enumerate() {
+            let clearance = graspmap::score::cpu::clearance_of(&params, &table, &pose.frame());
+            assert!(
+                (0.003..0.03).contains(&clearance),
+                "{name}: grasp {k}: the fingertips {clearance} m above the table"
+            );
+            // Rescored on the whole box with the table: the pose is ok.
+            let (points, normals) = generate(Shape::Box(size), 20_000, 0.0, 0);
+            let points: Vec<Vec3> = points.iter().map(|p| *p + Vec3::Z * size.z / 2.0).collect();
+            let mut scene = Scene::new(&points, &normals, &[]);
+            scene.plane = Some(table);
+            let r = score_cpu(&scene, &params, &[*pose], None, &|_| {});
+            assert_eq!(
+                r[0].status,
+                Status::Ok,
+                "{name}: grasp {k} on the whole box"
+            );
+        }
+    }
+}
+
+#[test]
+fn plan_returns_distinct_grasps_unless_told_otherwise() {
+    let dir = common::tempdir();
+    let scene = dir.path().join("scene.ply");
+    write_scene(&scene, CAMERA);
+    let run = |name: &str, min: &str| {
+        let out = dir.path().join(name);
+        common::graspmap(&[
+            "-q",
+            "plan",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--top",
+            "8",
+            "--min-distance",
+            min,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        planned(&std::fs::read_to_string(out.join("plan.csv")).unwrap())
+    };
+    let distinct = run("distinct", "0.02");
+    assert_eq!(distinct.len(), 8);
+    for (i, a) in distinct.iter().enumerate() {
+        for b in &distinct[..i] {
+            assert!(
+                a.1.distance(b.1) >= 0.02,
+                "contact midpoints {} and {} too close",
+                a.1,
+                b.1
+            );
+        }
+    }
+    // Without the distance, the same contacts come back at other rolls and depths.
+    let any = run("any", "0");
+    let close = any
+        .iter()
+        .enumerate()
+        .any(|(i, a)| any[..i].iter().any(|b| a.1.distance(b.1) < 0.02));
+    assert!(close, "some of the best grasps share their contacts");
 }

@@ -102,13 +102,14 @@ impl Scorer {
     /// `Cloud`, a path or an (N, 3) array with `normals`) is split into a support plane and
     /// objects (`segment="plane"`, or `"labels"`: the file's label field), each object mapped coarsely (`coarse` directions and
     /// rolls, approach until contact), refined `rounds` times about its best `keep` poses,
-    /// and the best `top` by `measure` returned across objects, more than `min_distance`
-    /// apart. `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
+    /// and the best `top` by `measure` (SPEC §16's `p_hold`) returned across objects, their
+    /// contact midpoints at least `min_distance` apart, each keeping `clearance` (m) between
+    /// the object or the table and the palm face and fingertips. `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
     /// applies, and estimated normals face the first position. Takes the scoring options of
     /// `Scorer.score`. Returns a dict: `object` (K,), `score` (K,), `poses` (K, 7: px, py,
     /// pz, qx, qy, qz, qw), each measure (K,), `timings_s`, `objects`, `plane` and `note`
     /// (why there is no grasp, else None).
-    #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="q_fs", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, **options))]
+    #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, **options))]
     #[allow(
         clippy::too_many_arguments,
         reason = "Python keywords, each with its default"
@@ -126,6 +127,7 @@ impl Scorer {
         rounds: usize,
         keep: usize,
         min_distance: f32,
+        clearance: f32,
         plane_tolerance: f32,
         cluster_tolerance: f32,
         min_cluster: usize,
@@ -193,6 +195,7 @@ impl Scorer {
             top,
             measure: measure.to_string(),
             min_distance,
+            clearance,
             ..Default::default()
         };
         let p = py
@@ -235,10 +238,8 @@ fn plan_dict<'py>(
         [o.x, o.y, o.z, q.x, q.y, q.z, q.w][k]
     });
     d.set_item("poses", poses.into_pyarray(py))?;
-    for m in [
-        "width", "fca", "sd", "sdw", "sdl", "pao", "q_fs", "q_fsp", "q_fw", "mu_min",
-    ] {
-        let r = graspmap::map::measure_reader(m).map_err(py_error)?;
+    for m in graspmap::workflows::plan::PLAN_FIGURES {
+        let r = graspmap::map::figure_reader(m).map_err(py_error)?;
         d.set_item(
             m,
             g.iter()

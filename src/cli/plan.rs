@@ -35,12 +35,15 @@ pub(crate) struct PlanArgs {
     /// Grasps returned, across all objects.
     #[arg(long, value_name = "K", default_value_t = 5)]
     pub top: usize,
-    /// The ranking measure (mu_min: lowest first).
-    #[arg(long, default_value = "q_fs")]
+    /// The ranking measure (SPEC §16's p_hold by default; mu_min and tau_g: lowest first).
+    #[arg(long, default_value = "p_hold")]
     pub measure: String,
-    /// Returned grasps lie more than this far apart (metres) or differ in orientation.
+    /// The contact midpoints of returned grasps lie at least this far apart, metres (0: the same contacts at other rolls too).
     #[arg(long, value_name = "D", default_value_t = 0.02)]
     pub min_distance: f32,
+    /// Room kept between the object (and the table) and the palm face and fingertips of every grasp, metres.
+    #[arg(long, value_name = "M", default_value_t = graspmap::workflows::plan::DEFAULT_CLEARANCE)]
+    pub clearance: f32,
     /// Output folder for plan.csv, plan.json, plan_graspnet.npy and plan_poses.npy.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -100,6 +103,7 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
         top: args.top,
         measure: args.measure.clone(),
         min_distance: args.min_distance,
+        clearance: args.clearance,
         ..Default::default()
     };
     let mut scorer = graspmap::score::Scorer::new(inputs.backend, inputs.adapter.as_deref())?;

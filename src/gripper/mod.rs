@@ -569,6 +569,26 @@ impl Gripper {
         }
     }
 
+    /// This gripper with room to spare: every palm box's front face and every finger box's
+    /// tip end (those of their boxes that are not turned) `margin` further along the
+    /// approach, the pad as it is — a pose that does not collide with it keeps the object
+    /// and the table at least `margin` from the real palm face and fingertips (`plan`'s
+    /// clearance).
+    pub fn with_clearance(&self, margin: f32) -> Result<Gripper> {
+        if margin == 0.0 {
+            return Ok(self.clone());
+        }
+        let mut boxes = self.boxes();
+        for b in boxes.palm.iter_mut().chain(boxes.finger.iter_mut()) {
+            if is_zero(&b.rpy) {
+                b.size[2] += margin;
+                b.center[2] += margin / 2.0;
+            }
+        }
+        Gripper::from_boxes(boxes, self.force)
+            .map_err(|(key, message)| Error::invalid("clearance", format!("{key}: {message}")))
+    }
+
     /// The closing force in newtons: the TOML's `force`, else [`DEFAULT_FORCE`].
     pub fn force(&self) -> f32 {
         self.force.unwrap_or(DEFAULT_FORCE)

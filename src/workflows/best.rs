@@ -9,7 +9,6 @@ use crate::error::{Error, Result};
 use crate::map_table::MapTable;
 use crate::table::{Column, Table};
 
-pub(crate) use crate::map_table::near_duplicate;
 pub use crate::map_table::{best, BestOptions, SUPPRESSION_ANGLE_DEG};
 
 /// Appends the pose columns of `best.csv` and `plan.csv` (`px..qw`, the approach `ax..az`

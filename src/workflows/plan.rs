@@ -63,9 +63,14 @@ pub struct PlanOptions {
     pub top: usize,
     /// The ranking measure (a `map.csv` column; `mu_min` is ranked lowest first).
     pub measure: String,
-    /// Two returned grasps lie more than this far apart (metres), or differ in orientation
-    /// by more than `best`'s suppression angle.
+    /// The contact midpoints of two returned grasps lie at least this far apart (metres;
+    /// 0: any grasps, the same contacts at other rolls too).
     pub min_distance: f32,
+    /// Every returned grasp keeps the object and its neighbours at least this far (metres)
+    /// from the palm face, the fingertips and the open pads
+    /// ([`crate::Gripper::with_clearance`]), and the whole gripper this far above the table:
+    /// room for the robot's error and for a shape a little fuller than its points.
+    pub clearance: f32,
 }
 
 impl Default for PlanOptions {
@@ -78,8 +83,9 @@ impl Default for PlanOptions {
             rounds: 2,
             keep: 16,
             top: 5,
-            measure: "q_fs".into(),
+            measure: "p_hold".into(),
             min_distance: 0.02,
+            clearance: DEFAULT_CLEARANCE,
         }
     }
 }
@@ -133,18 +139,30 @@ pub struct Plan {
     pub note: Option<String>,
 }
 
-/// The object of `idx` as a cloud of its own: its points and normals, centred at their mean.
-fn object_cloud(cloud: &Cloud, idx: &[usize]) -> Cloud {
+/// The object of `idx` as a cloud of its own: its points and normals; its centre of mass
+/// the volume centroid of the hull of its points and their shadow on the support plane
+/// (the object stands on the table: a view sees its top and front, and the mean of those
+/// points lies too high and too near the camera), else the points' mean.
+fn object_cloud(cloud: &Cloud, idx: &[usize], plane: Option<&Plane>) -> Cloud {
     let points: Vec<Vec3> = idx.iter().map(|&i| cloud.points[i]).collect();
     let normals: Vec<Vec3> = idx.iter().map(|&i| cloud.normals[i]).collect();
-    let com = points.iter().sum::<Vec3>() / points.len() as f32;
+    let hull = plane.and_then(|p| crate::cloud::hull::shadow_hull(&points, Some(p)));
+    let (com, com_source, volume) = match hull {
+        Some((v, c)) => (c.as_vec3(), ComSource::Hull, Some(v)),
+        None => (
+            points.iter().sum::<Vec3>() / points.len() as f32,
+            ComSource::Points,
+            None,
+        ),
+    };
     let r_max = points.iter().map(|p| p.distance(com)).fold(0.0, f32::max);
     Cloud {
         points,
         normals,
         face_count: 0,
         com,
-        com_source: ComSource::Points,
+        com_source,
+        volume,
         r_max,
         normals_source: cloud.normals_source,
         bad_normals: 0,
@@ -154,6 +172,36 @@ fn object_cloud(cloud: &Cloud, idx: &[usize]) -> Cloud {
         labels: None,
     }
 }
+
+/// The figures of each grasp `plan.csv` (and Python's `Scorer.plan`) gives, after its
+/// pose and `score`: SPEC §5's, the contacts, and SPEC §16's holding.
+pub const PLAN_FIGURES: [&str; 22] = [
+    "width",
+    "fca",
+    "sd",
+    "sdw",
+    "sdl",
+    "pao",
+    "q_fs",
+    "q_fsp",
+    "q_fw",
+    "mu_min",
+    "p1x",
+    "p1y",
+    "p1z",
+    "p2x",
+    "p2y",
+    "p2z",
+    "tau_g",
+    "grip_ratio",
+    "tip_depth",
+    "opposition",
+    "torque_ratio",
+    "p_hold",
+];
+
+/// `plan`'s clearance by default (metres).
+pub const DEFAULT_CLEARANCE: f32 = 0.003;
 
 /// Perturbed poses per kept pose and refinement round.
 const PERTURBATIONS: usize = 16;
@@ -186,10 +234,13 @@ fn perturb(
 /// reaching below the plane or into unseen space is not `ok` whatever its points say: it is
 /// dropped before the scorer walks them ([`not_ok_before_the_walk`], on the CPU for either
 /// backend), which is most of a view's hidden side for the price of its boxes.
+/// An `ok` pose whose contacts lie closer than `clearance` to a pad's inner face when open
+/// is a `collision` for `plan`: its fingers would brush the object on the way in.
 fn score_list(
     prepared: &crate::Prepared,
     scorer: &mut Scorer,
     poses: Vec<Pose>,
+    clearance: f32,
 ) -> Result<Vec<(Pose, PoseResult)>> {
     use rayon::prelude::*;
     let early: Vec<Option<Status>> = poses
@@ -221,6 +272,12 @@ fn score_list(
         .score_with(scorer, set, info, &|_| {})?
         .results
         .into_iter();
+    let half = prepared.params.gripper.pad().opening / 2.0 - clearance;
+    let brushes = |pose: &Pose, r: &PoseResult| {
+        let f = pose.frame();
+        r.status == Status::Ok
+            && (f.c.dot(r.p1 - f.origin) > half || f.c.dot(r.p2 - f.origin) < -half)
+    };
     Ok(poses
         .into_iter()
         .zip(early)
@@ -232,56 +289,17 @@ fn score_list(
                 },
                 None => scored.next().expect("a result for every pose scored"),
             };
+            let result = if brushes(&pose, &result) {
+                PoseResult {
+                    status: Status::Collision,
+                    ..Default::default()
+                }
+            } else {
+                result
+            };
             (pose, result)
         })
         .collect())
-}
-
-/// The coarse map, approach until contact (as `--radius auto:STEP`): for each direction
-/// and roll, the innermost candidate shell whose pose is `ok`, else the outermost. Shells are
-/// scored from the inside out, each only for the directions and rolls still without an `ok`
-/// pose, so no pose past its contact is scored.
-fn approach(
-    prepared: &crate::Prepared,
-    scorer: &mut Scorer,
-    directions: usize,
-    rolls: usize,
-    step: f32,
-    evaluated: &mut usize,
-) -> Result<Vec<(Pose, PoseResult)>> {
-    let radii = prepared.auto_radii(step)?;
-    let (com, up) = (prepared.params.com, prepared.params.peduncle);
-    let grid = |r: f32| {
-        crate::poses::Sampling {
-            directions: Directions::Fibonacci(directions),
-            radii: vec![r],
-            rolls,
-        }
-        .poses(com, up)
-        .poses
-    };
-    let n = directions * rolls;
-    let mut best: Vec<Option<(Pose, PoseResult)>> = vec![None; n];
-    let mut open: Vec<usize> = (0..n).collect();
-    for (s, &r) in radii.iter().enumerate() {
-        if open.is_empty() {
-            break;
-        }
-        let all = grid(r);
-        let scored = score_list(prepared, scorer, open.iter().map(|&i| all[i]).collect())?;
-        *evaluated += open.len();
-        let last = s + 1 == radii.len();
-        let mut still = Vec::new();
-        for (&i, &(pose, r)) in open.iter().zip(&scored) {
-            if r.status == Status::Ok || last {
-                best[i] = Some((pose, r));
-            } else {
-                still.push(i);
-            }
-        }
-        open = still;
-    }
-    Ok(best.into_iter().flatten().collect())
 }
 
 /// Plans in `cloud` (the whole view, its normals facing the camera): segments it, maps each
@@ -305,6 +323,13 @@ pub fn plan(
     if !(options.min_distance.is_finite() && options.min_distance >= 0.0) {
         return Err(Error::invalid("min_distance", "must be a length ≥ 0"));
     }
+    if !(options.clearance.is_finite() && (0.0..=0.05).contains(&options.clearance)) {
+        return Err(Error::invalid(
+            "clearance",
+            "must be a length from 0 to 0.05 m",
+        ));
+    }
+    let gripper = inputs.gripper.with_clearance(options.clearance)?;
     let start = Instant::now();
     let camera = inputs.cameras.iter().find_map(|c| match c {
         crate::pipeline::CameraSource::At(p) => Some(*p),
@@ -356,9 +381,20 @@ pub fn plan(
                     .flat_map(|(_, ids)| ids.iter().map(|&i| cloud.points[i]))
                     .collect();
                 let mut object_inputs = inputs.clone();
-                object_inputs.plane = segments.plane.or(inputs.plane);
+                object_inputs.gripper = gripper.clone();
+                // The table as an obstacle `clearance` higher: no part of the gripper comes
+                // closer to it.
+                object_inputs.plane = segments.plane.or(inputs.plane).map(|p| Plane {
+                    offset: p.offset - options.clearance,
+                    ..p
+                });
                 object_inputs.obstacles = None;
-                prepare_parts(&object_inputs, object_cloud(cloud, idx), obstacles)
+                // Gravity pulls towards the table (SPEC §16).
+                if object_inputs.gravity.is_none() {
+                    object_inputs.gravity = object_inputs.plane.map(|p| -p.normal);
+                }
+                let object = object_cloud(cloud, idx, segments.plane.as_ref());
+                prepare_parts(&object_inputs, object, obstacles)
             })
             .collect::<Result<_>>()?
     };
@@ -366,7 +402,17 @@ pub fn plan(
     for (o, (idx, prepared)) in segments.objects.iter().zip(&prepared).enumerate() {
         let t = Instant::now();
         let mut evaluated = 0;
-        let mut scored = approach(prepared, scorer, k, m, options.step, &mut evaluated)?;
+        let mut scored: Vec<(Pose, PoseResult)> = prepared
+            .approach(Directions::Fibonacci(k), m, options.step, |poses| {
+                evaluated += poses.len();
+                Ok(score_list(prepared, scorer, poses, options.clearance)?
+                    .into_iter()
+                    .map(|(_, r)| r)
+                    .collect())
+            })?
+            .into_iter()
+            .map(|(p, r, _)| (p, r))
+            .collect();
         coarse_s += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let com = prepared.params.com;
@@ -398,7 +444,7 @@ pub fn plan(
                 })
                 .collect();
             evaluated += poses.len();
-            scored.extend(score_list(prepared, scorer, poses)?);
+            scored.extend(score_list(prepared, scorer, poses, options.clearance)?);
         }
         refine_s += t.elapsed().as_secs_f64();
         let ok = scored
@@ -441,9 +487,11 @@ pub fn plan(
         if grasps.len() == options.top {
             break;
         }
+        // Distinct grasps: their contact midpoints lie at least `min_distance` apart.
+        let mid = |r: &PoseResult| 0.5 * (r.p1 + r.p2);
         let close = grasps
             .iter()
-            .any(|g| super::best::near_duplicate(&g.pose, &c.pose, options.min_distance));
+            .any(|g| mid(&g.result).distance(mid(&c.result)) < options.min_distance);
         if !close {
             grasps.push(c);
         }
@@ -499,11 +547,8 @@ pub fn write_plan(
     let figure = |get: &dyn Fn(usize) -> f32| Column::Float((0..g.len()).map(get).collect());
     let reader = crate::map::measure_reader(&options.measure)?;
     csv.push("score", figure(&|i| reader(&g[i].result)));
-    let figures = [
-        "width", "fca", "sd", "sdw", "sdl", "pao", "q_fs", "q_fsp", "q_fw", "mu_min",
-    ];
-    for m in figures {
-        let r = crate::map::measure_reader(m)?;
+    for m in PLAN_FIGURES {
+        let r = crate::map::figure_reader(m)?;
         csv.push(m, figure(&|i| r(&g[i].result)));
     }
     crate::files::write_atomic(&out.join("plan.csv"), csv.to_csv().as_bytes())?;
@@ -534,6 +579,7 @@ pub fn write_plan(
         "measure": options.measure,
         "top": options.top,
         "min_distance": options.min_distance,
+        "clearance": options.clearance,
         "coarse": [options.coarse.0, options.coarse.1],
         "rounds": options.rounds,
         "keep": options.keep,

@@ -225,12 +225,26 @@ pub struct Outcomes {
 
 /// The measures whose ranking [`Outcomes`] reports (with the robust columns of a map made
 /// with `pose_noise`).
-pub const RANKED_MEASURES: [&str; 10] = [
-    "fca", "sdw", "sdl", "pao", "q_fs", "q_fsp", "q_fw", "fc", "mu_min", "width",
+pub const RANKED_MEASURES: [&str; 15] = [
+    "fca",
+    "sdw",
+    "sdl",
+    "pao",
+    "q_fs",
+    "q_fsp",
+    "q_fw",
+    "fc",
+    "mu_min",
+    "width",
+    "tau_g",
+    "tip_depth",
+    "opposition",
+    "torque_ratio",
+    "p_hold",
 ];
 
 /// The measures for which a lower value is the better grasp: ranked by their negative.
-pub const LOWER_IS_BETTER: [&str; 1] = ["mu_min"];
+pub const LOWER_IS_BETTER: [&str; 3] = ["mu_min", "tau_g", "torque_ratio"];
 
 /// What `validate` found.
 #[derive(Clone, Debug, Serialize)]
