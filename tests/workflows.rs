@@ -575,7 +575,11 @@ fn radius_auto_keeps_the_innermost_ok_shell_of_each_direction_and_roll() {
     let (directions, rolls, step) = (Directions::Fibonacci(128), 4, 0.004);
     let radii = prepared.auto_radii(step).unwrap();
     assert!(radii.len() >= 3 && (radii[1] - radii[0] - step).abs() < 1e-6);
-    assert_eq!(*radii.last().unwrap(), prepared.default_radius());
+    // From the palm touching the innermost point to the fingertips touching the sphere of
+    // R_max.
+    let pad = graspmap::Gripper::default().pad();
+    let outer = prepared.cloud.r_max + pad.z0 + pad.length;
+    assert_eq!(*radii.last().unwrap(), outer);
     let all = prepared
         .map(
             &Sampling {
@@ -738,4 +742,97 @@ fn validation_of_executed_trials_ranks_measures_as_counted_by_hand() {
     std::fs::write(&trials, "px,py,pz,qx,qy,qz,qw\n0,0,0,0,0,0,1\n").unwrap();
     let e = validate::read_trials(&trials).unwrap_err().to_string();
     assert!(e.contains("held") && e.contains("q_dmg"), "{e}");
+}
+
+/// A trials file of `n` pick trials of object `name` whose outcome follows a logistic law of
+/// `tip_depth` and `opposition` (seeded), with the other holding columns random.
+fn synthetic_trials(dir: &std::path::Path, name: &str, n: usize, seed: u64) -> std::path::PathBuf {
+    let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut text = String::from(
+        "pose,px,py,pz,qx,qy,qz,qw,held,stable,blocked,status,tau_g,grip_ratio,tip_depth,opposition,torque_ratio,mu_min,object\n",
+    );
+    for i in 0..n {
+        let mut u = || next();
+        let tip: f64 = 0.06 * u();
+        let opp: f64 = 2.0 * u() - 1.0;
+        let (tau, grip, torque, mu) = (0.05 * u(), 1.0 + 20.0 * u(), 5.0 * u(), u());
+        let z = 3.0 * ((tip + 0.002).ln() + 4.0) + 2.0 * opp;
+        let held = u() < 1.0 / (1.0 + (-z).exp());
+        let blocked = i % 17 == 0;
+        text += &format!(
+            "{i},0,0,0,0,0,0,1,{},0,{},ok,{tau},{grip},{tip},{opp},{torque},{mu},{name}\n",
+            held as u8, blocked as u8
+        );
+    }
+    let path = dir.join(format!("{name}.csv"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn calibrate_recovers_a_logistic_law_and_judges_it_on_unseen_objects() {
+    use graspmap::score::hold::{hold_probability, HoldModel};
+    use graspmap::workflows::calibrate::{calibrate_files, read_trials, CalibrateOptions};
+    let dir = common::tempdir();
+    let files: Vec<_> = (0..4)
+        .map(|k| synthetic_trials(dir.path(), &format!("object{k}"), 600, k))
+        .collect();
+    let options = CalibrateOptions {
+        features: vec!["tip_depth".into(), "opposition".into()],
+        l2: 1.0,
+        command: "test".into(),
+    };
+    let out = dir.path().join("model.json");
+    let doc = calibrate_files(&files, &out, &options).unwrap();
+    // Blocked trials are left out; every object is judged by a model of the others.
+    let t = read_trials(&files, &options.features).unwrap();
+    assert_eq!(t.held.len(), 4 * (600 - 600usize.div_ceil(17)));
+    let loo = &doc["validation"]["leave_one_object_out"];
+    assert_eq!(loo["objects"].as_object().unwrap().len(), 4);
+    let median = loo["median_auc"].as_f64().unwrap();
+    assert!(median > 0.8, "median AUC {median}");
+    // The fitted law: log(tip + 2 mm) weighs 3 and opposition 2 on the raw scale.
+    let model = HoldModel::read(&out).unwrap();
+    let raw = |k: usize| model.terms[k].weight / model.terms[k].scale;
+    assert!(
+        (raw(0) - 3.0).abs() < 0.5 && (raw(1) - 2.0).abs() < 0.5,
+        "{} {}",
+        raw(0),
+        raw(1)
+    );
+    let p = |tip: f32, opp: f32| {
+        hold_probability(&model, &[0.0, 0.0, tip, opp, 0.0, 0.0, 0.0, 0.0, 0.0])
+    };
+    let z = 3.0 * ((0.03f32 + 0.002).ln() + 4.0) + 2.0 * 0.5;
+    assert!((p(0.03, 0.5) - 1.0 / (1.0 + (-z).exp())).abs() < 0.05);
+    // The same trials give the same file.
+    let again = dir.path().join("again.json");
+    calibrate_files(&files, &again, &options).unwrap();
+    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
+    // Bad input: a missing feature column, one outcome only.
+    let e = read_trials(&files, &["width".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("object0.csv") && e.contains("no column width"),
+        "{e}"
+    );
+    let all_held = dir.path().join("held.csv");
+    std::fs::write(
+        &all_held,
+        "held,tip_depth,opposition\n1,0.01,1\n1,0.02,0.9\n",
+    )
+    .unwrap();
+    let e = calibrate_files(&[all_held], &dir.path().join("x.json"), &options).unwrap_err();
+    assert!(
+        e.to_string().contains("held and trials that dropped"),
+        "{e}"
+    );
+    assert!(!dir.path().join("x.json").exists());
 }

@@ -109,6 +109,10 @@ def map(
     com: Optional[Vec3] = None,
     peduncle: Vec3 = (0.0, 0.0, 1.0),
     largest_feature: Optional[float] = None,
+    mass: Optional[float] = None,
+    density: float = 500.0,
+    gravity: Optional[Vec3] = None,
+    hold_model: Union[None, str, PathLike[str]] = None,
     backend: Literal["auto", "cpu", "gpu"] = "auto",
     adapter: Optional[str] = None,
     reach_cone: Union[None, str, Sequence[float]] = None,
@@ -155,7 +159,9 @@ def map(
     gripper: a preset name, a TOML file, or a dict of the TOML's keys. mu: friction coefficient.
     contact_depth: the contact patch depth δ (metres). com: centre of mass [mesh volume
     centroid, else point centroid]. peduncle: u_p (PAO and the roll reference).
-    largest_feature: L [2 R_max]. backend/adapter: the engine. reach_cone: "X,Y,Z,DEG",
+    largest_feature: L [2 R_max]. mass (kg), density (kg/m³), gravity (its direction) and
+    hold_model (a model file): SPEC §16's holding, which adds tau_g, grip_ratio, tip_depth,
+    opposition, torque_ratio and p_hold. backend/adapter: the engine. reach_cone: "X,Y,Z,DEG",
     poses outside are unreachable. obstacles: a cloud file whose points collide, never
     contact. camera: the camera(s) of a single view; poses reaching unseen space are
     occluded (SPEC §10). camera_pixel, occlusion_margin, occlusion, complete: as the CLI.
@@ -205,20 +211,36 @@ class Scorer:
         camera: Union[None, str, tuple[float, float, float], list[Any]] = None,
         segment: Literal["plane", "labels"] = "plane",
         top: int = 5,
-        measure: str = "q_fs",
+        measure: str = "p_hold",
         normals: Optional[npt.ArrayLike] = None,
         coarse: tuple[int, int] = (256, 8),
         rounds: int = 2,
         keep: int = 16,
         min_distance: float = 0.02,
+        clearance: float = 0.003,
         plane_tolerance: float = 0.005,
         cluster_tolerance: float = 0.01,
         min_cluster: int = 50,
         **options: Any,
     ) -> dict[str, Any]:
-        """The best grasps of a scene (SPEC §15), as ``graspmap plan`` finds them: ``object``,
-        ``score``, ``poses`` (K, 7), each measure, ``timings_s``, ``objects``, ``plane`` and
-        ``note`` (why there is no grasp). Safe to call from several threads at once."""
+        """The best grasps of a scene (SPEC §15), as ``graspmap plan`` finds them (ranked by
+        ``p_hold``, contact midpoints ``min_distance`` apart, ``clearance`` metres kept from
+        the palm face, fingertips, open pads and the table): ``object``, ``score``, ``poses``
+        (K, 7), each measure, the contacts and holding's columns, ``timings_s``,
+        ``objects``, ``plane`` and ``note`` (why there is no grasp). Safe to call from
+        several threads at once."""
+
+def calibrate(
+    trials: Union[str, PathLike[str], Sequence[Union[str, PathLike[str]]]],
+    out: Union[None, str, PathLike[str]] = None,
+    features: Optional[Sequence[str]] = None,
+    l2: float = 1.0,
+) -> dict[str, Any]:
+    """Fits a ``p_hold`` model (SPEC §16) from executed trials (graspmap-sim's
+    ``trials.csv`` or ``picks.csv``, each file or ``object`` an object), as ``graspmap
+    calibrate`` does: a logistic regression on ``features`` [the shipped model's], with
+    leave-one-object-out ROC AUC in ``validation``; written to ``out`` when given (``map``'s
+    ``hold_model=`` reads it). Returns the model's JSON."""
 
 def load_mesh(
     path: Union[str, PathLike[str]], units: Literal["m", "mm"] = "m"

@@ -5,13 +5,15 @@
 //!
 //! One file a concept: `convert` (numpy and Python values to the library's), `options`
 //! (keyword options), `cloud` (`Cloud`, `load`), `map` (`map`, `Map`, `load_map`, `best`),
-//! `scorer` (`Scorer`), `sim` (what the pure-Python simulator takes from the library), and
+//! `scorer` (`Scorer`), `sim` (what the pure-Python simulator takes from the library),
+//! `calibrate` (`calibrate`: a `p_hold` model from trials), and
 //! this module (errors, the module's contents).
 
 use graspmap::Error;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
+mod calibrate;
 mod cloud;
 mod convert;
 mod map;
@@ -41,6 +43,7 @@ fn graspmap_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::gripper_json, m)?)?;
     m.add_function(wrap_pyfunction!(sim::ranking, m)?)?;
     m.add_function(wrap_pyfunction!(sim::outcomes, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate::calibrate, m)?)?;
     m.add("DEFAULT_FORCE", graspmap::gripper::DEFAULT_FORCE)?;
     m.add("RANKED_MEASURES", sim::ranked_measures())?;
     m.add_function(wrap_pyfunction!(cloud::load, m)?)?;

@@ -3,6 +3,7 @@
 mod batch;
 mod bench;
 mod best;
+mod calibrate;
 mod compare;
 mod demo;
 mod devices;
@@ -74,6 +75,8 @@ pub(crate) enum Command {
     Figures(figures::FiguresArgs),
     /// Score physical trials and report Eq. 6's Correlated(%) for the measures.
     Validate(validate::ValidateArgs),
+    /// Fit a p_hold model (SPEC §16) from executed trials: graspmap-sim's trials.csv or picks.csv.
+    Calibrate(calibrate::CalibrateArgs),
     /// Compare two maps on the same grid, or a map and an empirical map.
     Compare(compare::CompareArgs),
     /// The ranked best grasps of a map, as CSV, JSON and graspnet-style .npy.
@@ -104,6 +107,7 @@ pub(crate) fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::View(a) => view::run(a, quiet),
         Command::Figures(a) => figures::run(a, quiet),
         Command::Validate(a) => validate::run(a, quiet),
+        Command::Calibrate(a) => calibrate::run(a, quiet),
         Command::Compare(a) => compare::run(a, quiet),
         Command::Best(a) => best::run(a, quiet),
         Command::GripperSweep(a) => sweep::run(a, quiet),

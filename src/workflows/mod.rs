@@ -4,6 +4,7 @@
 
 pub mod batch;
 pub mod best;
+pub mod calibrate;
 pub mod compare;
 pub mod npy;
 pub mod plan;
