@@ -129,22 +129,31 @@ pub fn segment_plane(
             }
         }
     }
-    let within = |normal: DVec3, d: f64, tol: f64| -> Vec<usize> {
+    let inliers = |normal: DVec3, d: f64| -> Vec<usize> {
         (0..n)
             .into_par_iter()
             .filter(|&i| (normal.dot(points[i].as_dvec3()) + d).abs() <= tol)
             .collect()
     };
-    let inliers = |normal: DVec3, d: f64| within(normal, d, tol);
     let best = best.map(|(_, normal, d)| (normal, d, inliers(normal, d)));
     let (plane, on_plane) = match best {
         Some((normal, d, first)) if first.len() >= o.min_cluster.max(3) => {
-            // Least squares on the points within half the tolerance (the table's own, not
-            // the feet of what stands on it), twice; the inliers are then those within it.
-            let core = within(normal, d, tol / 2.0);
-            let (normal, d) = fit(points, if core.len() >= 3 { &core } else { &first });
-            let core = within(normal, d, tol / 2.0);
-            let (normal, d) = fit(points, if core.len() >= 3 { &core } else { &first });
+            // Least squares on the inliers within half the tolerance (the table's own
+            // points, not the feet of what stands on it), twice; the inliers are then those
+            // within the tolerance of the result.
+            let core = |normal: DVec3, d: f64| -> Vec<usize> {
+                first
+                    .par_iter()
+                    .copied()
+                    .filter(|&i| (normal.dot(points[i].as_dvec3()) + d).abs() <= tol / 2.0)
+                    .collect()
+            };
+            let mut plane = (normal, d);
+            for _ in 0..2 {
+                let c = core(plane.0, plane.1);
+                plane = fit(points, if c.len() >= 3 { &c } else { &first });
+            }
+            let (normal, d) = plane;
             let on = inliers(normal, d);
             let side = match toward {
                 Some(c) => normal.dot(c.as_dvec3()) + d,
