@@ -6,7 +6,8 @@ Per configuration: a 1 024 × 8 map (with pose noise 2 mm / 2°, 16 samples, for
 `q_fs_mean`); `--sample` random `ok` poses (seed 0) give the random-`ok` held rate, the
 held rate in each decile of each measure's ranking and its ROC AUC; each measure's own top
 20 `ok` poses are executed too for its top-10/20 held rate (blocked poses left out, as
-`sim.json` does).
+`sim.json` does). `p_hold` comes from a model fitted on the pick trials of `hold_data.py`
+without the object's own (leave one object out), when target/hold-data holds them.
 
     python python/benches/sim_accuracy.py [--bin target/release/graspmap] [--sample 300]
         [--objects apple,cube,...] [--out target/sim-accuracy]
@@ -43,7 +44,11 @@ OBJECTS = {
     "ycb bleach bottle": ("ycb", "021_bleach_cleanser"),
     "ycb bowl": ("ycb", "024_bowl"),
 }
-MEASURES = ["fca", "sdl", "sdw", "q_fs", "q_fsp", "p_ok", "q_fs_mean", "width", "mu_min"]
+MEASURES = ["fca", "sdl", "sdw", "q_fs", "q_fsp", "p_ok", "q_fs_mean", "width", "mu_min", "tip_depth",
+            "p_hold"]
+#: The pick trials of `hold_data.py`: `p_hold` of each object comes from a model fitted on the
+#: other objects' trials (leave one object out), when they are there.
+HOLD_DATA = ROOT / "target" / "hold-data"
 GRID = ["--directions", "1024", "--rolls", "8", "--pose-noise", "0.002,2", "--noise-samples", "16"]
 
 
@@ -66,6 +71,17 @@ def ranked(values, lower_is_better):
     return -values if lower_is_better else values
 
 
+def loo_model(stem: str, tmp: pathlib.Path):
+    """`--hold-model` of a model fitted without `stem`'s trials (none without hold data)."""
+    files = [f for f in sorted(HOLD_DATA.glob("*/*/*/trials.csv")) if f.parent.name != stem]
+    if not files:
+        return []
+    out = tmp / f"model-without-{stem}.json"
+    if not out.exists():
+        graspmap.calibrate([str(f) for f in files], out=str(out))
+    return ["--hold-model", out]
+
+
 def run_config(binary, mesh, view, radius, tmp, sample, seed=0):
     v, _ = graspmap.load_mesh(mesh)
     centre = (v.min(0) + v.max(0)) / 2
@@ -79,7 +95,9 @@ def run_config(binary, mesh, view, radius, tmp, sample, seed=0):
         extra = ["--camera", "file"]
     out = tmp / tag
     radius_flag = ["--radius", "auto"] if radius == "auto" else []
-    sh(binary, "map", cloud, *GRID, *extra, *radius_flag, "--backend", "cpu", "--no-render", "--quiet", "--out", out)
+    stem = {"ycb apple": "013_apple"}.get(mesh.stem, mesh.stem)
+    sh(binary, "map", cloud, *GRID, *extra, *radius_flag, *loo_model(stem, tmp), "--backend", "cpu",
+       "--no-render", "--quiet", "--out", out)
     m = graspmap.load_map(out)
     ok = np.flatnonzero(m["status"] == "ok")
     rng = np.random.default_rng(seed)

@@ -162,7 +162,7 @@ def test_the_command_whole_objects_and_bad_input(tmp_path):
                "--plan-args", "--coarse 64,4 --rounds 1", "--out", out)
     assert "views: first grasp held" in done.stdout, done.stdout
     rows = list(csv.DictReader((out / "picks.csv").open()))
-    assert list(rows[0]) == list(gpick.PICK_COLUMNS)
+    assert list(rows[0]) == [*gpick.PICK_COLUMNS, *gpick.PLAN_COLUMNS]
     assert [r["camera"] for r in rows] == ["-1", "-1"] and rows[0]["cx"] == ""
     info = json.loads((out / "pick.json").read_text())
     assert info["settings"]["whole"] is True and info["settings"]["plan_args"] == ["--coarse", "64,4", "--rounds", "1"]

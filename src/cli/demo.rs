@@ -46,6 +46,9 @@ pub(super) fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
             name == "apple",
             quiet,
         )?;
+        if name == "apple" {
+            holding(&prepared, &map, &args, &dir, quiet)?;
+        }
         if !quiet {
             println!("{name}: {}", super::summary_line(&map));
             println!(
@@ -206,6 +209,52 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
                 dir.display()
             );
         }
+    }
+    Ok(())
+}
+
+/// The apple's `p_hold` (SPEC §16): the map's picture by it (`map_p_hold.png`) and its
+/// interactive page opening on it (`map.html`), the points carried in the page so that it
+/// opens from any folder.
+fn holding(
+    prepared: &graspmap::Prepared,
+    map: &graspmap::GraspMap,
+    args: &DemoArgs,
+    dir: &std::path::Path,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let c = &prepared.cloud;
+    let scene = graspmap::render::MapScene::from_map(
+        map,
+        &c.points,
+        &c.normals,
+        "p_hold",
+        graspmap::render::Aggregate::Max,
+        0,
+    )?;
+    let options = graspmap::render::RenderOptions {
+        cut: true,
+        title: format!(
+            "generated apple - p_hold ({:.0} g, 20 N a finger)",
+            prepared.params.hold.mass * 1000.0
+        ),
+        measure: "p_hold".into(),
+        ..Default::default()
+    };
+    graspmap::render::render(&scene, &options, args.backend, None)?
+        .save_png(&dir.join("map_p_hold.png"))?;
+    let spec = graspmap::render::PictureSpec {
+        measure: "p_hold".into(),
+        ..Default::default()
+    };
+    let page = dir.join("map.html");
+    graspmap::render::page::write_map_page(map, &c.points, &c.normals, &spec, dir, &page)?;
+    if !quiet {
+        println!(
+            "apple: wrote {} and {} (p_hold, the probability that a grasp holds)",
+            dir.join("map_p_hold.png").display(),
+            page.display()
+        );
     }
     Ok(())
 }

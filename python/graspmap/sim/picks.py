@@ -44,6 +44,13 @@ PICK_COLUMNS = (
     "measure", "value", "outcome", "slip", "rotation", "plan_ms",
     "ox", "oy", "oz", "oqx", "oqy", "oqz", "oqw", "scene",
 )  # fmt: skip
+#: The plan's figures `picks.csv` carries after its own columns (plan.csv's: SPEC §5's
+#: measures, the contacts, SPEC §16's holding), so that `graspmap calibrate` reads picks.
+PLAN_COLUMNS = (
+    "width", "fca", "sd", "sdw", "sdl", "pao", "q_fs", "q_fsp", "q_fw", "mu_min",
+    "p1x", "p1y", "p1z", "p2x", "p2y", "p2z",
+    "tau_g", "grip_ratio", "tip_depth", "opposition", "torque_ratio", "p_hold",
+)  # fmt: skip
 #: A planned grasp's outcome: held, dropped (executed, not held), blocked (the open gripper
 #: touched the object or the table), none (``plan`` returned fewer than ``top`` grasps).
 OUTCOMES = ("held", "dropped", "blocked", "none")
@@ -91,8 +98,9 @@ class Picks(Mapping):
         """`picks.csv`'s text."""
         out = io.StringIO()
         w = csv.writer(out, lineterminator="\n")
-        w.writerow(PICK_COLUMNS)
-        cols = [[_text(v) for v in self._columns[n]] for n in PICK_COLUMNS]
+        names = [n for n in (*PICK_COLUMNS, *PLAN_COLUMNS) if n in self._columns]
+        w.writerow(names)
+        cols = [[_text(v) for v in self._columns[n]] for n in names]
         for row in zip(*cols):
             w.writerow(row)
         return out.getvalue()
@@ -470,10 +478,10 @@ def _view(job) -> dict:
             target = _target(world, settled, pose[:3], _rotation(_model.quat_wxyz(pose[3:])), pad)
             r = runner.run(pose[:3], pose[3:], target)
             row.update({c: g[c] for c in ("px", "py", "pz", "qx", "qy", "qz", "qw")})
+            row.update({c: float(g[c]) for c in PLAN_COLUMNS if c in g})
             row["value"] = g["score"]
             row["outcome"] = "blocked" if r["blocked"] else ("held" if r["held"] else "dropped")
             row["slip"], row["rotation"] = r["slip"], r["rotation"]
-            row["stable"] = r["stable"]
             row["target"] = target
         else:
             row.update({"outcome": "none", "target": None})
@@ -713,8 +721,7 @@ def _xyzw(q_wxyz) -> list:
 
 
 def _columns(views, results) -> dict:
-    cols = {c: [] for c in PICK_COLUMNS}
-    extra = {"stable": []}
+    cols = {c: [] for c in (*PICK_COLUMNS, *PLAN_COLUMNS)}
     for (w, pr, cam, j), res in zip(views, results):
         for row in res["rows"]:
             t = row["target"]
@@ -738,7 +745,8 @@ def _columns(views, results) -> dict:
             for c, v in zip(("ox", "oy", "oz", "oqx", "oqy", "oqz", "oqw"), vals):
                 cols[c].append(v)
             cols["scene"].append(w.scene or "")
-            extra["stable"].append(row.get("stable"))
+            for c in PLAN_COLUMNS:
+                cols[c].append(row.get(c))
     out = {}
     for c, v in cols.items():
         if c in ("camera", "rank"):
