@@ -10,7 +10,7 @@ limit=${1:--max_total_time=20}
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(ply pcd xyz obj stl gripper_toml gripper_xml poses_csv trials_csv map_folder)
+  targets=(ply pcd xyz obj stl gripper_toml gripper_xml poses_csv trials_csv map_folder hold_model)
 fi
 for t in "${targets[@]}"; do
   rm -rf "corpus/$t"
