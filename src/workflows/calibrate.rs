@@ -149,6 +149,8 @@ pub struct TrialSet {
 /// Reads the executed trials of `paths` (`graspmap-sim`'s `trials.csv`, or `picks.csv` with
 /// the plan's columns): rows with the model's feature columns and `held` (0/1) or `outcome`
 /// (`held`, `dropped`); blocked trials, not-`ok` poses and picks without a grasp are left out.
+/// An `object` column names each trial's object (a mesh path counts as its file stem), else
+/// the file does.
 pub fn read_trials(paths: &[PathBuf], features: &[String]) -> Result<TrialSet> {
     let mut set = TrialSet::default();
     for path in paths {
@@ -242,8 +244,14 @@ pub fn read_trials(paths: &[PathBuf], features: &[String]) -> Result<TrialSet> {
                 .collect::<Result<_>>()?;
             set.features.push(values);
             set.held.push(held);
-            set.object
-                .push(object_col.map_or(name.clone(), |c| get(c).to_string()));
+            // An object named by its mesh's path (picks.csv) is the same object as its stem.
+            let object = object_col.map_or(name.clone(), |c| {
+                let v = get(c);
+                Path::new(v)
+                    .file_stem()
+                    .map_or(v.to_string(), |s| s.to_string_lossy().to_string())
+            });
+            set.object.push(object);
             if let Some(c) = gripper_col {
                 let g = get(c).to_string();
                 if !set.grippers.contains(&g) {
