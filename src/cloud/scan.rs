@@ -327,6 +327,9 @@ fn ray_triangle(o: Vec3, d: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Option<f32> {
     (t > 0.0).then_some(t)
 }
 
+/// A scene's table is scanned as square cells at most this wide (metres).
+const TABLE_CELL: f32 = 0.05;
+
 /// A scene to scan (SPEC §15): meshes placed on a table, from a TOML file.
 #[derive(Clone, Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -399,16 +402,28 @@ pub fn load_scene(path: &std::path::Path) -> Result<LabelledMesh> {
                 "size must be > 0 and height finite",
             ));
         }
+        // A grid of cells at most TABLE_CELL wide: a triangle reaching behind the camera is
+        // left out of a scan, and with two triangles a camera above a corner saw no table.
         let (hx, hy) = (t.size[0] / 2.0, t.size[1] / 2.0);
         let [cx, cy] = t.center;
-        vertices.extend([
-            Vec3::new(cx - hx, cy - hy, t.height),
-            Vec3::new(cx + hx, cy - hy, t.height),
-            Vec3::new(cx + hx, cy + hy, t.height),
-            Vec3::new(cx - hx, cy + hy, t.height),
-        ]);
-        faces.extend([[0, 1, 2], [0, 2, 3]]);
-        labels.extend([0, 0]);
+        let cells = |len: f32| ((len / TABLE_CELL).ceil() as u32).clamp(1, 256);
+        let (nx, ny) = (cells(t.size[0]), cells(t.size[1]));
+        for j in 0..=ny {
+            for i in 0..=nx {
+                vertices.push(Vec3::new(
+                    cx - hx + t.size[0] * i as f32 / nx as f32,
+                    cy - hy + t.size[1] * j as f32 / ny as f32,
+                    t.height,
+                ));
+            }
+        }
+        for j in 0..ny {
+            for i in 0..nx {
+                let v = j * (nx + 1) + i;
+                faces.extend([[v, v + 1, v + nx + 2], [v, v + nx + 2, v + nx + 1]]);
+                labels.extend([0, 0]);
+            }
+        }
     }
     for (k, o) in scene.object.iter().enumerate() {
         let key = |what: &str| format!("key object[{k}].{what}");
