@@ -34,6 +34,7 @@
 pub mod bench;
 pub mod cloud;
 pub mod columns;
+pub mod complete;
 pub mod decimal;
 pub mod error;
 pub mod files;

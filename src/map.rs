@@ -165,10 +165,33 @@ pub struct ViewsInfo {
     pub occlusion_margin: f32,
     /// `"bodies"` (fingers and palm) or `"strict"` (the closing sweep too).
     pub occlusion: String,
-    /// `"none"` or `"mirror"`.
+    /// `--complete`: `none`, `mirror`, `symmetry`, `box`, `cylinder` or `auto`.
     pub complete: String,
     /// Points added by mirror completion (counted in `points`).
     pub mirrored_points: usize,
+    /// What a fitted completion tried and chose (`--complete` symmetry, box, cylinder or
+    /// auto).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub completion: Option<CompletionInfo>,
+}
+
+/// What `map.json`'s `views.completion` records (SPEC §10's completion).
+#[derive(Clone, Debug, Serialize)]
+pub struct CompletionInfo {
+    /// The method asked for.
+    pub requested: String,
+    /// The method used (`auto` resolved; `none` when nothing fitted).
+    pub method: String,
+    /// Points added by the prediction (counted in `points`).
+    pub predicted_points: usize,
+    /// The cameras added as having seen them.
+    pub virtual_cameras: Vec<[f32; 3]>,
+    /// Every prediction tried, with its fit.
+    pub candidates: Vec<crate::complete::Candidate>,
+    /// Why nothing was completed, when nothing was.
+    pub note: Option<String>,
+    /// Seconds the completion took.
+    pub seconds: f64,
 }
 
 /// What `map.json` records of the pose noise (SPEC §11).
@@ -328,6 +351,9 @@ pub struct GraspMap {
     pub info: MapInfo,
     /// Which engine scored the map, and why (for the user, not the files).
     pub notice: String,
+    /// Per pose, whether a contact lies on a predicted point (`--complete`; `None` when
+    /// nothing was predicted): `map.csv`'s last column, `predicted`.
+    pub predicted: Option<Vec<bool>>,
 }
 
 impl GraspMap {
@@ -434,6 +460,12 @@ impl GraspMap {
             .collect();
         for (&(name, _), column) in HOLD_MEASURES.iter().zip(columns) {
             t.push(name, Column::Float(column));
+        }
+        if let Some(predicted) = &self.predicted {
+            t.push(
+                "predicted",
+                Column::Int(predicted.iter().map(|&p| p as i64).collect()),
+            );
         }
         t
     }

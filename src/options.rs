@@ -621,18 +621,14 @@ pub static OPTIONS: &[OptionDef] = &[
             "complete",
             Scoring,
             Some("COMPLETE"),
-            Some("none"),
-            "Complete the unseen side: none, or mirror (the observed points mirrored through the plane of the centre of mass and the peduncle axis that faces the camera; Bohg et al. 2011)",
+            None,
+            "Complete the unseen side of an object on a support plane (SPEC §10) [default: none; plan: auto when it finds a plane]",
             |s, t| {
-                s.inputs.complete = match t {
-                    "none" => Completion::None,
-                    "mirror" => Completion::Mirror,
-                    _ => return Err(format!("'{t}' is not one of none, mirror")),
-                };
+                s.inputs.complete = Some(named(t)?);
                 Ok(())
             },
         ),
-        &[("none", "No completion"), ("mirror", "Mirror completion")],
+        choices!(Completion),
     ),
     negative(def(
         "pose_noise",

@@ -91,18 +91,7 @@ impl CameraSource {
     }
 }
 
-/// Completion of what a single view cannot vouch for (`--complete`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Completion {
-    /// None: unseen space stays unseen.
-    #[default]
-    None,
-    /// Bohg et al. (ICRA 2011): the observed points mirrored through the plane that holds
-    /// the centre of mass and `u_p` and is perpendicular to the horizontal part of each
-    /// camera's viewing direction; the mirrored points are object, and each camera's mirror
-    /// image is added as a camera that saw them.
-    Mirror,
-}
+pub use crate::complete::Completion;
 
 /// What both `map` and `score` take.
 #[derive(Clone, Debug)]
@@ -140,8 +129,9 @@ pub struct Inputs {
     pub occlusion_margin: f32,
     /// `--occlusion strict`: the closing sweep must be seen too.
     pub strict_occlusion: bool,
-    /// Completion of the unseen side.
-    pub complete: Completion,
+    /// Completion of the unseen side; `None`: the command's default (none for maps, auto
+    /// for `plan` when it finds a plane).
+    pub complete: Option<Completion>,
     /// The wrist's pose error: when set, every pose's noise samples are scored too and
     /// `map.csv` gains SPEC §11's columns.
     pub pose_noise: Option<PoseNoise>,
@@ -176,7 +166,7 @@ impl Inputs {
             camera_pixel: None,
             occlusion_margin: DEFAULT_OCCLUSION_MARGIN,
             strict_occlusion: false,
-            complete: Completion::None,
+            complete: None,
             pose_noise: None,
             mass: None,
             density: DEFAULT_DENSITY,
@@ -270,6 +260,10 @@ pub struct Prepared {
     pub cameras: Vec<Vec3>,
     /// Points added by `--complete mirror` (they are the cloud's last points).
     pub mirrored_points: usize,
+    /// The points the camera saw: the cloud's first; the rest are predicted (`--complete`).
+    pub observed_points: usize,
+    /// What the completion tried and chose, with `--complete` other than none and mirror.
+    pub completion: Option<crate::map::CompletionInfo>,
     /// The noise samples of `inputs.pose_noise`, drawn once.
     pub noise: Option<Noise>,
 }
@@ -322,6 +316,15 @@ fn check_inputs(inputs: &Inputs) -> Result<()> {
     if let Some(noise) = &inputs.pose_noise {
         noise.validate()?;
     }
+    if !(inputs.occlusion_margin.is_finite() && inputs.occlusion_margin >= 0.0) {
+        return Err(Error::invalid(
+            "occlusion_margin",
+            format!(
+                "must be a finite length ≥ 0, got {}",
+                inputs.occlusion_margin
+            ),
+        ));
+    }
     Ok(())
 }
 
@@ -346,15 +349,18 @@ fn prepare_with(
             }),
         })
         .collect::<Result<_>>()?;
-    if inputs.complete == Completion::Mirror && cameras.is_empty() {
+    if inputs.complete == Some(Completion::Mirror) && cameras.is_empty() {
         return Err(Error::invalid(
             "complete",
             "mirror completion needs the camera that saw the cloud (`camera`)",
         ));
     }
+    let complete = inputs.complete.unwrap_or_default();
     let mut view_positions = cameras.clone();
     let mut mirrored_points = 0;
-    if inputs.complete == Completion::Mirror {
+    let observed_points = cloud.points.len();
+    let mut completion = None;
+    if complete == Completion::Mirror {
         let up = inputs.peduncle.normalize();
         let observed = cloud.points.len();
         for &cam in &cameras {
@@ -379,6 +385,65 @@ fn prepare_with(
             .iter()
             .map(|p| p.distance(cloud.com))
             .fold(0.0f32, f32::max);
+    } else if complete != Completion::None {
+        let start = Instant::now();
+        let done = crate::complete::complete(
+            complete,
+            &crate::complete::Input {
+                points: &cloud.points,
+                normals: &cloud.normals,
+                plane: inputs.plane.as_ref(),
+                cameras: &cameras,
+                margin: inputs.occlusion_margin,
+            },
+        )?;
+        if done.cameras.len() + view_positions.len() > crate::score::views::MAX_CAMERAS {
+            return Err(Error::invalid(
+                "complete",
+                format!(
+                    "{} cameras and their {} virtual ones exceed {}",
+                    view_positions.len(),
+                    done.cameras.len(),
+                    crate::score::views::MAX_CAMERAS
+                ),
+            ));
+        }
+        if !done.points.is_empty() {
+            cloud.points.extend_from_slice(&done.points);
+            cloud.normals.extend_from_slice(&done.normals);
+            view_positions.extend_from_slice(&done.cameras);
+            // The completed object's centre of mass and volume, unless the user gave them.
+            if matches!(
+                cloud.com_source,
+                crate::cloud::ComSource::Points | crate::cloud::ComSource::Hull
+            ) {
+                if let Some((v, c)) =
+                    crate::cloud::hull::shadow_hull(&cloud.points, inputs.plane.as_ref())
+                {
+                    cloud.com = c.as_vec3();
+                    cloud.volume = Some(v);
+                    cloud.com_source = crate::cloud::ComSource::Hull;
+                }
+            }
+            cloud.r_max = cloud
+                .points
+                .iter()
+                .map(|p| p.distance(cloud.com))
+                .fold(0.0f32, f32::max);
+        }
+        completion = Some(crate::map::CompletionInfo {
+            requested: crate::names::Named::name(complete).into(),
+            method: crate::names::Named::name(done.method).into(),
+            predicted_points: done.points.len(),
+            virtual_cameras: if done.points.is_empty() {
+                Vec::new()
+            } else {
+                done.cameras.iter().map(|c| c.to_array()).collect()
+            },
+            candidates: done.candidates,
+            note: done.note,
+            seconds: start.elapsed().as_secs_f64(),
+        });
     }
     if !(cloud.com.is_finite() && (2.0 * cloud.r_max).is_finite()) {
         return Err(Error::BadCloud {
@@ -424,16 +489,28 @@ fn prepare_with(
                 ),
             ));
         }
-        let spacing = if inputs.camera_pixel.is_none() {
-            cloud::median_spacing(&cloud.points)
-        } else {
+        // A fitted completion's points are sparser than the seen ones: the real cameras keep
+        // the seen points' pixel, the virtual ones see at the predicted points' spacing.
+        let fitted = cloud.points.len() > observed_points && mirrored_points == 0;
+        let spacing = if inputs.camera_pixel.is_some() {
             0.0
+        } else if fitted {
+            cloud::median_spacing(&cloud.points[..observed_points])
+        } else {
+            cloud::median_spacing(&cloud.points)
         };
         let alphas: Vec<f32> = view_positions
             .iter()
-            .map(|&c| {
+            .enumerate()
+            .map(|(k, &c)| {
                 inputs.camera_pixel.unwrap_or_else(|| {
-                    crate::score::views::default_pixel(&cloud.points, spacing, c)
+                    let a = crate::score::views::default_pixel(&cloud.points, spacing, c);
+                    if fitted && k >= cameras.len() {
+                        let sparse = crate::complete::MIN_PREDICTED_SPACING.max(spacing);
+                        a.max(crate::score::views::default_pixel(&cloud.points, sparse, c))
+                    } else {
+                        a
+                    }
                 })
             })
             .collect();
@@ -464,6 +541,8 @@ fn prepare_with(
         load_seconds,
         cameras,
         mirrored_points,
+        observed_points,
+        completion,
         noise: inputs.pose_noise.map(|n| Noise::new(&n, inputs.reach_cone)),
     })
 }
@@ -484,12 +563,38 @@ impl Prepared {
                 .collect(),
             occlusion_margin: views.margin,
             occlusion: if views.strict { "strict" } else { "bodies" }.into(),
-            complete: match self.inputs.complete {
-                Completion::None => "none".into(),
-                Completion::Mirror => "mirror".into(),
-            },
+            complete: crate::names::Named::name(self.inputs.complete.unwrap_or_default()).into(),
             mirrored_points: self.mirrored_points,
+            completion: self.completion.clone(),
         })
+    }
+
+    /// Per result, whether a contact lies on a predicted point (the nearest point to either
+    /// contact is one the camera did not see); `None` when nothing was predicted.
+    pub fn predicted(&self, results: &[PoseResult]) -> Option<Vec<bool>> {
+        use kiddo::{ImmutableKdTree, SquaredEuclidean};
+        use rayon::prelude::*;
+        let points = &self.cloud.points;
+        if points.len() == self.observed_points {
+            return None;
+        }
+        let coords: Vec<[f32; 3]> = points.iter().map(|p| p.to_array()).collect();
+        let tree: ImmutableKdTree<f32, 3> =
+            ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
+        let one = std::num::NonZero::new(1).expect("1 > 0");
+        let on_predicted = |p: Vec3| {
+            tree.query(&p.to_array())
+                .nearest_n::<SquaredEuclidean<f32>>(one)
+                .execute()
+                .first()
+                .is_some_and(|n| n.item as usize >= self.observed_points)
+        };
+        Some(
+            results
+                .par_iter()
+                .map(|r| r.status == Status::Ok && (on_predicted(r.p1) || on_predicted(r.p2)))
+                .collect(),
+        )
     }
 
     /// The default shell radius, `R_max + 5 mm`.
@@ -726,6 +831,7 @@ impl Prepared {
             poses.extra.push(vec![r.to_string()]);
         }
         map.results = chosen.into_iter().map(|(_, r, _)| r).collect();
+        map.predicted = self.predicted(&map.results);
         map.poses = poses;
         map.info.timings_s.score = start.elapsed().as_secs_f64();
         map.info.work =
@@ -820,11 +926,13 @@ impl Prepared {
             batch_settings: None,
             hold: crate::map::HoldInfo::new(&self.params.hold),
         };
+        let predicted = self.predicted(&results);
         Ok(GraspMap {
             poses,
             results,
             info,
             notice: engine.notice,
+            predicted,
         })
     }
 }

@@ -454,7 +454,7 @@ fn mirror_completion_fills_the_back() {
         .cloud
         .com;
     let mut mirrored = inputs(&view, &[cam]);
-    mirrored.complete = Completion::Mirror;
+    mirrored.complete = Some(Completion::Mirror);
     mirrored.load.com = Some(true_com);
     let completed = graspmap::prepare(&mirrored).unwrap();
     let mut plain = inputs(&view, &[cam]);

@@ -248,6 +248,13 @@ fn plan_dict<'py>(
                 .into_pyarray(py),
         )?;
     }
+    d.set_item(
+        "predicted",
+        g.iter()
+            .map(|x| x.predicted)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
     let timings = PyDict::new(py);
     for (k, v) in &p.timings {
         timings.set_item(*k, *v)?;

@@ -229,6 +229,30 @@ impl Views {
         self.images[c.depth_offset as usize + j as usize * c.width as usize + i as usize]
     }
 
+    /// Whether some camera saw `x` as free space: its ray hit the observed surface more than
+    /// `tolerance` beyond `x`, or hit no point and passed no point within `halo` (completion's
+    /// test of a prediction).
+    pub fn seen_free(&self, x: Vec3, tolerance: f32, halo: f32) -> bool {
+        self.cameras.iter().enumerate().any(|(k, c)| {
+            let (w, e1, e2) = (Vec3::from(c.w), Vec3::from(c.e1), Vec3::from(c.e2));
+            let Some((u, v)) = project(c.position(), w, e1, e2, c.alpha, x) else {
+                return false;
+            };
+            let (i, j) = (
+                u.floor() as i64 - c.i0 as i64,
+                v.floor() as i64 - c.j0 as i64,
+            );
+            let t = x.distance(c.position());
+            let d = self.depth(k, i, j);
+            if d < FAR {
+                return t < d - tolerance;
+            }
+            // Off the silhouette: free only when no point fell within `halo` of it.
+            let r = ((halo / (c.alpha * t)).ceil() as i64).clamp(0, 8);
+            (-r..=r).all(|dj| (-r..=r).all(|di| self.depth(k, i + di, j + dj) >= FAR))
+        })
+    }
+
     /// Whether `x` is unseen (SPEC §10): behind the observed surface by more than the margin
     /// for every camera. A pointwise reference for tests; the scorers test whole boxes.
     pub fn unseen(&self, x: Vec3) -> bool {

@@ -103,6 +103,8 @@ pub struct Grasp {
     pub result: PoseResult,
     /// Its ranking value (the measure, negated for `mu_min`).
     pub score: f32,
+    /// Whether a contact lies on a point completion predicted (SPEC §10).
+    pub predicted: bool,
 }
 
 /// What `plan.json` says of an object.
@@ -120,6 +122,10 @@ pub struct PlanObject {
     pub poses_scored: usize,
     /// Its `ok` poses.
     pub ok: usize,
+    /// How its unseen side was completed (`none`, `box`, `cylinder`, `symmetry`, …).
+    pub complete: String,
+    /// Points the completion added.
+    pub predicted_points: usize,
 }
 
 /// A plan: the grasps, best first, and what was found and done.
@@ -389,6 +395,10 @@ pub fn plan(
                     ..p
                 });
                 object_inputs.obstacles = None;
+                // The unseen side completed when the object stands on a plane (SPEC §10).
+                if object_inputs.complete.is_none() && segments.plane.is_some() {
+                    object_inputs.complete = Some(crate::complete::Completion::Auto);
+                }
                 // Gravity pulls towards the table (SPEC §16).
                 if object_inputs.gravity.is_none() {
                     object_inputs.gravity = object_inputs.plane.map(|p| -p.normal);
@@ -459,6 +469,11 @@ pub fn plan(
             extent: (hi - lo).to_array(),
             poses_scored: evaluated,
             ok,
+            complete: prepared.completion.as_ref().map_or_else(
+                || crate::names::Named::name(prepared.inputs.complete.unwrap_or_default()).into(),
+                |c| c.method.clone(),
+            ),
+            predicted_points: prepared.cloud.points.len() - prepared.observed_points,
         });
         candidates.extend(
             scored
@@ -471,6 +486,7 @@ pub fn plan(
                     pose: *p,
                     result: *r,
                     score: value(r),
+                    predicted: false,
                 }),
         );
     }
@@ -495,6 +511,12 @@ pub fn plan(
         if !close {
             grasps.push(c);
         }
+    }
+    for g in &mut grasps {
+        let prepared = &prepared[g.object - 1];
+        g.predicted = prepared
+            .predicted(std::slice::from_ref(&g.result))
+            .is_some_and(|p| p[0]);
     }
     let note = if segments.objects.is_empty() {
         Some(match segments.plane {
@@ -551,6 +573,10 @@ pub fn write_plan(
         let r = crate::map::figure_reader(m)?;
         csv.push(m, figure(&|i| r(&g[i].result)));
     }
+    csv.push(
+        "predicted",
+        Column::Int(g.iter().map(|x| x.predicted as i64).collect()),
+    );
     crate::files::write_atomic(&out.join("plan.csv"), csv.to_csv().as_bytes())?;
     let pad = gripper.pad();
     let mut graspnet = Vec::new();

@@ -45,11 +45,12 @@ PICK_COLUMNS = (
     "ox", "oy", "oz", "oqx", "oqy", "oqz", "oqw", "scene",
 )  # fmt: skip
 #: The plan's figures `picks.csv` carries after its own columns (plan.csv's: SPEC §5's
-#: measures, the contacts, SPEC §16's holding), so that `graspmap calibrate` reads picks.
+#: measures, the contacts, SPEC §16's holding, and whether a contact lies on a point the
+#: completion predicted, SPEC §10), so that `graspmap calibrate` reads picks.
 PLAN_COLUMNS = (
     "width", "fca", "sd", "sdw", "sdl", "pao", "q_fs", "q_fsp", "q_fw", "mu_min",
     "p1x", "p1y", "p1z", "p2x", "p2y", "p2z",
-    "tau_g", "grip_ratio", "tip_depth", "opposition", "torque_ratio", "p_hold",
+    "tau_g", "grip_ratio", "tip_depth", "opposition", "torque_ratio", "p_hold", "predicted",
 )  # fmt: skip
 #: A planned grasp's outcome: held, dropped (executed, not held), blocked (the open gripper
 #: touched the object or the table), none (``plan`` returned fewer than ``top`` grasps).

@@ -1,0 +1,937 @@
+//! Completion of a single view's unseen side (SPEC §10, `--complete`): an object standing on
+//! a support plane, seen by one camera, shows its top and its front. A completion predicts
+//! the rest — a box or an upright cylinder fitted to the points on the plane, or the points
+//! mirrored through a vertical plane found by search (Bohg et al. 2011) — and the prediction
+//! is tested against what the camera saw: a predicted point in space the camera saw free (in
+//! front of the observed surface, or along a ray that hit nothing) contradicts it. The
+//! predicted points are object like seen ones; virtual cameras that saw them (the real ones
+//! turned about the prediction's axis, or mirrored) make the space outside the prediction no
+//! longer unseen.
+
+use std::collections::BTreeMap;
+
+use glam::{Vec2, Vec3};
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::plane::Plane;
+use crate::score::Views;
+
+/// How the unseen side is completed (`--complete`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Completion {
+    /// None: unseen space stays unseen.
+    #[default]
+    None,
+    /// Bohg et al. (ICRA 2011): the observed points mirrored through the plane that holds
+    /// the centre of mass and `u_p` and is perpendicular to the horizontal part of each
+    /// camera's viewing direction; the mirrored points are object, and each camera's mirror
+    /// image is added as a camera that saw them.
+    Mirror,
+    /// The observed points mirrored through the vertical plane (through the support plane's
+    /// normal) found by search: the nearest to the camera, per direction, whose mirror image
+    /// the camera does not contradict, and of those directions the one that gives the
+    /// smallest footprint.
+    Symmetry,
+    /// A box standing on the plane: the smallest rectangle about the points' shadow, up to
+    /// their top.
+    Box,
+    /// An upright cylinder standing on the plane: a circle fitted to the side points'
+    /// shadow, up to their top.
+    Cylinder,
+    /// Per object the prediction the data supports: the better fitting of box and cylinder
+    /// when one fits and its top was seen, else symmetry when a plane is found, else none.
+    Auto,
+}
+
+impl crate::names::Named for Completion {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (Completion::None, "none", "No completion: unseen space stays unseen"),
+        (
+            Completion::Mirror,
+            "mirror",
+            "The points mirrored through the plane of the centre of mass and the peduncle axis that faces the camera (Bohg et al. 2011)",
+        ),
+        (
+            Completion::Symmetry,
+            "symmetry",
+            "The points mirrored through a vertical plane found by search, the nearest the camera does not contradict (needs a support plane)",
+        ),
+        (
+            Completion::Box,
+            "box",
+            "A box standing on the support plane about the points' shadow, up to their top",
+        ),
+        (
+            Completion::Cylinder,
+            "cylinder",
+            "An upright cylinder standing on the support plane fitted to the side points",
+        ),
+        (
+            Completion::Auto,
+            "auto",
+            "Per object what the data supports: box or cylinder when one fits and its top was seen, else symmetry, else none",
+        ),
+    ];
+}
+
+/// A prediction's mean distance of the seen points to its surface may be at most this share
+/// of its largest side (or [`MIN_RESIDUAL`]) for `auto` to take it.
+pub const MAX_RESIDUAL_SHARE: f32 = 0.025;
+/// … or this many metres, whichever is larger.
+pub const MIN_RESIDUAL: f32 = 0.002;
+/// At most this share of a prediction's points may lie where a camera saw free space.
+pub const MAX_VIOLATIONS: f32 = 0.02;
+/// The same for the whole mirror image of a symmetry the search (on a sample of the points,
+/// at [`MAX_VIOLATIONS`]) found.
+pub const MAX_SYMMETRY_VIOLATIONS: f32 = 0.03;
+/// At least this share of a primitive's top must hold seen points for `auto` to take it
+/// (a top not seen leaves the footprint unknown).
+pub const MIN_TOP_COVERAGE: f32 = 0.6;
+/// The unseen side is predicted at least this much fuller than the fit (metres).
+pub const INFLATE: f32 = 0.003;
+/// A predicted point whose normal is turned towards a camera by more than this cosine lies
+/// on the seen side, which the camera's own points describe.
+const FACING: f32 = 0.1;
+/// At most this many predicted points (their spacing grows to keep within it).
+pub const MAX_PREDICTED: usize = 4_000;
+/// Predicted points lie at least this far apart (metres): dense enough for a finger's pad
+/// to find them, sparse enough to keep scoring quick.
+pub const MIN_PREDICTED_SPACING: f32 = 0.003;
+
+/// What a completion needs: the seen points, the support plane and the cameras.
+#[derive(Clone, Copy, Debug)]
+pub struct Input<'a> {
+    /// The observed points.
+    pub points: &'a [Vec3],
+    /// Their normals (outward).
+    pub normals: &'a [Vec3],
+    /// The support plane the object stands on.
+    pub plane: Option<&'a Plane>,
+    /// The real cameras.
+    pub cameras: &'a [Vec3],
+    /// `ε` of SPEC §10 (metres).
+    pub margin: f32,
+}
+
+/// One prediction tried, as `map.json`'s `completion.candidates` lists it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Candidate {
+    /// `box`, `cylinder` or `symmetry`.
+    pub method: String,
+    /// Whether `auto` could take it.
+    pub accepted: bool,
+    /// The seen points' mean distance to the predicted surface (metres; symmetry: to their
+    /// mirror image's nearest seen point, over those that landed on seen ones).
+    pub residual: f32,
+    /// The share of predicted points that lie where a camera saw free space.
+    pub violations: f32,
+    /// The share of a primitive's top holding seen points.
+    pub top_coverage: Option<f32>,
+    /// The fit: `centre` (x, y, z of the axis at the plane), `axes`, `size` (box: length,
+    /// width, height; cylinder: radius, height), `normal` (symmetry: the plane's normal and
+    /// offset).
+    pub parameters: BTreeMap<String, Vec<f32>>,
+    /// Why it was not taken, when it was not.
+    pub note: Option<String>,
+}
+
+/// A completion's outcome.
+#[derive(Clone, Debug, Default)]
+pub struct Completed {
+    /// The method used (`auto` resolved), or [`Completion::None`] when `auto` found none.
+    pub method: Completion,
+    /// The predicted points, none within reach of a seen one.
+    pub points: Vec<Vec3>,
+    /// Their outward normals.
+    pub normals: Vec<Vec3>,
+    /// The virtual cameras that saw them.
+    pub cameras: Vec<Vec3>,
+    /// Every prediction tried.
+    pub candidates: Vec<Candidate>,
+    /// Why `auto` completed nothing, when it did not.
+    pub note: Option<String>,
+}
+
+/// The plane's frame: heights above it and coordinates in it.
+#[derive(Clone, Copy, Debug)]
+struct Frame {
+    n: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+    offset: f32,
+}
+
+impl Frame {
+    fn new(plane: &Plane) -> Frame {
+        let n = plane.normal;
+        let e1 = n.any_orthonormal_vector();
+        Frame {
+            n,
+            e1,
+            e2: n.cross(e1),
+            offset: plane.offset,
+        }
+    }
+
+    fn uv(&self, p: Vec3) -> Vec2 {
+        Vec2::new(self.e1.dot(p), self.e2.dot(p))
+    }
+
+    fn height(&self, p: Vec3) -> f32 {
+        self.n.dot(p) + self.offset
+    }
+
+    fn point(&self, uv: Vec2, h: f32) -> Vec3 {
+        self.e1 * uv.x + self.e2 * uv.y + self.n * (h - self.offset)
+    }
+
+    fn direction(&self, d: Vec2) -> Vec3 {
+        self.e1 * d.x + self.e2 * d.y
+    }
+}
+
+/// What the seen points tell every prediction: their frame, shadow and spacing, the
+/// cameras' depth images and a tree to find the nearest seen point.
+struct Evidence<'a> {
+    input: Input<'a>,
+    frame: Frame,
+    views: Views,
+    tree: ImmutableKdTree<f32, 3>,
+    /// Seen points within this of a predicted one make it redundant (metres).
+    near: f32,
+    /// A predicted point more than this in front of the observed surface contradicts it.
+    tolerance: f32,
+    /// The seen points' spacing.
+    spacing: f32,
+    /// How far the unseen side is grown beyond the fit (metres): room for a fit a little
+    /// smaller than the object.
+    inflate: f32,
+    /// The points' top above the plane (99.5th percentile).
+    top: f32,
+    /// The shadow's outline on the plane.
+    outline: Vec<Vec2>,
+}
+
+impl<'a> Evidence<'a> {
+    fn new(input: Input<'a>, plane: &Plane) -> Result<Evidence<'a>> {
+        let frame = Frame::new(plane);
+        let spacing = crate::cloud::median_spacing(input.points).clamp(0.001, 0.01);
+        let centre = input.points.iter().sum::<Vec3>() / input.points.len() as f32;
+        let alphas: Vec<f32> = input
+            .cameras
+            .iter()
+            .map(|&c| crate::score::views::default_pixel(input.points, spacing, c))
+            .collect();
+        let views = Views::build(
+            input.points,
+            input.cameras,
+            &alphas,
+            centre,
+            input.margin,
+            false,
+        )?;
+        let coords: Vec<[f32; 3]> = input.points.iter().map(|p| p.to_array()).collect();
+        let tree = ImmutableKdTree::new_from_slice(&coords).expect("finite points build a tree");
+        let mut heights: Vec<f32> = input.points.iter().map(|&p| frame.height(p)).collect();
+        heights.sort_by(f32::total_cmp);
+        let top = heights[((heights.len() - 1) as f32 * 0.995) as usize].max(0.0);
+        let step = input.points.len().div_ceil(2_000).max(1);
+        let sub: Vec<Vec3> = input.points.iter().step_by(step).copied().collect();
+        let outline = crate::cloud::hull::outline(&sub, frame.n)
+            .into_iter()
+            .map(|p| frame.uv(p))
+            .collect();
+        Ok(Evidence {
+            input,
+            frame,
+            views,
+            tree,
+            near: (2.0 * spacing).max(0.003),
+            tolerance: input.margin.max(0.003),
+            spacing,
+            inflate: INFLATE.max(2.0 * spacing),
+            top,
+            outline,
+        })
+    }
+
+    fn nearest(&self, p: Vec3) -> f32 {
+        let nn = self
+            .tree
+            .query(&p.to_array())
+            .nearest_n::<SquaredEuclidean<f32>>(std::num::NonZero::new(1).expect("1"))
+            .execute();
+        nn.first().map_or(f32::INFINITY, |n| n.distance.sqrt())
+    }
+
+    /// Keeps the candidate points that are neither seen already (on a side facing a
+    /// camera, or near a seen point) nor contradicted by a camera; returns them and the
+    /// share contradicted.
+    fn filter(
+        &self,
+        points: Vec<Vec3>,
+        normals: Vec<Vec3>,
+        halo: f32,
+    ) -> (Vec<Vec3>, Vec<Vec3>, f32) {
+        use rayon::prelude::*;
+        let verdict: Vec<Option<bool>> = points
+            .par_iter()
+            .zip(&normals)
+            .map(|(&p, &n)| {
+                // The side the cameras face is seen: the prediction is what they did not see.
+                let faces = self
+                    .input
+                    .cameras
+                    .iter()
+                    .any(|&c| n.dot((c - p).normalize_or_zero()) > FACING);
+                if faces || self.nearest(p) < self.near {
+                    None
+                } else {
+                    Some(self.views.seen_free(p, self.tolerance, halo))
+                }
+            })
+            .collect();
+        if std::env::var("GM_DEBUG").is_ok() {
+            for (p, v) in points.iter().zip(&verdict) {
+                if *v == Some(true) {
+                    eprintln!("V {} {} {}", p.x, p.y, p.z);
+                }
+            }
+        }
+        let tested = verdict.iter().filter(|v| v.is_some()).count();
+        let bad = verdict.iter().filter(|v| **v == Some(true)).count();
+        let (mut kept, mut kept_n) = (Vec::new(), Vec::new());
+        for ((p, n), v) in points.into_iter().zip(normals).zip(verdict) {
+            if v == Some(false) {
+                kept.push(p);
+                kept_n.push(n);
+            }
+        }
+        (kept, kept_n, bad as f32 / tested.max(1) as f32)
+    }
+
+    /// The share of the cells (about `cell` wide) of a top region `inside` that hold a seen
+    /// point near the top.
+    fn top_coverage(&self, lo: Vec2, hi: Vec2, inside: impl Fn(Vec2) -> bool) -> f32 {
+        let cell = (3.0 * self.spacing).max(0.005);
+        let nx = (((hi.x - lo.x) / cell).ceil() as usize).clamp(1, 400);
+        let ny = (((hi.y - lo.y) / cell).ceil() as usize).clamp(1, 400);
+        let mut hit = vec![false; nx * ny];
+        let band = (0.1 * self.top).max(0.005);
+        for &p in self.input.points {
+            if self.frame.height(p) < self.top - band {
+                continue;
+            }
+            let q = (self.frame.uv(p) - lo) / cell;
+            if q.x >= 0.0 && q.y >= 0.0 && (q.x as usize) < nx && (q.y as usize) < ny {
+                hit[q.y as usize * nx + q.x as usize] = true;
+            }
+        }
+        let (mut cells, mut covered) = (0usize, 0usize);
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = lo + Vec2::new((i as f32 + 0.5) * cell, (j as f32 + 0.5) * cell);
+                if inside(c) {
+                    cells += 1;
+                    covered += hit[j * nx + i] as usize;
+                }
+            }
+        }
+        covered as f32 / cells.max(1) as f32
+    }
+
+    /// The mean distance of (at most 2 000 of) the seen points to a surface given by its
+    /// signed distance.
+    fn residual(&self, sdf: impl Fn(Vec3) -> f32) -> f32 {
+        let step = self.input.points.len().div_ceil(2_000).max(1);
+        let d: Vec<f32> = self
+            .input
+            .points
+            .iter()
+            .step_by(step)
+            .map(|&p| sdf(p).abs())
+            .collect();
+        d.iter().sum::<f32>() / d.len().max(1) as f32
+    }
+
+    /// The real cameras turned by a quarter, a half and three quarters about the vertical
+    /// axis through `axis`.
+    fn turned_cameras(&self, axis: Vec3) -> Vec<Vec3> {
+        let mut out = Vec::new();
+        for k in 1..4 {
+            let q =
+                glam::Quat::from_axis_angle(self.frame.n, k as f32 * std::f32::consts::FRAC_PI_2);
+            out.extend(self.input.cameras.iter().map(|&c| axis + q * (c - axis)));
+        }
+        out
+    }
+
+    /// Spacing of a primitive's surface samples: the cloud's, grown to keep within
+    /// [`MAX_PREDICTED`] for a surface of `area`.
+    fn sample_spacing(&self, area: f32) -> f32 {
+        self.spacing
+            .max(MIN_PREDICTED_SPACING)
+            .max((area / MAX_PREDICTED as f32).sqrt())
+    }
+
+    fn accept_primitive(&self, c: &mut Candidate, size: f32) {
+        let limit = MIN_RESIDUAL.max(MAX_RESIDUAL_SHARE * size);
+        let coverage = c.top_coverage.unwrap_or(0.0);
+        c.note = if c.residual > limit {
+            Some(format!(
+                "the points lie {:.1} mm from it on average (at most {:.1} mm)",
+                c.residual * 1e3,
+                limit * 1e3
+            ))
+        } else if c.violations > MAX_VIOLATIONS {
+            Some(format!(
+                "{:.1} % of it lies where the camera saw free space",
+                c.violations * 100.0
+            ))
+        } else if coverage < MIN_TOP_COVERAGE {
+            Some(format!(
+                "only {:.0} % of its top was seen",
+                coverage * 100.0
+            ))
+        } else {
+            None
+        };
+        c.accepted = c.note.is_none();
+    }
+}
+
+/// A fitted prediction: what was tried, its points and its cameras.
+struct Prediction {
+    candidate: Candidate,
+    points: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    cameras: Vec<Vec3>,
+}
+
+/// The smallest-area rectangle about a convex outline (rotating calipers over its edges):
+/// centre, unit axis of its first side, half sizes.
+fn min_area_rectangle(outline: &[Vec2]) -> Option<(Vec2, Vec2, Vec2)> {
+    if outline.len() < 3 {
+        return None;
+    }
+    let mut best: Option<(f32, Vec2, Vec2, Vec2)> = None;
+    for i in 0..outline.len() {
+        let Some(a) = (outline[(i + 1) % outline.len()] - outline[i]).try_normalize() else {
+            continue;
+        };
+        let b = a.perp();
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        for p in outline {
+            let q = Vec2::new(p.dot(a), p.dot(b));
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+        let area = (hi.x - lo.x) * (hi.y - lo.y);
+        if best.is_none_or(|b| area < b.0) {
+            let mid = (lo + hi) * 0.5;
+            best = Some((area, a * mid.x + b * mid.y, a, (hi - lo) * 0.5));
+        }
+    }
+    best.map(|(_, c, a, h)| (c, a, h))
+}
+
+/// A box standing on the plane about the shadow's outline, up to the points' top.
+fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
+    let (centre, a, half) = min_area_rectangle(&ev.outline)?;
+    let b = a.perp();
+    let top = ev.top;
+    if !(half.min_element() > 0.0005 && top > 0.001) {
+        return None;
+    }
+    let f = ev.frame;
+    let local = |p: Vec3| {
+        let d = f.uv(p) - centre;
+        Vec3::new(d.dot(a), d.dot(b), f.height(p))
+    };
+    let sdf = |p: Vec3| {
+        let l = local(p);
+        let q = Vec3::new(
+            l.x.abs() - half.x,
+            l.y.abs() - half.y,
+            (l.z - top / 2.0).abs() - top / 2.0,
+        );
+        q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
+    };
+    let residual = ev.residual(sdf);
+    let (w, d) = (2.0 * half.x, 2.0 * half.y);
+    let s = ev.sample_spacing(2.0 * (w + d) * top + w * d);
+    let sample = |half: Vec2| {
+        let (w, d) = (2.0 * half.x, 2.0 * half.y);
+        let (mut pts, mut nrm) = (Vec::new(), Vec::new());
+        let steps = |len: f32| ((len / s).ceil() as usize).max(1);
+        let at = |x: f32, y: f32, h: f32| f.point(centre + a * x + b * y, h);
+        // The four sides, then the top.
+        for (axis, other, sign) in [(0, 1, 1.0f32), (0, 1, -1.0), (1, 0, 1.0), (1, 0, -1.0)] {
+            let (along, across) = (half[other], half[axis]);
+            let (nu, nh) = (steps(2.0 * along), steps(top));
+            for i in 0..=nu {
+                for j in 0..=nh {
+                    let t = -along + 2.0 * along * i as f32 / nu as f32;
+                    let h = top * j as f32 / nh as f32;
+                    let (x, y) = if axis == 0 {
+                        (sign * across, t)
+                    } else {
+                        (t, sign * across)
+                    };
+                    pts.push(at(x, y, h));
+                    let n2 = if axis == 0 { a * sign } else { b * sign };
+                    nrm.push(f.direction(n2));
+                }
+            }
+        }
+        let (nx, ny) = (steps(w), steps(d));
+        for i in 0..=nx {
+            for j in 0..=ny {
+                let x = -half.x + w * i as f32 / nx as f32;
+                let y = -half.y + d * j as f32 / ny as f32;
+                pts.push(at(x, y, top));
+                nrm.push(f.n);
+            }
+        }
+        (pts, nrm)
+    };
+    // Judged as fitted; added grown by the inflation, the unseen side a little fuller.
+    let (pts, nrm) = sample(half);
+    let (_, _, violations) = ev.filter(pts, nrm, ev.tolerance);
+    let (pts, nrm) = sample(half + Vec2::splat(ev.inflate));
+    let (points, normals, _) = ev.filter(pts, nrm, ev.tolerance);
+    let (lo, hi) = (
+        centre - half.x.max(half.y) * 1.5,
+        centre + half.x.max(half.y) * 1.5,
+    );
+    let coverage = ev.top_coverage(lo, hi, |c| {
+        let d = c - centre;
+        d.dot(a).abs() <= half.x && d.dot(b).abs() <= half.y
+    });
+    let base = f.point(centre, 0.0);
+    let axis = f.point(centre, top / 2.0);
+    let mut candidate = Candidate {
+        method: "box".into(),
+        accepted: false,
+        residual,
+        violations,
+        top_coverage: Some(coverage),
+        parameters: BTreeMap::from([
+            ("centre".into(), base.to_array().to_vec()),
+            (
+                "axes".into(),
+                [f.direction(a).to_array(), f.direction(b).to_array()].concat(),
+            ),
+            ("size".into(), vec![w, d, top]),
+        ]),
+        note: None,
+    };
+    ev.accept_primitive(&mut candidate, w.max(d).max(top));
+    Some(Prediction {
+        candidate,
+        points,
+        normals,
+        cameras: ev.turned_cameras(axis),
+    })
+}
+
+/// A circle through 2-D points: Kåsa's algebraic fit, then Gauss–Newton on the geometric
+/// distances.
+fn fit_circle(p: &[Vec2]) -> Option<(Vec2, f32)> {
+    if p.len() < 8 {
+        return None;
+    }
+    let mean = p.iter().sum::<Vec2>() / p.len() as f32;
+    let q: Vec<glam::DVec2> = p.iter().map(|v| (*v - mean).as_dvec2()).collect();
+    // Kåsa: u² + v² + D u + E v + F = 0 in the least-squares sense.
+    let mut m = glam::DMat3::ZERO;
+    let mut r = glam::DVec3::ZERO;
+    for v in &q {
+        let row = glam::DVec3::new(v.x, v.y, 1.0);
+        m += glam::DMat3::from_cols(row * row.x, row * row.y, row * row.z);
+        r += row * -(v.x * v.x + v.y * v.y);
+    }
+    if m.determinant().abs() < 1e-30 {
+        return None;
+    }
+    let s = m.inverse() * r;
+    let mut c = glam::DVec2::new(-s.x / 2.0, -s.y / 2.0);
+    let mut rad = (c.length_squared() - s.z).max(0.0).sqrt();
+    for _ in 0..10 {
+        let mut jtj = glam::DMat3::ZERO;
+        let mut jtr = glam::DVec3::ZERO;
+        for v in &q {
+            let d = *v - c;
+            let len = d.length().max(1e-12);
+            let res = len - rad;
+            let row = glam::DVec3::new(-d.x / len, -d.y / len, -1.0);
+            jtj += glam::DMat3::from_cols(row * row.x, row * row.y, row * row.z);
+            jtr += row * res;
+        }
+        if jtj.determinant().abs() < 1e-30 {
+            break;
+        }
+        let step = jtj.inverse() * jtr;
+        c -= glam::DVec2::new(step.x, step.y);
+        rad -= step.z;
+    }
+    (rad.is_finite() && rad > 0.0).then(|| (c.as_vec2() + mean, rad as f32))
+}
+
+/// An upright cylinder standing on the plane: a circle fitted to the shadow of the side
+/// points (normals within 66° of horizontal, below the top's band), up to the points' top.
+fn fit_cylinder(ev: &Evidence<'_>) -> Option<Prediction> {
+    let f = ev.frame;
+    let top = ev.top;
+    let band = (0.1 * top).max(0.005);
+    let step = ev.input.points.len().div_ceil(3_000).max(1);
+    let side: Vec<Vec2> = ev
+        .input
+        .points
+        .iter()
+        .zip(ev.input.normals)
+        .step_by(step)
+        .filter(|(p, n)| n.dot(f.n).abs() < 0.4 && f.height(**p) < top - band)
+        .map(|(p, _)| f.uv(*p))
+        .collect();
+    let (centre, radius) = fit_circle(&side)?;
+    let (lo, hi) = ev.outline.iter().fold(
+        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let extent = (hi - lo).max_element();
+    if !(radius > 0.002 && radius < extent.max(0.01) * 2.0 && top > 0.001) {
+        return None;
+    }
+    // The arc the side points cover, about the fitted centre.
+    let mut angles: Vec<f32> = side.iter().map(|p| (*p - centre).to_angle()).collect();
+    angles.sort_by(f32::total_cmp);
+    let gap = angles.windows(2).map(|w| w[1] - w[0]).fold(
+        angles[0] + std::f32::consts::TAU - angles[angles.len() - 1],
+        f32::max,
+    );
+    let arc = std::f32::consts::TAU - gap;
+    let sdf = |p: Vec3| {
+        let radial = (f.uv(p) - centre).length() - radius;
+        let h = f.height(p);
+        let dz = (h - top / 2.0).abs() - top / 2.0;
+        let q = Vec2::new(radial, dz);
+        q.max(Vec2::ZERO).length() + q.max_element().min(0.0)
+    };
+    let residual = ev.residual(sdf);
+    let s = ev.sample_spacing(
+        std::f32::consts::TAU * radius * top + std::f32::consts::PI * radius * radius,
+    );
+    let sample = |radius: f32| {
+        let (mut pts, mut nrm) = (Vec::new(), Vec::new());
+        let around = ((std::f32::consts::TAU * radius / s).ceil() as usize).max(8);
+        let nh = ((top / s).ceil() as usize).max(1);
+        for i in 0..around {
+            let d = Vec2::from_angle(std::f32::consts::TAU * i as f32 / around as f32);
+            for j in 0..=nh {
+                pts.push(f.point(centre + d * radius, top * j as f32 / nh as f32));
+                nrm.push(f.direction(d));
+            }
+        }
+        let rings = ((radius / s).ceil() as usize).max(1);
+        pts.push(f.point(centre, top));
+        nrm.push(f.n);
+        for k in 1..=rings {
+            let r = radius * k as f32 / rings as f32;
+            let m = ((std::f32::consts::TAU * r / s).ceil() as usize).max(6);
+            for i in 0..m {
+                let d = Vec2::from_angle(std::f32::consts::TAU * i as f32 / m as f32);
+                pts.push(f.point(centre + d * r, top));
+                nrm.push(f.n);
+            }
+        }
+        (pts, nrm)
+    };
+    // Judged as fitted; added grown by the inflation, the unseen side a little fuller.
+    let (pts, nrm) = sample(radius);
+    let (_, _, violations) = ev.filter(pts, nrm, ev.tolerance);
+    let (pts, nrm) = sample(radius + ev.inflate);
+    let (points, normals, _) = ev.filter(pts, nrm, ev.tolerance);
+    let coverage = ev.top_coverage(centre - radius, centre + radius, |c| {
+        c.distance(centre) <= radius
+    });
+    let mut candidate = Candidate {
+        method: "cylinder".into(),
+        accepted: false,
+        residual,
+        violations,
+        top_coverage: Some(coverage),
+        parameters: BTreeMap::from([
+            ("centre".into(), f.point(centre, 0.0).to_array().to_vec()),
+            ("axes".into(), f.n.to_array().to_vec()),
+            ("size".into(), vec![radius, top]),
+            ("arc_deg".into(), vec![arc.to_degrees()]),
+        ]),
+        note: None,
+    };
+    ev.accept_primitive(&mut candidate, (2.0 * radius).max(top));
+    if candidate.accepted && arc < std::f32::consts::FRAC_PI_2 {
+        candidate.accepted = false;
+        candidate.note = Some(format!(
+            "its side points cover only {:.0}° of the circle (at least 90°)",
+            arc.to_degrees()
+        ));
+    }
+    Some(Prediction {
+        candidate,
+        points,
+        normals,
+        cameras: ev.turned_cameras(f.point(centre, top / 2.0)),
+    })
+}
+
+/// Directions tried by the symmetry search, either side of the view's.
+const SYMMETRY_TURNS: usize = 13;
+/// How far either side of the view's direction the search turns the plane's normal.
+const SYMMETRY_SPREAD: f32 = std::f32::consts::FRAC_PI_4;
+/// Offsets tried per direction.
+const SYMMETRY_OFFSETS: usize = 40;
+/// The share of mirrored points the search lets lie in seen free space.
+const SYMMETRY_SEARCH_VIOLATIONS: f32 = 0.005;
+/// Seen points the search mirrors (at most).
+const SYMMETRY_POINTS: usize = 400;
+
+/// The seen points mirrored through a vertical plane found by search: per direction turned
+/// up to 45° from the camera's horizontal view, the nearest plane to the camera whose mirror
+/// image the cameras do not contradict; of those, the one whose completed shadow is smallest.
+fn fit_symmetry(ev: &Evidence<'_>) -> Option<Prediction> {
+    use rayon::prelude::*;
+    let f = ev.frame;
+    let pts = ev.input.points;
+    let centre = pts.iter().sum::<Vec3>() / pts.len() as f32;
+    let cam = *ev.input.cameras.first()?;
+    let view = f.uv(centre) - f.uv(cam);
+    let view = view.try_normalize()?;
+    let step = pts.len().div_ceil(SYMMETRY_POINTS).max(1);
+    let sub: Vec<Vec3> = pts.iter().step_by(step).copied().collect();
+    let reflect = |p: Vec3, h: Vec3, s: f32| p - 2.0 * (p.dot(h) - s) * h;
+    let area = |pts2: &[Vec2]| -> f32 {
+        let p3: Vec<Vec3> = pts2.iter().map(|p| f.point(*p, 0.0)).collect();
+        let o: Vec<Vec2> = crate::cloud::hull::outline(&p3, f.n)
+            .into_iter()
+            .map(|p| f.uv(p))
+            .collect();
+        let mut a = 0.0;
+        for i in 0..o.len() {
+            a += o[i].perp_dot(o[(i + 1) % o.len()]);
+        }
+        a.abs() / 2.0
+    };
+    let best = (0..SYMMETRY_TURNS)
+        .into_par_iter()
+        .filter_map(|k| {
+            let t =
+                -SYMMETRY_SPREAD + 2.0 * SYMMETRY_SPREAD * k as f32 / (SYMMETRY_TURNS - 1) as f32;
+            let h = f.direction(Vec2::from_angle(t).rotate(view));
+            let xs: Vec<f32> = sub.iter().map(|p| p.dot(h)).collect();
+            let (x0, x1) = xs
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            let from = x0 + 0.25 * (x1 - x0);
+            let to = x1 + 0.25 * (x1 - x0);
+            (0..=SYMMETRY_OFFSETS).find_map(|j| {
+                let s = from + (to - from) * j as f32 / SYMMETRY_OFFSETS as f32;
+                let bad = sub
+                    .iter()
+                    .filter(|&&p| ev.views.seen_free(reflect(p, h, s), ev.tolerance, 0.0))
+                    .count();
+                (bad as f32 <= SYMMETRY_SEARCH_VIOLATIONS * sub.len() as f32).then(|| {
+                    let mut all: Vec<Vec2> = sub.iter().map(|&p| f.uv(p)).collect();
+                    all.extend(sub.iter().map(|&p| f.uv(reflect(p, h, s))));
+                    (area(&all), k, h, s)
+                })
+            })
+        })
+        .min_by(|a, b| {
+            a.0.total_cmp(&b.0).then(
+                a.1.abs_diff(SYMMETRY_TURNS / 2)
+                    .cmp(&b.1.abs_diff(SYMMETRY_TURNS / 2)),
+            )
+        })?;
+    let (_, _, h, s) = best;
+    // Judged at the plane found; added from the plane moved back by half the inflation (the
+    // mirror image a full inflation deeper).
+    let judged = s;
+    let s = s + 0.5 * ev.inflate;
+    // The mirror image at the predicted points' spacing: every `thin`-th seen point.
+    let (lo, hi) = crate::cloud::bounds(pts);
+    let d = hi - lo;
+    let area = 2.0 * (d.x * d.y + d.y * d.z + d.x * d.z);
+    let spacing = ev.sample_spacing(area);
+    let thin = ((spacing / ev.spacing).powi(2).floor() as usize)
+        .max(pts.len().div_ceil(MAX_PREDICTED))
+        .max(1);
+    let mirrored: Vec<Vec3> = pts
+        .iter()
+        .step_by(thin)
+        .map(|&p| reflect(p, h, s))
+        .collect();
+    let mirrored_n: Vec<Vec3> = ev
+        .input
+        .normals
+        .iter()
+        .step_by(thin)
+        .map(|&n| n - 2.0 * n.dot(h) * h)
+        .collect();
+    let landed: Vec<f32> = mirrored
+        .iter()
+        .step_by(step.div_ceil(thin).max(1))
+        .map(|&p| ev.nearest(p))
+        .filter(|&d| d < ev.near)
+        .collect();
+    let residual = landed.iter().sum::<f32>() / landed.len().max(1) as f32;
+    let (points, normals, violations) = ev.filter(mirrored, mirrored_n, 0.0);
+    let candidate = Candidate {
+        method: "symmetry".into(),
+        accepted: violations <= MAX_SYMMETRY_VIOLATIONS,
+        residual,
+        violations,
+        top_coverage: None,
+        parameters: BTreeMap::from([("normal".into(), vec![h.x, h.y, h.z, -judged])]),
+        note: (violations > MAX_SYMMETRY_VIOLATIONS).then(|| {
+            format!(
+                "{:.1} % of its points lie where the camera saw free space",
+                violations * 100.0
+            )
+        }),
+    };
+    Some(Prediction {
+        candidate,
+        points,
+        normals,
+        cameras: ev.input.cameras.iter().map(|&c| reflect(c, h, s)).collect(),
+    })
+}
+
+/// Completes a view by `method` (not [`Completion::None`] or [`Completion::Mirror`], which
+/// the pipeline does itself). `box`, `cylinder` and `symmetry` need the plane and a camera;
+/// `auto` completes nothing without them.
+pub fn complete(method: Completion, input: &Input<'_>) -> Result<Completed> {
+    let name = crate::names::Named::name(method);
+    let none = |note: &str| Completed {
+        note: Some(note.into()),
+        ..Default::default()
+    };
+    let Some(plane) = input.plane else {
+        if method == Completion::Auto {
+            return Ok(none(
+                "no support plane: nothing is known of the unseen side",
+            ));
+        }
+        return Err(Error::invalid(
+            "complete",
+            format!("{name} completion needs the support plane the object stands on (`plane`, or plan's segmentation)"),
+        ));
+    };
+    if input.cameras.is_empty() || input.points.len() < 8 {
+        if method == Completion::Auto {
+            return Ok(none(
+                "no camera or too few points: the cloud is taken as it is",
+            ));
+        }
+        return Err(Error::invalid(
+            "complete",
+            format!("{name} completion needs the camera that saw the cloud (`camera`) and at least 8 points"),
+        ));
+    }
+    let ev = Evidence::new(*input, plane)?;
+    let mut tried: Vec<Prediction> = Vec::new();
+    match method {
+        Completion::Box => tried.extend(fit_box(&ev)),
+        Completion::Cylinder => tried.extend(fit_cylinder(&ev)),
+        Completion::Symmetry => tried.extend(fit_symmetry(&ev)),
+        Completion::Auto => {
+            tried.extend(fit_box(&ev));
+            tried.extend(fit_cylinder(&ev));
+            if !tried.iter().any(|p| p.candidate.accepted) {
+                tried.extend(fit_symmetry(&ev));
+            }
+        }
+        Completion::None | Completion::Mirror => {
+            return Err(Error::invalid(
+                "complete",
+                format!("{name} is not a fitted completion"),
+            ))
+        }
+    }
+    let candidates: Vec<Candidate> = tried.iter().map(|p| p.candidate.clone()).collect();
+    let chosen = if method == Completion::Auto {
+        tried
+            .into_iter()
+            .filter(|p| p.candidate.accepted)
+            .min_by(|a, b| a.candidate.residual.total_cmp(&b.candidate.residual))
+    } else {
+        tried.into_iter().next()
+    };
+    let Some(p) = chosen else {
+        return Ok(Completed {
+            candidates,
+            note: Some(if method == Completion::Auto {
+                "no prediction fits: unseen space stays unseen".into()
+            } else {
+                format!("{name}: the points give no fit")
+            }),
+            ..Default::default()
+        });
+    };
+    let method = match p.candidate.method.as_str() {
+        "box" => Completion::Box,
+        "cylinder" => Completion::Cylinder,
+        _ => Completion::Symmetry,
+    };
+    Ok(Completed {
+        method,
+        points: p.points,
+        normals: p.normals,
+        cameras: p.cameras,
+        candidates,
+        note: None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_smallest_rectangle_of_a_turned_rectangle_is_itself() {
+        let a = Vec2::from_angle(0.4);
+        let b = a.perp();
+        let c = Vec2::new(0.3, -0.1);
+        let corners: Vec<Vec2> = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+            .iter()
+            .map(|&(x, y)| c + a * (0.05 * x) + b * (0.02 * y))
+            .collect();
+        let (centre, axis, half) = min_area_rectangle(&corners).unwrap();
+        assert!(centre.distance(c) < 1e-5, "{centre}");
+        let mut h = [half.x, half.y];
+        h.sort_by(f32::total_cmp);
+        assert!(
+            (h[0] - 0.02).abs() < 1e-5 && (h[1] - 0.05).abs() < 1e-5,
+            "{half}"
+        );
+        assert!(axis.dot(a).abs() > 0.9999 || axis.dot(b).abs() > 0.9999);
+    }
+
+    #[test]
+    fn a_circle_is_fitted_from_a_third_of_its_arc() {
+        let c = Vec2::new(0.1, 0.2);
+        let p: Vec<Vec2> = (0..60)
+            .map(|i| c + Vec2::from_angle(0.3 + 2.1 * i as f32 / 59.0) * 0.033)
+            .collect();
+        let (centre, r) = fit_circle(&p).unwrap();
+        assert!(
+            centre.distance(c) < 1e-4 && (r - 0.033).abs() < 1e-4,
+            "{centre} {r}"
+        );
+    }
+}
