@@ -293,13 +293,6 @@ impl<'a> Evidence<'a> {
                 }
             })
             .collect();
-        if std::env::var("GM_DEBUG").is_ok() {
-            for (p, v) in points.iter().zip(&verdict) {
-                if *v == Some(true) {
-                    eprintln!("V {} {} {}", p.x, p.y, p.z);
-                }
-            }
-        }
         let tested = verdict.iter().filter(|v| v.is_some()).count();
         let bad = verdict.iter().filter(|v| **v == Some(true)).count();
         let (mut kept, mut kept_n) = (Vec::new(), Vec::new());

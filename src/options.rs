@@ -99,6 +99,9 @@ pub struct Settings {
     pub radius: RadiusSpec,
     /// Where the points are written with the normals used.
     pub normals_out: Option<PathBuf>,
+    /// Where the object's points and those completion predicted are written (`label` 0 seen,
+    /// 1 predicted).
+    pub completed_out: Option<PathBuf>,
     /// The DATA section of a `.pcd` written by `normals_out`.
     pub pcd_data: PcdData,
     /// The picture.
@@ -119,6 +122,7 @@ impl Settings {
             rolls: 0,
             radius: RadiusSpec::Default,
             normals_out: None,
+            completed_out: None,
             pcd_data: PcdData::Binary,
             picture: PictureSpec::default(),
             views: None,
@@ -542,6 +546,17 @@ pub static OPTIONS: &[OptionDef] = &[
         "Also write the object's points with the normals used (.ply, .pcd or .xyz, by extension)",
         |s, t| {
             s.normals_out = Some(t.into());
+            Ok(())
+        },
+    ),
+    def(
+        "completed_out",
+        Scoring,
+        Some("FILE.ply|FILE.pcd"),
+        None,
+        "Also write the object's points and the points --complete predicted, with a label field: 0 seen, 1 predicted (.ply or .pcd)",
+        |s, t| {
+            s.completed_out = Some(t.into());
             Ok(())
         },
     ),

@@ -569,6 +569,42 @@ impl Prepared {
         })
     }
 
+    /// Writes the object's points and those completion predicted to `path` (`.ply` or
+    /// `.pcd`, with a `label` field: 0 seen, 1 predicted; the first camera as the viewpoint).
+    pub fn write_completed(&self, path: &std::path::Path) -> Result<()> {
+        let format = cloud::CloudFormat::from_path(path)?;
+        if matches!(format, cloud::CloudFormat::Xyz) {
+            return Err(Error::invalid(
+                "completed_out",
+                format!(
+                    "{}: needs .ply or .pcd (a label field marks the predicted points)",
+                    path.display()
+                ),
+            ));
+        }
+        let labels: Vec<u32> = (0..self.cloud.points.len())
+            .map(|i| (i >= self.observed_points) as u32)
+            .collect();
+        let viewpoint = self.cameras.first().copied().unwrap_or(Vec3::ZERO);
+        let bytes = cloud::encode_labelled(
+            &self.cloud.points,
+            &self.cloud.normals,
+            &labels,
+            format,
+            viewpoint,
+        );
+        crate::files::write_atomic(path, &bytes)
+    }
+
+    /// Per point of the cloud, whether completion predicted it; `None` when nothing was.
+    pub fn predicted_flags(&self) -> Option<Vec<bool>> {
+        (self.cloud.points.len() > self.observed_points).then(|| {
+            (0..self.cloud.points.len())
+                .map(|i| i >= self.observed_points)
+                .collect()
+        })
+    }
+
     /// Per result, whether a contact lies on a predicted point (the nearest point to either
     /// contact is one the camera did not see); `None` when nothing was predicted.
     pub fn predicted(&self, results: &[PoseResult]) -> Option<Vec<bool>> {

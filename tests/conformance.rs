@@ -606,6 +606,53 @@ fn single_view<B: Backend>(b: &mut B) {
     }
 }
 
+/// A single view completed (SPEC §10, `--complete box`): the generated box standing on its
+/// table, seen by one camera, its unseen side predicted and seen by three virtual cameras;
+/// the predicted points and the extra depth images score alike on every backend.
+fn completed_view<B: Backend>(b: &mut B) {
+    use graspmap::cloud::generate::mesh;
+    use graspmap::cloud::scan::{scan_mesh, ScanCamera};
+    let (vertices, faces) = mesh(Shape::Box(Vec3::new(0.06, 0.04, 0.1)));
+    let cam = Vec3::new(0.4, 0.25, 0.3);
+    let (points, normals) =
+        scan_mesh(&vertices, &faces, &ScanCamera::new(cam, Vec3::ZERO)).unwrap();
+    let cloud = graspmap::cloud::from_raw(
+        std::path::Path::new("box view"),
+        graspmap::cloud::RawCloud {
+            positions: points,
+            normals: Some(normals),
+            faces: Vec::new(),
+            colors: None,
+            viewpoint: Some(cam),
+            labels: None,
+        },
+        &graspmap::cloud::LoadOptions::default(),
+    )
+    .unwrap();
+    let mut inputs = Inputs::new("box view");
+    inputs.cameras = vec![graspmap::pipeline::CameraSource::At(cam)];
+    inputs.plane = Some(graspmap::plane::Plane::new(Vec3::Z, 0.05).unwrap());
+    inputs.complete = Some(graspmap::complete::Completion::Box);
+    let prepared = graspmap::pipeline::prepare_cloud(&inputs, cloud).unwrap();
+    assert_eq!(
+        prepared.scene.views.cameras.len(),
+        4,
+        "the camera and three virtual ones"
+    );
+    // The brute-force twin knows no support plane: the table is tested in `obstacles`.
+    let mut scene = prepared.scene.clone();
+    scene.plane = None;
+    let poses = grid(prepared.params.com, 0.075, 1024, 4);
+    let counts = check(
+        "completed box view",
+        &scene,
+        &prepared.params,
+        &poses,
+        &b.score(&scene, &prepared.params, &poses),
+    );
+    assert!(counts[0] > 100, "ok poses common: {counts:?}");
+}
+
 /// The backend's robust measures against the CPU twin on the same samples: identical but
 /// where some sample of the pose lies on a boundary (as `check` allows for a pose), and then
 /// rarely; the poses' own results pass `check`.
@@ -834,6 +881,8 @@ macro_rules! conformance {
             fn the_longest_walk_is_not_cut_short() { run(longest_walk) }
             #[test]
             fn single_views_occlude() { run(single_view) }
+            #[test]
+            fn completed_views_agree() { run(completed_view) }
             #[test]
             fn pose_noise_samples_agree() { run(pose_noise) }
             #[test]

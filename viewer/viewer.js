@@ -123,7 +123,11 @@ async function main() {
   pointGeometry.setAttribute('color', pointColors);
   const points = new THREE.Points(pointGeometry, new THREE.PointsMaterial({ size: pointSize, vertexColors: true }));
   scene.add(points);
-  $('pointcount').textContent = meta.points < meta.points_total ? `${meta.points} of ${meta.points_total} points drawn` : `${meta.points} points`;
+  // Points a completion predicted (SPEC §10) are drawn blue.
+  const predicted = meta.predicted > 0 ? get('predicted') : null;
+  $('pointcount').textContent =
+    (meta.points < meta.points_total ? `${meta.points} of ${meta.points_total} points drawn` : `${meta.points} points`) +
+    (predicted ? `, ${meta.predicted} predicted (blue)` : '');
   let zlo = Infinity;
   let zhi = -Infinity;
   for (let i = 2; i < pts.length; i += 3) {
@@ -142,9 +146,10 @@ async function main() {
         const t = zhi > zlo ? (pts[i + 2] - zlo) / (zhi - zlo) : 0.5;
         const lit = Math.max(0, (nrm[i] * light.x + nrm[i + 1] * light.y + nrm[i + 2] * light.z) / 127);
         const s = (0.55 + 0.45 * t) * (0.45 + 0.55 * lit);
-        c[i] = 219 * s;
-        c[i + 1] = 199 * s;
-        c[i + 2] = 168 * s;
+        const seen = !predicted || predicted[i / 3] === 0;
+        c[i] = (seen ? 219 : 120) * s;
+        c[i + 1] = (seen ? 199 : 165) * s;
+        c[i + 2] = (seen ? 168 : 230) * s;
       }
     }
     pointColors.needsUpdate = true;

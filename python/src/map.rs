@@ -88,6 +88,9 @@ pub(crate) fn finish(
         let bytes = graspmap::cloud::encode(&c.points, Some(&c.normals), format);
         graspmap::files::write_atomic(path, &bytes).map_err(py_error)?;
     }
+    if let Some(path) = &o.completed_out {
+        prepared.write_completed(path).map_err(py_error)?;
+    }
     let draw = o.out.is_some() && o.grid && !o.no_render;
     let picture = if draw {
         let c = &prepared.cloud;
@@ -112,7 +115,15 @@ pub(crate) fn finish(
         let (c, spec) = (&prepared.cloud, &o.picture);
         let dir = o.out.clone().unwrap_or_default();
         py.detach(|| {
-            graspmap::render::page::write_map_page(&map, &c.points, &c.normals, spec, &dir, html)
+            graspmap::render::page::write_map_page(
+                &map,
+                &c.points,
+                &c.normals,
+                prepared.predicted_flags().as_deref(),
+                spec,
+                &dir,
+                html,
+            )
         })
         .map_err(py_error)?;
     }
@@ -196,6 +207,7 @@ impl Map {
                 json: &self.info,
                 points: &object.points,
                 normals: &object.normals,
+                predicted: None,
                 spec: &spec,
                 source: Path::new("map.csv"),
             })

@@ -248,7 +248,15 @@ fn holding(
         ..Default::default()
     };
     let page = dir.join("map.html");
-    graspmap::render::page::write_map_page(map, &c.points, &c.normals, &spec, dir, &page)?;
+    graspmap::render::page::write_map_page(
+        map,
+        &c.points,
+        &c.normals,
+        prepared.predicted_flags().as_deref(),
+        &spec,
+        dir,
+        &page,
+    )?;
     if !quiet {
         println!(
             "apple: wrote {} and {} (p_hold, the probability that a grasp holds)",

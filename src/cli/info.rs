@@ -1,6 +1,7 @@
 //! `graspmap info`: what a cloud is, as graspmap reads it.
 
 use clap::Args;
+use graspmap::names::Named;
 
 use super::CloudArgs;
 
@@ -19,6 +20,12 @@ pub(crate) struct InfoArgs {
     /// Segmentation: the RANSAC seed.
     #[arg(long, value_name = "S", default_value_t = 0)]
     pub segment_seed: u64,
+    /// With --segment plane: write each object's points and the points completion predicts for its unseen side (SPEC §10; the camera from the file), with a label field: 0 seen, 1 predicted (.ply or .pcd).
+    #[arg(long, value_name = "FILE", requires = "segment")]
+    pub completed_out: Option<std::path::PathBuf>,
+    /// How --completed-out completes each object: symmetry, box, cylinder or auto (mirror needs no plane: use map).
+    #[arg(long, value_parser = super::named::<graspmap::complete::Completion>(), default_value = "auto")]
+    pub complete: graspmap::complete::Completion,
 }
 
 /// Runs `graspmap info`.
@@ -92,6 +99,33 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                 println!(
                     "dropped:     {} points in clusters under {} points",
                     s.dropped, args.tolerances.min_cluster
+                );
+            }
+            if let Some(path) = &args.completed_out {
+                let camera = cloud.viewpoint.ok_or_else(|| {
+                    anyhow::anyhow!("--completed-out: {} records no camera (a PCD VIEWPOINT or the PLY camera comment scan writes)", args.cloud.cloud.display())
+                })?;
+                let (points, normals, labels, methods) =
+                    graspmap::workflows::plan::complete_objects(
+                        &cloud,
+                        &s,
+                        camera,
+                        args.complete,
+                        graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN,
+                    )?;
+                let format = graspmap::cloud::CloudFormat::from_path(path)?;
+                if matches!(format, graspmap::cloud::CloudFormat::Xyz) {
+                    anyhow::bail!("--completed-out: {} needs .ply or .pcd (a label field marks the predicted points)", path.display());
+                }
+                let bytes =
+                    graspmap::cloud::encode_labelled(&points, &normals, &labels, format, camera);
+                graspmap::files::write_atomic(path, &bytes)?;
+                let predicted = labels.iter().filter(|&&l| l == 1).count();
+                println!(
+                    "completed:   {} ({}), {predicted} points predicted; wrote {}",
+                    methods.join(", "),
+                    args.complete.name(),
+                    path.display()
                 );
             }
         }

@@ -55,6 +55,11 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     };
     sampling.validate()?;
     super::write_normals(&settings, &prepared.cloud)?;
+    if let Some(path) = &settings.completed_out {
+        prepared
+            .write_completed(path)
+            .map_err(|e| anyhow::anyhow!("writing --completed-out: {e}"))?;
+    }
     let work = sampling.count() as f64
         * prepared.scene.total_points() as f64
         * super::evaluations_per_pose(&inputs);
@@ -69,7 +74,13 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
     if let Some(html) = &picture.html {
         let c = &prepared.cloud;
         graspmap::render::page::write_map_page(
-            &map, &c.points, &c.normals, &picture, &args.out, html,
+            &map,
+            &c.points,
+            &c.normals,
+            prepared.predicted_flags().as_deref(),
+            &picture,
+            &args.out,
+            html,
         )?;
         if !quiet {
             println!("wrote {}", html.display());

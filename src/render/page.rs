@@ -136,6 +136,8 @@ pub struct PageInput<'a> {
     pub points: &'a [Vec3],
     /// Their normals.
     pub normals: &'a [Vec3],
+    /// Per point, whether completion predicted it (SPEC §10); drawn apart.
+    pub predicted: Option<&'a [bool]>,
     /// The initial look.
     pub spec: &'a PictureSpec,
     /// The map's `map.csv` (written or to be written).
@@ -235,7 +237,7 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         let lut: Vec<u8> = c.table().iter().flat_map(|x| x.map(to_byte)).collect();
         blob.u8(&format!("lut:{name}"), &lut);
     }
-    let (kept, point_size) = carry_object(&mut blob, input);
+    let (kept, point_size, predicted) = carry_object(&mut blob, input);
 
     let cloud = input.json["cloud"].as_str().unwrap_or("").to_string();
     let occluded = table
@@ -276,6 +278,7 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         "points": kept,
         "point_size": point_size,
         "points_total": input.points.len(),
+        "predicted": predicted,
         "arrays": blob.arrays,
         "generator": concat!("graspmap ", env!("CARGO_PKG_VERSION")),
     });
@@ -288,11 +291,12 @@ pub fn write_page(path: &Path, input: &PageInput<'_>) -> Result<()> {
 }
 
 /// Writes the page of `map` (about to be written, or written, to `dir`), whose object has
-/// `points` and `normals`, to `out`.
+/// `points` and `normals` (and, per point, whether completion predicted it), to `out`.
 pub fn write_map_page(
     map: &crate::GraspMap,
     points: &[Vec3],
     normals: &[Vec3],
+    predicted: Option<&[bool]>,
     spec: &PictureSpec,
     dir: &Path,
     out: &Path,
@@ -304,6 +308,7 @@ pub fn write_map_page(
             json: &map.to_json(),
             points,
             normals,
+            predicted,
             spec,
             source: &dir.join("map.csv"),
         },
@@ -320,6 +325,12 @@ pub fn write_dir_page(
 ) -> Result<()> {
     let (csv, table, json) = crate::map_table::read_folder(dir)?;
     let object = super::scene::map_cloud(&json, &dir.join("map.json"), cloud)?;
+    // A completed cloud (`--completed-out`) labels its predicted points 1.
+    let predicted: Option<Vec<bool>> = object
+        .labels
+        .as_ref()
+        .filter(|_| json["completion"]["predicted_points"].as_u64().unwrap_or(0) > 0)
+        .map(|l| l.iter().map(|&v| v == 1).collect());
     write_page(
         out,
         &PageInput {
@@ -327,6 +338,7 @@ pub fn write_dir_page(
             json: &json,
             points: &object.points,
             normals: &object.normals,
+            predicted: predicted.as_deref(),
             spec,
             source: &csv,
         },
@@ -398,10 +410,22 @@ fn carry_rows(blob: &mut Blob, table: &Table, rows: &[usize]) -> Vec<Value> {
     columns
 }
 
-/// Stores the object's points (at most [`MAX_POINTS`]), their normals (i8) and the
-/// gripper's boxes at rest; returns how many points and their square's width in metres.
-fn carry_object(blob: &mut Blob, input: &PageInput<'_>) -> (usize, f32) {
+/// Stores the object's points (at most [`MAX_POINTS`]), their normals (i8), which were
+/// predicted (u8, when any) and the gripper's boxes at rest; returns how many points, their
+/// square's width in metres and how many of them were predicted.
+fn carry_object(blob: &mut Blob, input: &PageInput<'_>) -> (usize, f32, usize) {
     let keep = strided(input.points.len(), MAX_POINTS);
+    let mut predicted = 0;
+    if let Some(flags) = input.predicted {
+        let drawn: Vec<u8> = keep
+            .iter()
+            .map(|&i| flags.get(i).copied().unwrap_or(false) as u8)
+            .collect();
+        predicted = drawn.iter().map(|&f| f as usize).sum();
+        if predicted > 0 {
+            blob.push("predicted", "u8", 1, &drawn);
+        }
+    }
     let points: Vec<f32> = keep
         .iter()
         .flat_map(|&i| input.points[i].to_array())
@@ -436,7 +460,7 @@ fn carry_object(blob: &mut Blob, input: &PageInput<'_>) -> (usize, f32) {
         .flat_map(|c| c.to_array())
         .collect();
     blob.f32("hand", &hand);
-    (keep.len(), point_size)
+    (keep.len(), point_size, predicted)
 }
 
 /// `m` evenly strided indices of `0..n` (all of them when `n ≤ m`).

@@ -179,6 +179,41 @@ fn object_cloud(cloud: &Cloud, idx: &[usize], plane: Option<&Plane>) -> Cloud {
     }
 }
 
+/// A view's objects completed (SPEC §10): the points of every object `segments` found, then
+/// each object's predicted points, and per point 0 (seen) or 1 (predicted); and per object
+/// the method used.
+pub fn complete_objects(
+    cloud: &Cloud,
+    segments: &Segments,
+    camera: Vec3,
+    method: crate::complete::Completion,
+    margin: f32,
+) -> Result<(Vec<Vec3>, Vec<Vec3>, Vec<u32>, Vec<String>)> {
+    let (mut points, mut normals, mut labels, mut methods) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for idx in &segments.objects {
+        let object = object_cloud(cloud, idx, segments.plane.as_ref());
+        let done = crate::complete::complete(
+            method,
+            &crate::complete::Input {
+                points: &object.points,
+                normals: &object.normals,
+                plane: segments.plane.as_ref(),
+                cameras: &[camera],
+                margin,
+            },
+        )?;
+        points.extend_from_slice(&object.points);
+        normals.extend_from_slice(&object.normals);
+        labels.extend(std::iter::repeat_n(0, object.points.len()));
+        points.extend_from_slice(&done.points);
+        normals.extend_from_slice(&done.normals);
+        labels.extend(std::iter::repeat_n(1, done.points.len()));
+        methods.push(crate::names::Named::name(done.method).to_string());
+    }
+    Ok((points, normals, labels, methods))
+}
+
 /// The figures of each grasp `plan.csv` (and Python's `Scorer.plan`) gives, after its
 /// pose and `score`: SPEC §5's, the contacts, and SPEC §16's holding.
 pub const PLAN_FIGURES: [&str; 22] = [

@@ -1,0 +1,462 @@
+//! Completion of a single view on a support plane (SPEC §10, `--complete`): fitted boxes and
+//! cylinders against the shapes they were scanned from, `auto`'s choice, the safety of the
+//! completed maps against the whole object, the `predicted` column against a brute-force
+//! nearest point, the completed cloud, `plan`'s default and the bad inputs.
+
+mod common;
+
+use std::path::Path;
+
+use glam::Vec3;
+use graspmap::cloud::generate::{mesh, Shape};
+use graspmap::cloud::scan::{scan_mesh, ScanCamera};
+use graspmap::cloud::{from_raw, Cloud, LoadOptions, RawCloud};
+use graspmap::complete::{complete, Completion, Input};
+use graspmap::pipeline::CameraSource;
+use graspmap::plane::Plane;
+use graspmap::score::score_cpu;
+use graspmap::{Directions, Inputs, Status};
+
+/// A closed upright cylinder of `radius` and `height` standing on z = 0.
+fn cylinder_mesh(radius: f32, height: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let n = 96u32;
+    let mut v = vec![Vec3::ZERO, Vec3::new(0.0, 0.0, height)];
+    for i in 0..n {
+        let a = std::f32::consts::TAU * i as f32 / n as f32;
+        let (x, y) = (radius * a.cos(), radius * a.sin());
+        v.push(Vec3::new(x, y, 0.0));
+        v.push(Vec3::new(x, y, height));
+    }
+    let mut f = Vec::new();
+    for i in 0..n {
+        let (b0, t0) = (2 + 2 * i, 3 + 2 * i);
+        let (b1, t1) = (2 + 2 * ((i + 1) % n), 3 + 2 * ((i + 1) % n));
+        f.push([0, b1, b0]);
+        f.push([1, t0, t1]);
+        f.push([b0, b1, t1]);
+        f.push([b0, t1, t0]);
+    }
+    (v, f)
+}
+
+/// The box of the generated shapes, 60 × 40 × 100 mm, moved to stand on z = 0.
+fn box_mesh() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let (v, f) = mesh(Shape::Box(Vec3::new(0.06, 0.04, 0.1)));
+    (
+        v.into_iter()
+            .map(|p| p + Vec3::new(0.0, 0.0, 0.05))
+            .collect(),
+        f,
+    )
+}
+
+/// The mesh's view from `camera` (looking at its middle) as a cloud.
+fn view(mesh: &(Vec<Vec3>, Vec<[u32; 3]>), camera: Vec3, look_at: Vec3) -> Cloud {
+    let (p, n) = scan_mesh(&mesh.0, &mesh.1, &ScanCamera::new(camera, look_at)).unwrap();
+    from_raw(
+        Path::new("view"),
+        RawCloud {
+            positions: p,
+            normals: Some(n),
+            faces: Vec::new(),
+            colors: None,
+            viewpoint: Some(camera),
+            labels: None,
+        },
+        &LoadOptions::default(),
+    )
+    .unwrap()
+}
+
+fn table() -> Plane {
+    Plane::new(Vec3::Z, 0.0).unwrap()
+}
+
+fn inputs(camera: Vec3, complete: Option<Completion>) -> Inputs {
+    let mut i = Inputs::new("view");
+    i.backend = graspmap::Backend::Cpu;
+    i.cameras = vec![CameraSource::At(camera)];
+    i.plane = Some(table());
+    i.complete = complete;
+    i
+}
+
+/// The distance from `p` to the surface of the mesh (its triangles, brute force).
+fn to_mesh(mesh: &(Vec<Vec3>, Vec<[u32; 3]>), p: Vec3) -> f32 {
+    mesh.1
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| mesh.0[i as usize]);
+            closest_on_triangle(p, a, b, c).distance(p)
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// The point of triangle `abc` nearest to `p` (Ericson, Real-Time Collision Detection 5.1.5).
+fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+#[test]
+fn a_box_and_a_cylinder_are_recovered_from_one_view() {
+    let plane = table();
+    for (name, shape, camera, want) in [
+        (
+            "box",
+            box_mesh(),
+            Vec3::new(0.4, 0.25, 0.35),
+            Completion::Box,
+        ),
+        (
+            "cylinder",
+            cylinder_mesh(0.033, 0.12),
+            Vec3::new(-0.3, 0.4, 0.35),
+            Completion::Cylinder,
+        ),
+    ] {
+        let look = Vec3::new(0.0, 0.0, 0.05);
+        let v = view(&shape, camera, look);
+        let done = complete(
+            Completion::Auto,
+            &Input {
+                points: &v.points,
+                normals: &v.normals,
+                plane: Some(&plane),
+                cameras: &[camera],
+                margin: 0.002,
+            },
+        )
+        .unwrap();
+        assert_eq!(done.method, want, "{name}: {:?}", done.candidates);
+        assert!(!done.points.is_empty() && done.cameras.len() == 3, "{name}");
+        // The fit's sizes are the shape's.
+        let fit = done
+            .candidates
+            .iter()
+            .find(|c| c.accepted && c.method == name)
+            .unwrap();
+        let size = &fit.parameters["size"];
+        let expected: &[f32] = if name == "box" {
+            &[0.06, 0.04, 0.1]
+        } else {
+            &[0.033, 0.12]
+        };
+        let mut got = size.clone();
+        let mut exp = expected.to_vec();
+        if name == "box" {
+            got[..2].sort_by(f32::total_cmp);
+            exp[..2].sort_by(f32::total_cmp);
+        }
+        for (g, e) in got.iter().zip(&exp) {
+            assert!((g - e).abs() < 0.003, "{name}: size {got:?} vs {exp:?}");
+        }
+        // Every predicted point lies on the unseen side, at most the inflation (and the
+        // sampling's rounding) outside the true surface, and none inside it by more than 2 mm.
+        let inflate =
+            graspmap::complete::INFLATE.max(2.0 * graspmap::cloud::median_spacing(&v.points));
+        let seen: Vec<Vec3> = v.points.clone();
+        for p in done.points.iter().step_by(7) {
+            let d = to_mesh(&shape, *p);
+            assert!(
+                d < inflate + 0.002,
+                "{name}: {p} lies {d} m from the surface"
+            );
+            let nearest_seen = seen
+                .iter()
+                .map(|q| q.distance(*p))
+                .fold(f32::INFINITY, f32::min);
+            assert!(nearest_seen > 0.002, "{name}: {p} repeats a seen point");
+        }
+    }
+}
+
+#[test]
+fn auto_takes_no_primitive_for_an_apple_and_nothing_without_a_plane() {
+    let (v, f) = mesh(Shape::Apple);
+    let low = v.iter().map(|p| p.z).fold(f32::INFINITY, f32::min);
+    let apple = (
+        v.into_iter().map(|p| p - Vec3::Z * low).collect::<Vec<_>>(),
+        f,
+    );
+    let camera = Vec3::new(0.45, 0.1, 0.35);
+    let c = view(&apple, camera, Vec3::new(0.0, 0.0, 0.035));
+    let plane = table();
+    let input = Input {
+        points: &c.points,
+        normals: &c.normals,
+        plane: Some(&plane),
+        cameras: &[camera],
+        margin: 0.002,
+    };
+    let done = complete(Completion::Auto, &input).unwrap();
+    assert!(
+        !matches!(done.method, Completion::Box),
+        "an apple is no box: {:?}",
+        done.candidates
+    );
+    let none = complete(
+        Completion::Auto,
+        &Input {
+            plane: None,
+            ..input
+        },
+    )
+    .unwrap();
+    assert!(none.points.is_empty() && none.method == Completion::None && none.note.is_some());
+    let err = complete(
+        Completion::Box,
+        &Input {
+            plane: None,
+            ..input
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("complete") && err.contains("plane"), "{err}");
+}
+
+/// The completed view's map against the whole object (sampled to 20 000 points): the
+/// view's `ok` poses that collide with it, and how many `ok` poses there are.
+fn against_whole(
+    shape: &(Vec<Vec3>, Vec<[u32; 3]>),
+    camera: Vec3,
+    complete: Option<Completion>,
+) -> (usize, usize, graspmap::GraspMap, graspmap::Prepared) {
+    let v = view(shape, camera, Vec3::new(0.0, 0.0, 0.05));
+    let prepared = graspmap::pipeline::prepare_cloud(&inputs(camera, complete), v).unwrap();
+    let map = prepared
+        .map_auto(Directions::Fibonacci(512), 8, 0.005, &|_| {})
+        .unwrap();
+    let dir = common::tempdir();
+    let mesh_path = dir.path().join("whole.ply");
+    std::fs::write(
+        &mesh_path,
+        graspmap::cloud::encode_mesh(&shape.0, None, &shape.1),
+    )
+    .unwrap();
+    let mut whole = Inputs::new(&mesh_path);
+    whole.load.sample = Some(20_000);
+    whole.plane = Some(table());
+    let whole = graspmap::prepare(&whole).unwrap();
+    let statuses: Vec<Status> =
+        score_cpu(&whole.scene, &whole.params, &map.poses.poses, None, &|_| {})
+            .into_iter()
+            .map(|r| r.status)
+            .collect();
+    let ok = map
+        .results
+        .iter()
+        .filter(|r| r.status == Status::Ok)
+        .count();
+    let false_ok = map
+        .results
+        .iter()
+        .zip(&statuses)
+        .filter(|(r, s)| r.status == Status::Ok && **s == Status::Collision)
+        .count();
+    (ok, false_ok, map, prepared)
+}
+
+#[test]
+fn completed_views_are_safe_and_keep_more_grasps() {
+    for (name, shape, camera) in [
+        ("box", box_mesh(), Vec3::new(0.4, 0.25, 0.35)),
+        (
+            "cylinder",
+            cylinder_mesh(0.033, 0.12),
+            Vec3::new(-0.3, 0.4, 0.35),
+        ),
+    ] {
+        let (ok_none, false_none, _, _) = against_whole(&shape, camera, None);
+        let (ok, false_ok, map, prepared) = against_whole(&shape, camera, Some(Completion::Auto));
+        eprintln!("{name}: ok {ok_none} -> {ok}, false-ok {false_none} -> {false_ok}");
+        assert!(
+            (false_ok as f64) <= 0.01 * ok as f64,
+            "{name}: {false_ok} of {ok} ok poses collide with the whole object"
+        );
+        assert!(
+            ok as f64 >= 1.2 * ok_none as f64,
+            "{name}: completion keeps {ok} ok poses, the camera alone {ok_none}"
+        );
+        // `predicted` against a brute-force nearest point.
+        let flags = map.predicted.as_ref().expect("a predicted column");
+        let points = &prepared.cloud.points;
+        let nearest = |q: Vec3| {
+            (0..points.len())
+                .min_by(|&a, &b| points[a].distance(q).total_cmp(&points[b].distance(q)))
+                .unwrap()
+        };
+        let mut on_predicted = 0;
+        for (r, &flag) in map.results.iter().zip(flags).step_by(3) {
+            let want = r.status == Status::Ok
+                && (nearest(r.p1) >= prepared.observed_points
+                    || nearest(r.p2) >= prepared.observed_points);
+            assert_eq!(flag, want, "{name}: contacts {} {}", r.p1, r.p2);
+            on_predicted += want as usize;
+        }
+        assert!(
+            on_predicted > 0,
+            "{name}: some grasps hold the predicted side"
+        );
+        let csv = map.to_csv();
+        assert!(csv.lines().next().unwrap().ends_with(",predicted"));
+        assert!(map.to_json()["completion"]["candidates"].is_array());
+    }
+}
+
+#[test]
+fn maps_without_completion_have_no_predicted_column_and_the_completed_cloud_is_labelled() {
+    let shape = box_mesh();
+    let camera = Vec3::new(0.4, 0.25, 0.35);
+    let (_, _, map, _) = against_whole(&shape, camera, None);
+    assert!(map.predicted.is_none() && !map.to_csv().lines().next().unwrap().contains("predicted"));
+    let v = view(&shape, camera, Vec3::new(0.0, 0.0, 0.05));
+    let seen = v.points.len();
+    let prepared =
+        graspmap::pipeline::prepare_cloud(&inputs(camera, Some(Completion::Box)), v).unwrap();
+    let dir = common::tempdir();
+    let path = dir.path().join("completed.ply");
+    prepared.write_completed(&path).unwrap();
+    let back = graspmap::cloud::read_raw(&path).unwrap();
+    let labels = back.labels.unwrap();
+    assert_eq!(labels.len(), prepared.cloud.points.len());
+    assert!(labels[..seen].iter().all(|&l| l == 0) && labels[seen..].iter().all(|&l| l == 1));
+    assert!(labels.len() > seen);
+    let err = prepared
+        .write_completed(&dir.path().join("c.xyz"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("completed_out"), "{err}");
+}
+
+#[test]
+fn bad_completion_inputs_are_refused() {
+    let shape = box_mesh();
+    let camera = Vec3::new(0.4, 0.25, 0.35);
+    let v = view(&shape, camera, Vec3::new(0.0, 0.0, 0.05));
+    // A negative margin, with or without a camera.
+    for cameras in [vec![], vec![CameraSource::At(camera)]] {
+        let mut i = inputs(camera, None);
+        i.cameras = cameras;
+        i.occlusion_margin = -0.001;
+        let err = graspmap::pipeline::prepare_cloud(&i, v.clone())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("occlusion_margin"), "{err}");
+    }
+    // A fitted completion without its camera or plane.
+    let mut i = inputs(camera, Some(Completion::Cylinder));
+    i.cameras.clear();
+    let err = graspmap::pipeline::prepare_cloud(&i, v.clone())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("complete") && err.contains("camera"), "{err}");
+    let mut i = inputs(camera, Some(Completion::Symmetry));
+    i.plane = None;
+    let err = graspmap::pipeline::prepare_cloud(&i, v.clone())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("plane"), "{err}");
+    // The option's text: the library's message for the CLI and Python alike.
+    let mut s = graspmap::options::Settings::new("view");
+    let err = s.set("complete", "sphere").unwrap_err().to_string();
+    assert!(err.contains("complete") && err.contains("auto"), "{err}");
+    let mut s = graspmap::options::Settings::new("view");
+    s.set("occlusion_margin", "-0.5").unwrap();
+    let err = graspmap::pipeline::prepare_cloud(&s.inputs(), v)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("occlusion_margin"), "{err}");
+}
+
+#[test]
+fn plan_completes_by_default_on_a_table() {
+    let dir = common::tempdir();
+    let shape = box_mesh();
+    let mesh_path = dir.path().join("box.ply");
+    std::fs::write(
+        &mesh_path,
+        graspmap::cloud::encode_mesh(&shape.0, None, &shape.1),
+    )
+    .unwrap();
+    let scene_path = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene_path,
+        format!(
+            "[table]\nheight = 0.0\nsize = [0.6, 0.6]\n[[object]]\nmesh = {:?}\nposition = [0.0, 0.0, 0.0]\nrpy = [0, 0, 25]\n",
+            mesh_path.display().to_string()
+        ),
+    )
+    .unwrap();
+    let (vertices, faces, labels) = graspmap::cloud::scan::load_scene(&scene_path).unwrap();
+    let camera = Vec3::new(0.45, 0.0, 0.32);
+    let (points, normals, _) = graspmap::cloud::scan::scan_mesh_labelled(
+        &vertices,
+        &faces,
+        &labels,
+        &ScanCamera::new(camera, Vec3::new(0.0, 0.0, 0.05)),
+    )
+    .unwrap();
+    let cloud = from_raw(
+        Path::new("scene"),
+        RawCloud {
+            positions: points,
+            normals: Some(normals),
+            faces: Vec::new(),
+            colors: None,
+            viewpoint: Some(camera),
+            labels: None,
+        },
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    let options = graspmap::workflows::plan::PlanOptions::default();
+    let mut scorer = graspmap::score::Scorer::new(graspmap::Backend::Cpu, None).unwrap();
+    let mut i = Inputs::new("scene");
+    i.backend = graspmap::Backend::Cpu;
+    i.cameras = vec![CameraSource::File];
+    let p = graspmap::workflows::plan::plan(&i, &cloud, &options, &mut scorer).unwrap();
+    assert_eq!(p.objects.len(), 1);
+    assert_eq!(p.objects[0].complete, "box", "{:?}", p.objects);
+    assert!(p.objects[0].predicted_points > 0 && !p.grasps.is_empty());
+    i.complete = Some(Completion::None);
+    let q = graspmap::workflows::plan::plan(&i, &cloud, &options, &mut scorer).unwrap();
+    assert_eq!(q.objects[0].complete, "none");
+    assert_eq!(q.objects[0].predicted_points, 0);
+    assert!(q.grasps.iter().all(|g| !g.predicted));
+    // Completion finds grasps across the unseen side: more ok poses than the camera alone.
+    assert!(
+        p.objects[0].ok > q.objects[0].ok,
+        "{} vs {}",
+        p.objects[0].ok,
+        q.objects[0].ok
+    );
+}
