@@ -4,9 +4,9 @@
 //! mirrored through a vertical plane found by search (Bohg et al. 2011) — and the prediction
 //! is tested against what the camera saw: a predicted point in space the camera saw free (in
 //! front of the observed surface, or along a ray that hit nothing) contradicts it. The
-//! predicted points are object like seen ones; virtual cameras that saw them (the real ones
-//! turned about the prediction's axis, or mirrored) make the space outside the prediction no
-//! longer unseen.
+//! predicted points are object like seen ones; a virtual camera that saw them (the real one
+//! turned half a turn about the primitive's axis, or mirrored through the symmetry plane)
+//! makes the space outside the prediction no longer unseen, and the rest stays so.
 
 use std::collections::BTreeMap;
 
@@ -146,7 +146,7 @@ pub struct Completed {
     pub points: Vec<Vec3>,
     /// Their outward normals.
     pub normals: Vec<Vec3>,
-    /// The virtual cameras that saw them.
+    /// The virtual cameras that saw them (a mirror image's: the real ones mirrored).
     pub cameras: Vec<Vec3>,
     /// Every prediction tried.
     pub candidates: Vec<Candidate>,
@@ -217,7 +217,22 @@ struct Evidence<'a> {
 impl<'a> Evidence<'a> {
     fn new(input: Input<'a>, plane: &Plane) -> Result<Evidence<'a>> {
         let frame = Frame::new(plane);
-        let spacing = crate::cloud::median_spacing(input.points).clamp(0.001, 0.01);
+        let coords: Vec<[f32; 3]> = input.points.iter().map(|p| p.to_array()).collect();
+        let tree = ImmutableKdTree::new_from_slice(&coords).expect("finite points build a tree");
+        // The median spacing (as `median_spacing`), over at most 2 000 points.
+        let two = std::num::NonZero::new(2).expect("2 > 0");
+        let mut gaps: Vec<f32> = coords
+            .iter()
+            .step_by(coords.len().div_ceil(2_000).max(1))
+            .map(|c| {
+                let nn = tree
+                    .query(c)
+                    .nearest_n::<SquaredEuclidean<f32>>(two)
+                    .execute();
+                nn.iter().map(|n| n.distance).fold(0.0f32, f32::max).sqrt()
+            })
+            .collect();
+        let spacing = crate::cloud::median(&mut gaps).clamp(0.001, 0.01);
         let centre = input.points.iter().sum::<Vec3>() / input.points.len() as f32;
         let alphas: Vec<f32> = input
             .cameras
@@ -232,8 +247,6 @@ impl<'a> Evidence<'a> {
             input.margin,
             false,
         )?;
-        let coords: Vec<[f32; 3]> = input.points.iter().map(|p| p.to_array()).collect();
-        let tree = ImmutableKdTree::new_from_slice(&coords).expect("finite points build a tree");
         let mut heights: Vec<f32> = input.points.iter().map(|&p| frame.height(p)).collect();
         heights.sort_by(f32::total_cmp);
         let top = heights[((heights.len() - 1) as f32 * 0.995) as usize].max(0.0);
@@ -286,11 +299,21 @@ impl<'a> Evidence<'a> {
                     .cameras
                     .iter()
                     .any(|&c| n.dot((c - p).normalize_or_zero()) > FACING);
-                if faces || self.nearest(p) < self.near {
-                    None
-                } else {
-                    Some(self.views.seen_free(p, self.tolerance, halo))
+                if faces {
+                    return None;
                 }
+                // Per camera: on its observed surface (seen already), in front of it or off
+                // its silhouette (seen free: a contradiction), or behind it (unseen: kept).
+                let mut seen = false;
+                for k in 0..self.views.cameras.len() {
+                    match self.views.behind_surface(k, p, halo) {
+                        Ok(gap) if gap < -self.tolerance => return Some(true),
+                        Ok(gap) if gap < self.near => seen = true,
+                        Err(false) => return Some(true),
+                        _ => {}
+                    }
+                }
+                (!seen).then_some(false)
             })
             .collect();
         let tested = verdict.iter().filter(|v| v.is_some()).count();
@@ -349,16 +372,15 @@ impl<'a> Evidence<'a> {
         d.iter().sum::<f32>() / d.len().max(1) as f32
     }
 
-    /// The real cameras turned by a quarter, a half and three quarters about the vertical
-    /// axis through `axis`.
+    /// The real cameras turned half a turn about the vertical axis through `axis`: virtual
+    /// cameras that saw a primitive's unseen side.
     fn turned_cameras(&self, axis: Vec3) -> Vec<Vec3> {
-        let mut out = Vec::new();
-        for k in 1..4 {
-            let q =
-                glam::Quat::from_axis_angle(self.frame.n, k as f32 * std::f32::consts::FRAC_PI_2);
-            out.extend(self.input.cameras.iter().map(|&c| axis + q * (c - axis)));
-        }
-        out
+        let q = glam::Quat::from_axis_angle(self.frame.n, std::f32::consts::PI);
+        self.input
+            .cameras
+            .iter()
+            .map(|&c| axis + q * (c - axis))
+            .collect()
     }
 
     /// Spacing of a primitive's surface samples: the cloud's, grown to keep within
@@ -504,7 +526,6 @@ fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
         d.dot(a).abs() <= half.x && d.dot(b).abs() <= half.y
     });
     let base = f.point(centre, 0.0);
-    let axis = f.point(centre, top / 2.0);
     let mut candidate = Candidate {
         method: "box".into(),
         accepted: false,
@@ -526,7 +547,7 @@ fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
         candidate,
         points,
         normals,
-        cameras: ev.turned_cameras(axis),
+        cameras: ev.turned_cameras(f.point(centre, top / 2.0)),
     })
 }
 
@@ -733,11 +754,14 @@ fn fit_symmetry(ev: &Evidence<'_>) -> Option<Prediction> {
             let to = x1 + 0.25 * (x1 - x0);
             (0..=SYMMETRY_OFFSETS).find_map(|j| {
                 let s = from + (to - from) * j as f32 / SYMMETRY_OFFSETS as f32;
+                // Counted only as far as the limit: most planes fail within a few points.
+                let limit = (SYMMETRY_SEARCH_VIOLATIONS * sub.len() as f32) as usize;
                 let bad = sub
                     .iter()
                     .filter(|&&p| ev.views.seen_free(reflect(p, h, s), ev.tolerance, 0.0))
+                    .take(limit + 1)
                     .count();
-                (bad as f32 <= SYMMETRY_SEARCH_VIOLATIONS * sub.len() as f32).then(|| {
+                (bad <= limit).then(|| {
                     let mut all: Vec<Vec2> = sub.iter().map(|&p| f.uv(p)).collect();
                     all.extend(sub.iter().map(|&p| f.uv(reflect(p, h, s))));
                     (area(&all), k, h, s)

@@ -480,15 +480,6 @@ fn prepare_with(
                 ));
             }
         }
-        if !(inputs.occlusion_margin.is_finite() && inputs.occlusion_margin >= 0.0) {
-            return Err(Error::invalid(
-                "occlusion_margin",
-                format!(
-                    "must be a finite length ≥ 0, got {}",
-                    inputs.occlusion_margin
-                ),
-            ));
-        }
         // A fitted completion's points are sparser than the seen ones: the real cameras keep
         // the seen points' pixel, the virtual ones see at the predicted points' spacing.
         let fitted = cloud.points.len() > observed_points && mirrored_points == 0;
@@ -551,17 +542,12 @@ impl Prepared {
     /// What `map.json` records of the cameras (`None` without cameras).
     pub fn views_info(&self) -> Option<ViewsInfo> {
         let views = &self.scene.views;
+        let real = &views.cameras[..self.cameras.len().min(views.cameras.len())];
         (!self.cameras.is_empty()).then(|| ViewsInfo {
             cameras: self.cameras.iter().map(|c| c.to_array()).collect(),
-            camera_pixel: views.cameras[..self.cameras.len()]
-                .iter()
-                .map(|c| c.alpha)
-                .collect(),
-            image_size: views.cameras[..self.cameras.len()]
-                .iter()
-                .map(|c| [c.width, c.height])
-                .collect(),
-            occlusion_margin: views.margin,
+            camera_pixel: real.iter().map(|c| c.alpha).collect(),
+            image_size: real.iter().map(|c| [c.width, c.height]).collect(),
+            occlusion_margin: self.inputs.occlusion_margin,
             occlusion: if views.strict { "strict" } else { "bodies" }.into(),
             complete: crate::names::Named::name(self.inputs.complete.unwrap_or_default()).into(),
             mirrored_points: self.mirrored_points,
@@ -885,6 +871,42 @@ impl Prepared {
         self.score_with(&mut self.scorer()?, poses, sampling, progress)
     }
 
+    /// The results of `poses` in order (those outside the reach cone `unreachable`), without
+    /// a map around them: what a planner's inner loop needs.
+    pub fn results_with(
+        &self,
+        scorer: &mut Scorer,
+        poses: &[Pose],
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PoseResult>> {
+        let reachable: Vec<usize> = (0..poses.len())
+            .filter(|&i| {
+                self.inputs
+                    .reach_cone
+                    .is_none_or(|cone| cone.contains(self.params.com, poses[i].origin))
+            })
+            .collect();
+        let subset: Vec<Pose> = reachable.iter().map(|&i| poses[i]).collect();
+        let scored = scorer.score(
+            &self.scene,
+            &self.params,
+            &subset,
+            self.noise.as_ref(),
+            progress,
+        )?;
+        let mut results = vec![
+            PoseResult {
+                status: Status::Unreachable,
+                ..Default::default()
+            };
+            poses.len()
+        ];
+        for (&i, r) in reachable.iter().zip(scored) {
+            results[i] = r;
+        }
+        Ok(results)
+    }
+
     /// [`Prepared::score`] with an engine kept across calls.
     pub fn score_with(
         &self,
@@ -894,32 +916,8 @@ impl Prepared {
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<GraspMap> {
         let start = Instant::now();
-        let reachable: Vec<usize> = (0..poses.poses.len())
-            .filter(|&i| {
-                self.inputs
-                    .reach_cone
-                    .is_none_or(|cone| cone.contains(self.params.com, poses.poses[i].origin))
-            })
-            .collect();
-        let subset: Vec<Pose> = reachable.iter().map(|&i| poses.poses[i]).collect();
-        let scored = scorer.score(
-            &self.scene,
-            &self.params,
-            &subset,
-            self.noise.as_ref(),
-            progress,
-        )?;
+        let results = self.results_with(scorer, &poses.poses, progress)?;
         let engine = scorer.engine().clone();
-        let mut results = vec![
-            PoseResult {
-                status: Status::Unreachable,
-                ..Default::default()
-            };
-            poses.poses.len()
-        ];
-        for (&i, r) in reachable.iter().zip(scored) {
-            results[i] = r;
-        }
         let score_seconds = start.elapsed().as_secs_f64();
         let c = &self.cloud;
         let info = MapInfo {

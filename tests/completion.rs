@@ -156,7 +156,7 @@ fn a_box_and_a_cylinder_are_recovered_from_one_view() {
         )
         .unwrap();
         assert_eq!(done.method, want, "{name}: {:?}", done.candidates);
-        assert!(!done.points.is_empty() && done.cameras.len() == 3, "{name}");
+        assert!(!done.points.is_empty() && done.cameras.len() == 1, "{name}");
         // The fit's sizes are the shape's.
         let fit = done
             .candidates

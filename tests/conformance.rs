@@ -607,7 +607,7 @@ fn single_view<B: Backend>(b: &mut B) {
 }
 
 /// A single view completed (SPEC §10, `--complete box`): the generated box standing on its
-/// table, seen by one camera, its unseen side predicted and seen by three virtual cameras;
+/// table, seen by one camera, its unseen side predicted and seen by a virtual camera;
 /// the predicted points and the extra depth images score alike on every backend.
 fn completed_view<B: Backend>(b: &mut B) {
     use graspmap::cloud::generate::mesh;
@@ -636,8 +636,8 @@ fn completed_view<B: Backend>(b: &mut B) {
     let prepared = graspmap::pipeline::prepare_cloud(&inputs, cloud).unwrap();
     assert_eq!(
         prepared.scene.views.cameras.len(),
-        4,
-        "the camera and three virtual ones"
+        2,
+        "the camera and its virtual one"
     );
     // The brute-force twin knows no support plane: the table is tested in `obstacles`.
     let mut scene = prepared.scene.clone();

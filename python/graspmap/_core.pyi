@@ -121,7 +121,7 @@ def map(
     camera_pixel: Optional[float] = None,
     occlusion_margin: float = 0.002,
     occlusion: Literal["bodies", "strict"] = "bodies",
-    complete: Literal["none", "mirror"] = "none",
+    complete: Optional[Literal["none", "mirror", "symmetry", "box", "cylinder", "auto"]] = None,
     pose_noise: Union[None, str, Sequence[float]] = None,
     noise_samples: int = 32,
     seed: int = 0,
@@ -134,6 +134,7 @@ def map(
     knn: int = 20,
     viewpoint: Optional[Vec3] = None,
     normals_out: Union[None, str, PathLike[str]] = None,
+    completed_out: Union[None, str, PathLike[str]] = None,
     pcd_data: Literal["ascii", "binary", "binary_compressed"] = "binary",
     out: Union[None, str, PathLike[str]] = None,
     no_render: bool = False,
@@ -164,7 +165,10 @@ def map(
     opposition, torque_ratio and p_hold. backend/adapter: the engine. reach_cone: "X,Y,Z,DEG",
     poses outside are unreachable. obstacles: a cloud file whose points collide, never
     contact. camera: the camera(s) of a single view; poses reaching unseen space are
-    occluded (SPEC §10). camera_pixel, occlusion_margin, occlusion, complete: as the CLI.
+    occluded (SPEC §10). camera_pixel, occlusion_margin, occlusion: as the CLI. complete:
+    predict the unseen side of an object on ``plane`` (none, mirror, symmetry, box, cylinder,
+    auto; plan: auto), adding the ``predicted`` column; completed_out: write the points with
+    the predicted ones (label 0 seen, 1 predicted).
     pose_noise: (T metres, DEG degrees) of robot pose error, with noise_samples samples per
     pose and seed: adds p_ok, p_fc, fca_mean, q_fs_mean, q_fsp_mean (SPEC §11).
     directions, grid, rolls, radius: the pose grid (radius "auto[:STEP]" approaches until
@@ -226,8 +230,9 @@ class Scorer:
         """The best grasps of a scene (SPEC §15), as ``graspmap plan`` finds them (ranked by
         ``p_hold``, contact midpoints ``min_distance`` apart, ``clearance`` metres kept from
         the palm face, fingertips, open pads and the table): ``object``, ``score``, ``poses``
-        (K, 7), each measure, the contacts and holding's columns, ``timings_s``,
-        ``objects``, ``plane`` and ``note`` (why there is no grasp). Safe to call from
+        (K, 7), each measure, the contacts and holding's columns, ``predicted`` (a contact
+        on a point the completion of the unseen side predicted; ``complete="none"`` turns
+        it off), ``timings_s``, ``objects``, ``plane`` and ``note`` (why there is no grasp). Safe to call from
         several threads at once."""
 
 def calibrate(

@@ -107,8 +107,9 @@ impl Scorer {
     /// the object or the table and the palm face and fingertips. `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
     /// applies, and estimated normals face the first position. Takes the scoring options of
     /// `Scorer.score`. Returns a dict: `object` (K,), `score` (K,), `poses` (K, 7: px, py,
-    /// pz, qx, qy, qz, qw), each measure (K,), `timings_s`, `objects`, `plane` and `note`
-    /// (why there is no grasp, else None).
+    /// pz, qx, qy, qz, qw), each measure (K,), `predicted` (K,: a contact on a point the
+    /// completion predicted; `complete="none"` turns plan's completion off), `timings_s`,
+    /// `objects`, `plane` and `note` (why there is no grasp, else None).
     #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, **options))]
     #[allow(
         clippy::too_many_arguments,

@@ -14,7 +14,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("GRASPMAP_BIN", ROOT / "target" / "release" / "graspmap"))
 TABLE = graspmap.options_table()
 # Options whose every text reads (a name, a path, a measure checked once the map exists).
-FREE_TEXT = {"adapter", "obstacles", "normals_out", "measure", "ply", "glb", "html"}
+FREE_TEXT = {"adapter", "obstacles", "normals_out", "completed_out", "measure", "ply", "glb", "html"}
 
 
 def test_the_table_is_what_map_documents_and_takes(tmp_path):

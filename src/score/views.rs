@@ -229,6 +229,28 @@ impl Views {
         self.images[c.depth_offset as usize + j as usize * c.width as usize + i as usize]
     }
 
+    /// How far `x` lies behind the surface camera `k` observed along its ray (negative: in
+    /// front of it); `None` where the ray hit no point (or `x` is off the camera's image),
+    /// with whether a point fell within `halo` of the ray there.
+    pub fn behind_surface(&self, k: usize, x: Vec3, halo: f32) -> std::result::Result<f32, bool> {
+        let c = &self.cameras[k];
+        let (w, e1, e2) = (Vec3::from(c.w), Vec3::from(c.e1), Vec3::from(c.e2));
+        let Some((u, v)) = project(c.position(), w, e1, e2, c.alpha, x) else {
+            return Err(true);
+        };
+        let (i, j) = (
+            u.floor() as i64 - c.i0 as i64,
+            v.floor() as i64 - c.j0 as i64,
+        );
+        let t = x.distance(c.position());
+        let d = self.depth(k, i, j);
+        if d < FAR {
+            return Ok(t - d);
+        }
+        let r = ((halo / (c.alpha * t)).ceil() as i64).clamp(0, 8);
+        Err((-r..=r).any(|dj| (-r..=r).any(|di| self.depth(k, i + di, j + dj) < FAR)))
+    }
+
     /// Whether some camera saw `x` as free space: its ray hit the observed surface more than
     /// `tolerance` beyond `x`, or hit no point and passed no point within `halo` (completion's
     /// test of a prediction).

@@ -13,7 +13,7 @@ use crate::cloud::{Cloud, ComSource};
 use crate::error::{Error, Result};
 use crate::pipeline::{prepare_parts, Inputs};
 use crate::plane::Plane;
-use crate::poses::{Directions, Pose, PoseSet};
+use crate::poses::{Directions, Pose};
 use crate::rng::SplitMix64;
 use crate::score::cpu::not_ok_before_the_walk;
 use crate::score::{PoseResult, Scorer, Status};
@@ -126,6 +126,8 @@ pub struct PlanObject {
     pub complete: String,
     /// Points the completion added.
     pub predicted_points: usize,
+    /// Seconds the completion took (within the coarse stage).
+    pub complete_seconds: f64,
 }
 
 /// A plan: the grasps, best first, and what was found and done.
@@ -294,25 +296,7 @@ fn score_list(
         .filter(|(_, e)| e.is_none())
         .map(|(p, _)| *p)
         .collect();
-    let n = rest.len();
-    let set = PoseSet {
-        index: vec![crate::poses::GridIndex::NONE; n],
-        extra: vec![Vec::new(); n],
-        poses: rest,
-        extra_header: Vec::new(),
-    };
-    let info = crate::map::SamplingInfo {
-        kind: "plan".into(),
-        directions: None,
-        direction_count: None,
-        rolls: None,
-        radii: None,
-        poses_file: None,
-    };
-    let mut scored = prepared
-        .score_with(scorer, set, info, &|_| {})?
-        .results
-        .into_iter();
+    let mut scored = prepared.results_with(scorer, &rest, &|_| {})?.into_iter();
     let half = prepared.params.gripper.pad().opening / 2.0 - clearance;
     let brushes = |pose: &Pose, r: &PoseResult| {
         let f = pose.frame();
@@ -509,6 +493,7 @@ pub fn plan(
                 |c| c.method.clone(),
             ),
             predicted_points: prepared.cloud.points.len() - prepared.observed_points,
+            complete_seconds: prepared.completion.as_ref().map_or(0.0, |c| c.seconds),
         });
         candidates.extend(
             scored
