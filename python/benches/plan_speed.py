@@ -6,7 +6,7 @@ calls, stage by stage, and ``graspmap plan`` as a process.
 The view is ``graspmap demo``'s table scene: a generated apple, box and sphere on a
 60 × 50 cm table, seen by a 640 × 480 ``scan --scene`` camera (labels, normals and the
 camera in the PLY), planned with ``camera="file"`` so that occlusion applies (``--camera none``:
-without occlusion).
+without occlusion) and each object's unseen side is completed (``--complete none``: not).
 """
 
 import argparse
@@ -30,6 +30,7 @@ def main():
     ap.add_argument("--calls", type=int, default=100)
     ap.add_argument("--backend", default="cpu")
     ap.add_argument("--camera", default="file", help="file (occlusion from the view's camera) or none")
+    ap.add_argument("--complete", default=None, help="plan's completion (default: auto on the table; none: off)")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
         d = pathlib.Path(d)
@@ -39,11 +40,12 @@ def main():
         scorer = graspmap.Scorer(backend=a.backend)
         camera = None if a.camera == "none" else a.camera
         flags = [] if camera is None else ["--camera", camera]
-        scorer.plan(cloud, camera=camera)
+        extra = {} if a.complete is None else {"complete": a.complete}
+        scorer.plan(cloud, camera=camera, **extra)
         walls, stages = [], {}
         for _ in range(a.calls):
             t = time.perf_counter()
-            p = scorer.plan(cloud, camera=camera)
+            p = scorer.plan(cloud, camera=camera, **extra)
             walls.append(time.perf_counter() - t)
             for k, v in p["timings_s"].items():
                 stages.setdefault(k, []).append(v)

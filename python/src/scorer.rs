@@ -270,6 +270,9 @@ fn plan_dict<'py>(
         e.set_item("extent", o.extent.to_vec())?;
         e.set_item("poses_scored", o.poses_scored)?;
         e.set_item("ok", o.ok)?;
+        e.set_item("complete", o.complete.clone())?;
+        e.set_item("predicted_points", o.predicted_points)?;
+        e.set_item("complete_seconds", o.complete_seconds)?;
         objects.append(e)?;
     }
     d.set_item("objects", objects)?;

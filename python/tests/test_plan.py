@@ -84,7 +84,31 @@ def test_scorer_plan_camera_is_the_cli_camera(tmp_path):
             rows = list(csv.DictReader(f))
         cli = np.array([[float(r[k]) for k in ("px", "py", "pz", "qx", "qy", "qz", "qw")] for r in rows])
         assert np.allclose(cli, got["poses"], atol=1e-6)
-    seen = scorer.plan(path, camera="file", top=5)
+    # Occlusion alone (no completion of the unseen side) keeps fewer poses ok.
+    seen = scorer.plan(path, camera="file", top=5, complete="none")
     blind = scorer.plan(path, top=5)
     assert sum(o["ok"] for o in seen["objects"]) < sum(o["ok"] for o in blind["objects"]), \
         "occlusion leaves fewer poses ok"
+
+
+def test_plan_completes_the_unseen_side_by_default_and_python_says_so(tmp_path):
+    # SPEC §10's completion: plan completes each object on the table it finds (auto); the
+    # dict says which grasps hold a predicted point, as plan.csv does; complete="none" turns
+    # it off; a bad method gets the library's message.
+    path = scene(tmp_path)
+    scorer = graspmap.Scorer(backend="cpu")
+    done = scorer.plan(path, camera="file", top=5)
+    assert done["predicted"].dtype == bool and len(done["predicted"]) == len(done["object"])
+    assert any(o["predicted_points"] > 0 for o in done["objects"])
+    assert {o["complete"] for o in done["objects"]} <= {"none", "box", "cylinder", "symmetry"}
+    off = scorer.plan(path, camera="file", top=5, complete="none")
+    assert not off["predicted"].any() and all(o["predicted_points"] == 0 for o in off["objects"])
+    subprocess.run([BIN, "-q", "plan", path, "--camera", "file", "--backend", "cpu", "--out", tmp_path / "c"], check=True)
+    with open(tmp_path / "c" / "plan.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["predicted"] == "1" for r in rows] == done["predicted"].tolist()
+    try:
+        scorer.plan(path, camera="file", complete="sphere")
+        raise AssertionError("an unknown method is refused")
+    except ValueError as e:
+        assert "complete" in str(e) and "auto" in str(e)

@@ -105,25 +105,29 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                 let camera = cloud.viewpoint.ok_or_else(|| {
                     anyhow::anyhow!("--completed-out: {} records no camera (a PCD VIEWPOINT or the PLY camera comment scan writes)", args.cloud.cloud.display())
                 })?;
-                let (points, normals, labels, methods) =
-                    graspmap::workflows::plan::complete_objects(
-                        &cloud,
-                        &s,
-                        camera,
-                        args.complete,
-                        graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN,
-                    )?;
+                let done = graspmap::workflows::plan::complete_objects(
+                    &cloud,
+                    &s,
+                    camera,
+                    args.complete,
+                    graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN,
+                )?;
                 let format = graspmap::cloud::CloudFormat::from_path(path)?;
                 if matches!(format, graspmap::cloud::CloudFormat::Xyz) {
                     anyhow::bail!("--completed-out: {} needs .ply or .pcd (a label field marks the predicted points)", path.display());
                 }
-                let bytes =
-                    graspmap::cloud::encode_labelled(&points, &normals, &labels, format, camera);
+                let bytes = graspmap::cloud::encode_labelled(
+                    &done.points,
+                    &done.normals,
+                    &done.labels,
+                    format,
+                    camera,
+                );
                 graspmap::files::write_atomic(path, &bytes)?;
-                let predicted = labels.iter().filter(|&&l| l == 1).count();
+                let predicted = done.labels.iter().filter(|&&l| l == 1).count();
                 println!(
                     "completed:   {} ({}), {predicted} points predicted; wrote {}",
-                    methods.join(", "),
+                    done.methods.join(", "),
                     args.complete.name(),
                     path.display()
                 );

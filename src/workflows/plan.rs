@@ -181,18 +181,35 @@ fn object_cloud(cloud: &Cloud, idx: &[usize], plane: Option<&Plane>) -> Cloud {
     }
 }
 
-/// A view's objects completed (SPEC §10): the points of every object `segments` found, then
-/// each object's predicted points, and per point 0 (seen) or 1 (predicted); and per object
-/// the method used.
+/// A view's objects with their unseen sides predicted (SPEC §10).
+#[derive(Clone, Debug, Default)]
+pub struct CompletedObjects {
+    /// Each object's points, then its predicted points, object after object.
+    pub points: Vec<Vec3>,
+    /// Their normals.
+    pub normals: Vec<Vec3>,
+    /// Per point 0 (seen) or 1 (predicted).
+    pub labels: Vec<u32>,
+    /// Per object, the method used (`none` when nothing fitted).
+    pub methods: Vec<String>,
+}
+
+/// A view's objects completed (SPEC §10): every object `segments` found, seen by `camera`,
+/// completed by `method` on the segments' plane.
 pub fn complete_objects(
     cloud: &Cloud,
     segments: &Segments,
     camera: Vec3,
     method: crate::complete::Completion,
     margin: f32,
-) -> Result<(Vec<Vec3>, Vec<Vec3>, Vec<u32>, Vec<String>)> {
-    let (mut points, mut normals, mut labels, mut methods) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+) -> Result<CompletedObjects> {
+    let mut out = CompletedObjects::default();
+    let CompletedObjects {
+        points,
+        normals,
+        labels,
+        methods,
+    } = &mut out;
     for idx in &segments.objects {
         let object = object_cloud(cloud, idx, segments.plane.as_ref());
         let done = crate::complete::complete(
@@ -213,7 +230,7 @@ pub fn complete_objects(
         labels.extend(std::iter::repeat_n(1, done.points.len()));
         methods.push(crate::names::Named::name(done.method).to_string());
     }
-    Ok((points, normals, labels, methods))
+    Ok(out)
 }
 
 /// The figures of each grasp `plan.csv` (and Python's `Scorer.plan`) gives, after its
