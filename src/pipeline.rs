@@ -258,6 +258,9 @@ pub struct Prepared {
     pub load_seconds: f64,
     /// The cameras' positions (the real ones; mirrored ones follow them in the scene).
     pub cameras: Vec<Vec3>,
+    /// The first of the real cameras' depth images in `scene.views` (after the virtual
+    /// ones of a fitted completion; 0 otherwise).
+    pub real_view: usize,
     /// Points added by `--complete mirror` (they are the cloud's last points).
     pub mirrored_points: usize,
     /// The points the camera saw: the cloud's first; the rest are predicted (`--complete`).
@@ -357,6 +360,7 @@ fn prepare_with(
     }
     let complete = inputs.complete.unwrap_or_default();
     let mut view_positions = cameras.clone();
+    let mut real_view = 0;
     let mut mirrored_points = 0;
     let observed_points = cloud.points.len();
     let mut completion = None;
@@ -490,7 +494,7 @@ fn prepare_with(
         } else {
             cloud::median_spacing(&cloud.points)
         };
-        let alphas: Vec<f32> = view_positions
+        let mut alphas: Vec<f32> = view_positions
             .iter()
             .enumerate()
             .map(|(k, &c)| {
@@ -513,6 +517,13 @@ fn prepare_with(
                 ),
             });
         }
+        // The virtual cameras' coarse images are tested first: a box they see whole needs
+        // no look at the real camera's fine one (the answer does not depend on the order).
+        if fitted {
+            view_positions.rotate_left(cameras.len());
+            alphas.rotate_left(cameras.len());
+            real_view = view_positions.len() - cameras.len();
+        }
         scene.views = crate::score::Views::build(
             &cloud.points,
             &view_positions,
@@ -531,6 +542,7 @@ fn prepare_with(
         params,
         load_seconds,
         cameras,
+        real_view,
         mirrored_points,
         observed_points,
         completion,
@@ -542,7 +554,8 @@ impl Prepared {
     /// What `map.json` records of the cameras (`None` without cameras).
     pub fn views_info(&self) -> Option<ViewsInfo> {
         let views = &self.scene.views;
-        let real = &views.cameras[..self.cameras.len().min(views.cameras.len())];
+        let first = self.real_view.min(views.cameras.len());
+        let real = &views.cameras[first..(first + self.cameras.len()).min(views.cameras.len())];
         (!self.cameras.is_empty()).then(|| ViewsInfo {
             cameras: self.cameras.iter().map(|c| c.to_array()).collect(),
             camera_pixel: real.iter().map(|c| c.alpha).collect(),
