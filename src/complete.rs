@@ -193,13 +193,14 @@ impl Frame {
 }
 
 /// What the seen points tell every prediction: their frame, shadow and spacing, the
-/// cameras' depth images and a tree to find the nearest seen point.
+/// cameras' depth images and a tree to find the nearest seen point (a mirror image's fit).
 struct Evidence<'a> {
     input: Input<'a>,
     frame: Frame,
     views: Views,
     tree: ImmutableKdTree<f32, 3>,
-    /// Seen points within this of a predicted one make it redundant (metres).
+    /// A predicted point within this of the observed surface along a camera's ray is seen
+    /// already (metres).
     near: f32,
     /// A predicted point more than this in front of the observed surface contradicts it.
     tolerance: f32,
@@ -219,20 +220,7 @@ impl<'a> Evidence<'a> {
         let frame = Frame::new(plane);
         let coords: Vec<[f32; 3]> = input.points.iter().map(|p| p.to_array()).collect();
         let tree = ImmutableKdTree::new_from_slice(&coords).expect("finite points build a tree");
-        // The median spacing (as `median_spacing`), over at most 2 000 points.
-        let two = std::num::NonZero::new(2).expect("2 > 0");
-        let mut gaps: Vec<f32> = coords
-            .iter()
-            .step_by(coords.len().div_ceil(2_000).max(1))
-            .map(|c| {
-                let nn = tree
-                    .query(c)
-                    .nearest_n::<SquaredEuclidean<f32>>(two)
-                    .execute();
-                nn.iter().map(|n| n.distance).fold(0.0f32, f32::max).sqrt()
-            })
-            .collect();
-        let spacing = crate::cloud::median(&mut gaps).clamp(0.001, 0.01);
+        let spacing = crate::cloud::median_spacing_in(&tree, &coords, 2_000).clamp(0.001, 0.01);
         let centre = input.points.iter().sum::<Vec3>() / input.points.len() as f32;
         let alphas: Vec<f32> = input
             .cameras
@@ -280,8 +268,8 @@ impl<'a> Evidence<'a> {
     }
 
     /// Keeps the candidate points that are neither seen already (on a side facing a
-    /// camera, or near a seen point) nor contradicted by a camera; returns them and the
-    /// share contradicted.
+    /// camera, or on its observed surface) nor contradicted by a camera; returns them and
+    /// the share contradicted.
     fn filter(
         &self,
         points: Vec<Vec3>,
@@ -326,6 +314,22 @@ impl<'a> Evidence<'a> {
             }
         }
         (kept, kept_n, bad as f32 / tested.max(1) as f32)
+    }
+
+    /// A primitive's prediction: its surface `sample`d at the `fitted` size is judged (the
+    /// share the cameras contradict), and the points added are sampled `grown` by the
+    /// inflation, the unseen side a little fuller.
+    fn judge_and_grow<S>(
+        &self,
+        sample: impl Fn(S) -> (Vec<Vec3>, Vec<Vec3>),
+        fitted: S,
+        grown: S,
+    ) -> (Vec<Vec3>, Vec<Vec3>, f32) {
+        let (pts, nrm) = sample(fitted);
+        let (_, _, violations) = self.filter(pts, nrm, self.tolerance);
+        let (pts, nrm) = sample(grown);
+        let (points, normals, _) = self.filter(pts, nrm, self.tolerance);
+        (points, normals, violations)
     }
 
     /// The share of the cells (about `cell` wide) of a top region `inside` that hold a seen
@@ -512,11 +516,8 @@ fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
         }
         (pts, nrm)
     };
-    // Judged as fitted; added grown by the inflation, the unseen side a little fuller.
-    let (pts, nrm) = sample(half);
-    let (_, _, violations) = ev.filter(pts, nrm, ev.tolerance);
-    let (pts, nrm) = sample(half + Vec2::splat(ev.inflate));
-    let (points, normals, _) = ev.filter(pts, nrm, ev.tolerance);
+    let (points, normals, violations) =
+        ev.judge_and_grow(sample, half, half + Vec2::splat(ev.inflate));
     let (lo, hi) = (
         centre - half.x.max(half.y) * 1.5,
         centre + half.x.max(half.y) * 1.5,
@@ -663,11 +664,7 @@ fn fit_cylinder(ev: &Evidence<'_>) -> Option<Prediction> {
         }
         (pts, nrm)
     };
-    // Judged as fitted; added grown by the inflation, the unseen side a little fuller.
-    let (pts, nrm) = sample(radius);
-    let (_, _, violations) = ev.filter(pts, nrm, ev.tolerance);
-    let (pts, nrm) = sample(radius + ev.inflate);
-    let (points, normals, _) = ev.filter(pts, nrm, ev.tolerance);
+    let (points, normals, violations) = ev.judge_and_grow(sample, radius, radius + ev.inflate);
     let coverage = ev.top_coverage(centre - radius, centre + radius, |c| {
         c.distance(centre) <= radius
     });
@@ -705,7 +702,7 @@ fn fit_cylinder(ev: &Evidence<'_>) -> Option<Prediction> {
 const SYMMETRY_TURNS: usize = 13;
 /// How far either side of the view's direction the search turns the plane's normal.
 const SYMMETRY_SPREAD: f32 = std::f32::consts::FRAC_PI_4;
-/// Offsets tried per direction.
+/// Steps between the nearest and the farthest offset tried per direction (one more offsets).
 const SYMMETRY_OFFSETS: usize = 40;
 /// The share of mirrored points the search lets lie in seen free space.
 const SYMMETRY_SEARCH_VIOLATIONS: f32 = 0.005;
@@ -725,6 +722,7 @@ fn fit_symmetry(ev: &Evidence<'_>) -> Option<Prediction> {
     let view = view.try_normalize()?;
     let step = pts.len().div_ceil(SYMMETRY_POINTS).max(1);
     let sub: Vec<Vec3> = pts.iter().step_by(step).copied().collect();
+    let limit = (SYMMETRY_SEARCH_VIOLATIONS * sub.len() as f32) as usize;
     let reflect = |p: Vec3, h: Vec3, s: f32| p - 2.0 * (p.dot(h) - s) * h;
     let area = |pts2: &[Vec2]| -> f32 {
         let p3: Vec<Vec3> = pts2.iter().map(|p| f.point(*p, 0.0)).collect();
@@ -755,7 +753,6 @@ fn fit_symmetry(ev: &Evidence<'_>) -> Option<Prediction> {
             (0..=SYMMETRY_OFFSETS).find_map(|j| {
                 let s = from + (to - from) * j as f32 / SYMMETRY_OFFSETS as f32;
                 // Counted only as far as the limit: most planes fail within a few points.
-                let limit = (SYMMETRY_SEARCH_VIOLATIONS * sub.len() as f32) as usize;
                 let bad = sub
                     .iter()
                     .filter(|&&p| ev.views.seen_free(reflect(p, h, s), ev.tolerance, 0.0))
@@ -913,6 +910,29 @@ pub fn complete(method: Completion, input: &Input<'_>) -> Result<Completed> {
         candidates,
         note: None,
     })
+}
+
+/// Writes a completed cloud to `path` (`.ply` or `.pcd` by extension): the points, their
+/// normals and a `label` field, 0 seen and 1 predicted, with `viewpoint` as the camera.
+pub fn write_completed(
+    path: &std::path::Path,
+    points: &[Vec3],
+    normals: &[Vec3],
+    labels: &[u32],
+    viewpoint: Vec3,
+) -> Result<()> {
+    let format = crate::cloud::CloudFormat::from_path(path)?;
+    if matches!(format, crate::cloud::CloudFormat::Xyz) {
+        return Err(Error::invalid(
+            "completed_out",
+            format!(
+                "{}: needs .ply or .pcd (a label field marks the predicted points)",
+                path.display()
+            ),
+        ));
+    }
+    let bytes = crate::cloud::encode_labelled(points, normals, labels, format, viewpoint);
+    crate::files::write_atomic(path, &bytes)
 }
 
 #[cfg(test)]

@@ -571,28 +571,16 @@ impl Prepared {
     /// Writes the object's points and those completion predicted to `path` (`.ply` or
     /// `.pcd`, with a `label` field: 0 seen, 1 predicted; the first camera as the viewpoint).
     pub fn write_completed(&self, path: &std::path::Path) -> Result<()> {
-        let format = cloud::CloudFormat::from_path(path)?;
-        if matches!(format, cloud::CloudFormat::Xyz) {
-            return Err(Error::invalid(
-                "completed_out",
-                format!(
-                    "{}: needs .ply or .pcd (a label field marks the predicted points)",
-                    path.display()
-                ),
-            ));
-        }
         let labels: Vec<u32> = (0..self.cloud.points.len())
             .map(|i| (i >= self.observed_points) as u32)
             .collect();
-        let viewpoint = self.cameras.first().copied().unwrap_or(Vec3::ZERO);
-        let bytes = cloud::encode_labelled(
+        crate::complete::write_completed(
+            path,
             &self.cloud.points,
             &self.cloud.normals,
             &labels,
-            format,
-            viewpoint,
-        );
-        crate::files::write_atomic(path, &bytes)
+            self.cameras.first().copied().unwrap_or(Vec3::ZERO),
+        )
     }
 
     /// Per point of the cloud, whether completion predicted it; `None` when nothing was.
@@ -827,31 +815,20 @@ impl Prepared {
         }
         .validate()?;
         let start = Instant::now();
-        let mut last: Option<GraspMap> = None;
         let mut work = crate::score::Work::default();
         let chosen = self.approach(directions, rolls, step, |poses| {
-            let n = poses.len();
-            let set = PoseSet {
-                index: vec![crate::poses::GridIndex::NONE; n],
-                extra: vec![Vec::new(); n],
-                poses,
-                extra_header: Vec::new(),
-            };
-            let info = SamplingInfo {
-                kind: format!("auto:{step}"),
-                directions: Some(directions.describe()),
-                direction_count: Some(directions.count()),
-                rolls: Some(rolls),
-                radii: Some(self.auto_radii(step)?),
-                poses_file: None,
-            };
-            let m = self.score_with(scorer, set, info, progress)?;
-            work.add(&crate::score::Work::total(&m.results));
-            let results = m.results.clone();
-            last = Some(m);
+            let results = self.results_with(scorer, &poses, progress)?;
+            work.add(&crate::score::Work::total(&results));
             Ok(results)
         })?;
-        let mut map = last.expect("at least one round");
+        let info = SamplingInfo {
+            kind: format!("auto:{step}"),
+            directions: Some(directions.describe()),
+            direction_count: Some(directions.count()),
+            rolls: Some(rolls),
+            radii: Some(self.auto_radii(step)?),
+            poses_file: None,
+        };
         let mut poses = PoseSet {
             extra_header: vec!["radius".into()],
             ..Default::default()
@@ -865,10 +842,14 @@ impl Prepared {
             });
             poses.extra.push(vec![r.to_string()]);
         }
-        map.results = chosen.into_iter().map(|(_, r, _)| r).collect();
-        map.predicted = self.predicted(&map.results);
-        map.poses = poses;
-        map.info.timings_s.score = start.elapsed().as_secs_f64();
+        let results = chosen.into_iter().map(|(_, r, _)| r).collect();
+        let mut map = self.map_of(
+            poses,
+            results,
+            info,
+            scorer.engine(),
+            start.elapsed().as_secs_f64(),
+        );
         map.info.work =
             crate::map::WorkInfo::new(&work, self.cloud.points.len() + self.obstacle_points);
         Ok(map)
@@ -930,8 +911,24 @@ impl Prepared {
     ) -> Result<GraspMap> {
         let start = Instant::now();
         let results = self.results_with(scorer, &poses.poses, progress)?;
-        let engine = scorer.engine().clone();
-        let score_seconds = start.elapsed().as_secs_f64();
+        Ok(self.map_of(
+            poses,
+            results,
+            sampling,
+            scorer.engine(),
+            start.elapsed().as_secs_f64(),
+        ))
+    }
+
+    /// The map of `poses` and their `results`, scored by `engine` in `score_seconds`.
+    fn map_of(
+        &self,
+        poses: PoseSet,
+        results: Vec<PoseResult>,
+        sampling: SamplingInfo,
+        engine: &crate::score::Engine,
+        score_seconds: f64,
+    ) -> GraspMap {
         let c = &self.cloud;
         let info = MapInfo {
             cloud: self.inputs.cloud.clone(),
@@ -974,12 +971,12 @@ impl Prepared {
             hold: crate::map::HoldInfo::new(&self.params.hold),
         };
         let predicted = self.predicted(&results);
-        Ok(GraspMap {
+        GraspMap {
             poses,
             results,
             info,
-            notice: engine.notice,
+            notice: engine.notice.clone(),
             predicted,
-        })
+        }
     }
 }

@@ -112,18 +112,13 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                     args.complete,
                     graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN,
                 )?;
-                let format = graspmap::cloud::CloudFormat::from_path(path)?;
-                if matches!(format, graspmap::cloud::CloudFormat::Xyz) {
-                    anyhow::bail!("--completed-out: {} needs .ply or .pcd (a label field marks the predicted points)", path.display());
-                }
-                let bytes = graspmap::cloud::encode_labelled(
+                graspmap::complete::write_completed(
+                    path,
                     &done.points,
                     &done.normals,
                     &done.labels,
-                    format,
                     camera,
-                );
-                graspmap::files::write_atomic(path, &bytes)?;
+                )?;
                 let predicted = done.labels.iter().filter(|&&l| l == 1).count();
                 println!(
                     "completed:   {} ({}), {predicted} points predicted; wrote {}",

@@ -54,12 +54,7 @@ pub(super) fn run(args: MapArgs, quiet: bool) -> anyhow::Result<()> {
         rolls,
     };
     sampling.validate()?;
-    super::write_normals(&settings, &prepared.cloud)?;
-    if let Some(path) = &settings.completed_out {
-        prepared
-            .write_completed(path)
-            .map_err(|e| anyhow::anyhow!("writing --completed-out: {e}"))?;
-    }
+    super::write_clouds(&settings, &prepared)?;
     let work = sampling.count() as f64
         * prepared.scene.total_points() as f64
         * super::evaluations_per_pose(&inputs);

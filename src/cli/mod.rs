@@ -292,11 +292,18 @@ pub(crate) fn progress_bar(total: usize, work: f64, quiet: bool, what: &str) -> 
     bar
 }
 
-/// Writes the cloud with its normals when --normals-out asks (a .pcd with --pcd-data).
-pub(crate) fn write_normals(
+/// Writes the cloud with its normals when --normals-out asks (a .pcd with --pcd-data), and
+/// the completed cloud when --completed-out asks.
+pub(crate) fn write_clouds(
     s: &graspmap::options::Settings,
-    cloud: &graspmap::Cloud,
+    prepared: &graspmap::Prepared,
 ) -> anyhow::Result<()> {
+    if let Some(path) = &s.completed_out {
+        prepared
+            .write_completed(path)
+            .with_context(|| "writing --completed-out")?;
+    }
+    let cloud = &prepared.cloud;
     if let Some(path) = &s.normals_out {
         let format = match graspmap::cloud::CloudFormat::from_path(path)? {
             graspmap::cloud::CloudFormat::Pcd(_) => graspmap::cloud::CloudFormat::Pcd(s.pcd_data),

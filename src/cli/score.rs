@@ -32,12 +32,7 @@ pub(super) fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
     super::warn_all(&warnings);
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);
-    super::write_normals(&settings, &prepared.cloud)?;
-    if let Some(path) = &settings.completed_out {
-        prepared
-            .write_completed(path)
-            .map_err(|e| anyhow::anyhow!("writing --completed-out: {e}"))?;
-    }
+    super::write_clouds(&settings, &prepared)?;
     let n = poses.poses.len();
     let bar = super::progress_bar(
         n,

@@ -21,7 +21,7 @@ use glam::Vec3;
 
 pub use centroid::ComSource;
 pub use load::{from_raw, load, load_mesh, load_obstacles, LoadOptions, Mesh, NormalsMode, Units};
-pub use normals::{estimate_normals, median_spacing, neighbour_distances};
+pub use normals::{estimate_normals, median_spacing, median_spacing_in, neighbour_distances};
 pub use sample::sample_surface;
 
 use crate::error::{Error, Result};

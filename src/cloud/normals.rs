@@ -126,13 +126,23 @@ pub fn neighbour_distances(points: &[Vec3], k: usize) -> Vec<f32> {
 /// The median nearest-neighbour spacing of `points` (over at most 20 000 of them, evenly
 /// strided, so that large clouds stay quick).
 pub fn median_spacing(points: &[Vec3]) -> f32 {
-    use kiddo::{ImmutableKdTree, SquaredEuclidean};
-    use rayon::prelude::*;
     let coords: Vec<[f32; 3]> = points.iter().map(|p| p.to_array()).collect();
-    let tree: ImmutableKdTree<f32, 3> =
-        ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
+    let tree: kiddo::ImmutableKdTree<f32, 3> =
+        kiddo::ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
+    median_spacing_in(&tree, &coords, 20_000)
+}
+
+/// [`median_spacing`] of the points `coords` that `tree` holds, over at most `at_most` of
+/// them.
+pub fn median_spacing_in(
+    tree: &kiddo::ImmutableKdTree<f32, 3>,
+    coords: &[[f32; 3]],
+    at_most: usize,
+) -> f32 {
+    use kiddo::SquaredEuclidean;
+    use rayon::prelude::*;
     let k = std::num::NonZero::new(2).expect("2 > 0");
-    let stride = points.len().div_ceil(20_000).max(1);
+    let stride = coords.len().div_ceil(at_most.max(1)).max(1);
     let mut gaps: Vec<f32> = coords
         .par_iter()
         .step_by(stride)

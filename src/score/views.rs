@@ -230,8 +230,9 @@ impl Views {
     }
 
     /// How far `x` lies behind the surface camera `k` observed along its ray (negative: in
-    /// front of it); `None` where the ray hit no point (or `x` is off the camera's image),
-    /// with whether a point fell within `halo` of the ray there.
+    /// front of it); where the ray hit no point, `Err` with whether a point fell within
+    /// `halo` of the ray there (`Err(true)` too when `x` is too far off the camera's axis to
+    /// be imaged).
     pub fn behind_surface(&self, k: usize, x: Vec3, halo: f32) -> std::result::Result<f32, bool> {
         let c = &self.cameras[k];
         let (w, e1, e2) = (Vec3::from(c.w), Vec3::from(c.e1), Vec3::from(c.e2));
@@ -255,23 +256,9 @@ impl Views {
     /// `tolerance` beyond `x`, or hit no point and passed no point within `halo` (completion's
     /// test of a prediction).
     pub fn seen_free(&self, x: Vec3, tolerance: f32, halo: f32) -> bool {
-        self.cameras.iter().enumerate().any(|(k, c)| {
-            let (w, e1, e2) = (Vec3::from(c.w), Vec3::from(c.e1), Vec3::from(c.e2));
-            let Some((u, v)) = project(c.position(), w, e1, e2, c.alpha, x) else {
-                return false;
-            };
-            let (i, j) = (
-                u.floor() as i64 - c.i0 as i64,
-                v.floor() as i64 - c.j0 as i64,
-            );
-            let t = x.distance(c.position());
-            let d = self.depth(k, i, j);
-            if d < FAR {
-                return t < d - tolerance;
-            }
-            // Off the silhouette: free only when no point fell within `halo` of it.
-            let r = ((halo / (c.alpha * t)).ceil() as i64).clamp(0, 8);
-            (-r..=r).all(|dj| (-r..=r).all(|di| self.depth(k, i + di, j + dj) >= FAR))
+        (0..self.cameras.len()).any(|k| match self.behind_surface(k, x, halo) {
+            Ok(gap) => gap < -tolerance,
+            Err(near_silhouette) => !near_silhouette,
         })
     }
 

@@ -549,11 +549,17 @@ pub fn plan(
             grasps.push(c);
         }
     }
-    for g in &mut grasps {
-        let prepared = &prepared[g.object - 1];
-        g.predicted = prepared
-            .predicted(std::slice::from_ref(&g.result))
-            .is_some_and(|p| p[0]);
+    // Which grasps hold a predicted point: one look per object at its own points.
+    for (o, prepared) in prepared.iter().enumerate() {
+        let mine: Vec<usize> = (0..grasps.len())
+            .filter(|&i| grasps[i].object == o + 1)
+            .collect();
+        let results: Vec<PoseResult> = mine.iter().map(|&i| grasps[i].result).collect();
+        if let Some(flags) = prepared.predicted(&results) {
+            for (&i, flag) in mine.iter().zip(flags) {
+                grasps[i].predicted = flag;
+            }
+        }
     }
     let note = if segments.objects.is_empty() {
         Some(match segments.plane {
