@@ -9,7 +9,7 @@ mod cli;
 
 fn main() -> ExitCode {
     quiet_broken_pipes();
-    quiet_window_system();
+    graspmap::gpu::quiet_window_system();
     match run() {
         Ok(code) => code,
         Err(e) => {
@@ -55,29 +55,4 @@ fn quiet_broken_pipes() {
         }
         default(info);
     }));
-}
-
-/// On a headless machine Mesa's window-system probing (libwayland, when wgpu creates its
-/// Vulkan instance) prints `XDG_RUNTIME_DIR is invalid or not set in the environment` for
-/// every adapter search. When the variable names no folder, point it at a private, empty
-/// one of our own (mode 0700), before any thread starts: there is no display to find
-/// there, and nothing is printed.
-fn quiet_window_system() {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::{MetadataExt, PermissionsExt};
-        if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir()) {
-            return;
-        }
-        let Ok(uid) = std::fs::metadata("/proc/self").map(|m| m.uid()) else {
-            return;
-        };
-        let dir = std::env::temp_dir().join(format!("graspmap-runtime-{uid}"));
-        let ready = std::fs::create_dir_all(&dir).is_ok()
-            && std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok()
-            && std::fs::metadata(&dir).is_ok_and(|m| m.uid() == uid);
-        if ready {
-            std::env::set_var("XDG_RUNTIME_DIR", &dir);
-        }
-    }
 }

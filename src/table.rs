@@ -218,6 +218,12 @@ impl Table {
         crate::files::write_atomic(path, &bytes)
     }
 
+    /// The table as the bytes of a Parquet file, as [`Table::write_parquet`] writes it.
+    pub fn to_parquet_bytes(&self) -> Result<Vec<u8>> {
+        self.to_parquet()
+            .map_err(|e| parquet_error(Path::new("(parquet)"), e))
+    }
+
     fn to_parquet(&self) -> parquet::errors::Result<Vec<u8>> {
         let mut fields = Vec::with_capacity(self.columns.len());
         for (name, c) in self.names.iter().zip(&self.columns) {

@@ -307,3 +307,34 @@ fn a_manifest_overrides_per_object_and_parquet_equals_the_csv() {
     let e = batch::gather(&[bad]).unwrap_err().to_string();
     assert!(e.contains("line 2") && e.contains("com"), "{e}");
 }
+
+#[test]
+fn gather_where_keeps_a_folders_meshes_and_every_named_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("b.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    std::fs::write(d.join("a.STL"), "solid a\nendsolid a\n").unwrap();
+    std::fs::write(d.join("c.xyz"), "0 0 0\n").unwrap();
+    std::fs::write(d.join("masses.csv"), "object,mass_kg\nb,0.1\n").unwrap();
+    let meshes = batch::gather_where(&[d.to_path_buf()], graspmap::cloud::is_mesh_format).unwrap();
+    let names: Vec<_> = meshes
+        .iter()
+        .map(|o| o.path.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["a.STL", "b.obj"]);
+    // `gather` takes every readable file of the folder: the cloud and the CSV too.
+    assert_eq!(batch::gather(&[d.to_path_buf()]).unwrap().len(), 4);
+    // A named file is taken whatever it is (its reader names what is wrong with it).
+    let named = batch::gather_where(&[d.join("c.xyz")], graspmap::cloud::is_mesh_format).unwrap();
+    assert_eq!(named.len(), 1);
+    // Two inputs of one stem would share an output.
+    let other = tempfile::tempdir().unwrap();
+    std::fs::write(other.path().join("b.ply"), "ply\n").unwrap();
+    let e = batch::gather_where(
+        &[d.to_path_buf(), other.path().to_path_buf()],
+        graspmap::cloud::is_mesh_format,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("same name b") && e.contains("rename one"), "{e}");
+}

@@ -258,6 +258,27 @@ def gripper_json(spec: str) -> str:
     (``pad``, ``palm``, ``finger``), ``force`` and, for SPEC §2's jaw, its six keys
     (``graspmap.gripper`` reads it)."""
 
+def quiet_window_system() -> None:
+    """Points an unset or invalid ``XDG_RUNTIME_DIR`` at a private empty folder, as the CLI
+    does, so that Mesa's window-system probing prints nothing on a headless machine."""
+
+def gather_meshes(inputs: Sequence[Union[str, PathLike[str]]]) -> list[PathLike[str]]:
+    """The meshes ``inputs`` name, as ``graspmap batch`` lists its objects: files, each PLY,
+    OBJ or STL file of a folder, each row of a manifest CSV; sorted, each once, stems
+    distinct."""
+
+def shard(spec: str, shards: Optional[int] = None) -> tuple[int, int]:
+    """``"K/N"`` or ``"auto"`` (Slurm job array, Kubernetes Indexed Job of ``shards``) as a
+    0-based ``(index, count)``, as ``graspmap batch --shard`` reads it."""
+
+def gripper_toml(spec: str) -> str:
+    """A gripper (preset name, TOML file, or its keys as JSON) as TOML, in the form it was
+    given."""
+
+def parquet_bytes(columns: Sequence[tuple[str, Any]]) -> bytes:
+    """A Parquet file's bytes of ``(name, values)`` columns (int64 or float32 arrays, or
+    lists of str), as ``map.parquet`` is written."""
+
 def ranking(values: Sequence[float], outcome: Sequence[bool]) -> dict[str, Any]:
     """How well ``values`` (higher is better, ties by position) rank ``outcome``:
     ``{"top": {k: success of the best k for k in 1, 5, 10, 20}, "auc": ROC AUC or None}``,

@@ -6,7 +6,8 @@
 //! One file a concept: `convert` (numpy and Python values to the library's), `options`
 //! (keyword options), `cloud` (`Cloud`, `load`), `map` (`map`, `Map`, `load_map`, `best`),
 //! `scorer` (`Scorer`), `sim` (what the pure-Python simulator takes from the library),
-//! `calibrate` (`calibrate`: a `p_hold` model from trials), and
+//! `calibrate` (`calibrate`: a `p_hold` model from trials), `dataset` (what the dataset
+//! writer takes: input lists, shards, a gripper's TOML, Parquet bytes), and
 //! this module (errors, the module's contents).
 
 use graspmap::Error;
@@ -16,6 +17,7 @@ use pyo3::prelude::*;
 mod calibrate;
 mod cloud;
 mod convert;
+mod dataset;
 mod map;
 mod options;
 mod scorer;
@@ -41,9 +43,14 @@ fn graspmap_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(options::options_table, m)?)?;
     m.add_function(wrap_pyfunction!(sim::load_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(sim::gripper_json, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::quiet_window_system, m)?)?;
     m.add_function(wrap_pyfunction!(sim::ranking, m)?)?;
     m.add_function(wrap_pyfunction!(sim::outcomes, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate::calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::gather_meshes, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::shard, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::gripper_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::parquet_bytes, m)?)?;
     m.add("DEFAULT_FORCE", graspmap::gripper::DEFAULT_FORCE)?;
     m.add("RANKED_MEASURES", sim::ranked_measures())?;
     m.add_function(wrap_pyfunction!(cloud::load, m)?)?;

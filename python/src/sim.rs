@@ -38,6 +38,14 @@ pub(crate) fn load_mesh<'py>(
     Ok((v.into_pyarray(py).into_any(), f.into_pyarray(py).into_any()))
 }
 
+/// Quiets Mesa's window-system probing on a headless machine, as the CLI does: when
+/// `XDG_RUNTIME_DIR` names no folder, it is pointed at a private empty one. For worker
+/// processes, before their first map.
+#[pyfunction]
+pub(crate) fn quiet_window_system() {
+    graspmap::gpu::quiet_window_system();
+}
+
 /// A gripper as `gripper=` takes it — a preset name, a TOML file, or the TOML's keys as
 /// JSON — as JSON: SPEC §14's boxes (`pad`, `palm`, `finger`; a jaw converted), `force`
 /// (newtons, the default when the TOML has none) and, for SPEC §2's jaw, its six keys.

@@ -114,6 +114,13 @@ pub fn is_readable(path: &Path) -> bool {
     read_format(path).is_ok()
 }
 
+/// Whether `path`'s extension names a format that can hold a triangle mesh (PLY, OBJ, STL).
+pub fn is_mesh_format(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| ["ply", "obj", "stl"].contains(&e.to_ascii_lowercase().as_str()))
+}
+
 type Reader = fn(&Path, &[u8]) -> Result<RawCloud>;
 
 fn read_format(path: &Path) -> Result<Reader> {

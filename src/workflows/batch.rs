@@ -141,13 +141,20 @@ pub fn read_manifest(path: &Path) -> Result<Vec<Object>> {
 /// Every object the inputs name: a cloud file, each cloud file of a folder (not its
 /// subfolders), or each row of a manifest; sorted by path, each once.
 pub fn gather(inputs: &[PathBuf]) -> Result<Vec<Object>> {
+    gather_where(inputs, crate::cloud::is_readable)
+}
+
+/// As [`gather`], with `keep` choosing which files of a folder are objects (named files
+/// and manifest rows are always taken: a file that is not what the caller needs gets its
+/// reader's error, by name).
+pub fn gather_where(inputs: &[PathBuf], keep: impl Fn(&Path) -> bool) -> Result<Vec<Object>> {
     let mut objects = Vec::new();
     for input in inputs {
         if input.is_dir() {
             let entries = std::fs::read_dir(input).map_err(|e| Error::io(input, e))?;
             for entry in entries {
                 let path = entry.map_err(|e| Error::io(input, e))?.path();
-                if path.is_file() && !is_manifest(&path) && crate::cloud::is_readable(&path) {
+                if path.is_file() && !is_manifest(&path) && keep(&path) {
                     objects.push(Object::file(path));
                 }
             }
@@ -170,7 +177,7 @@ pub fn gather(inputs: &[PathBuf]) -> Result<Vec<Object>> {
             return Err(Error::invalid(
                 "INPUT",
                 format!(
-                    "{} and {} would both write their map to {}/: rename one",
+                    "{} and {} have the same name {} (one output each): rename one",
                     other.display(),
                     o.path.display(),
                     o.stem()
