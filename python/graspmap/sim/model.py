@@ -309,10 +309,10 @@ class Runner:
         mj.mj_forward(m, d)
         if self._touching(target)[0]:
             return {"blocked": 1, "held": 0, "stable": 0, "slip": 0.0, "rotation": 0.0, "gap_closed": self.opening}
-        close_steps = round(CLOSE_S / DT)
-        ramp = round(CLOSE_RAMP_S / DT)
-        for k in range(close_steps):
-            d.ctrl[:] = self.travel * min(1.0, (k + 1) / ramp)
+        sched = _schedule(bool(self.settings.shake))
+        ctrl = d.ctrl
+        for fraction in sched.close:
+            ctrl[:] = self.travel * fraction
             mj.mj_step(m, d)
         p_close, r_close = self._object_in_hand(target)
         # The distance between the pads' inner faces once closed (the joints are coupled).
@@ -321,20 +321,13 @@ class Runner:
         rot0 = np.zeros(9)
         mj.mju_quat2Mat(rot0, q0)
         b_axis = rot0.reshape(3, 3)[:, 1]
-        lift_steps = round(LIFT_S / DT)
-        shake_steps = round(SHAKE_S / DT) if self.settings.shake else 0
+        positions, quaternions = sched.motion(o, q0, b_axis)
+        mocap_pos, mocap_quat = d.mocap_pos[0], d.mocap_quat[0]
         slip = 0.0
-        for k in range(lift_steps + shake_steps):
-            if k < lift_steps:
-                tau = (k + 1) / lift_steps
-                # Minimum-jerk lift: no jump in position, velocity or acceleration.
-                d.mocap_pos[0] = o + (0, 0, LIFT_M * (10 * tau**3 - 15 * tau**4 + 6 * tau**5))
-            else:
-                ts = (k + 1 - lift_steps) * DT
-                wave = shake_envelope(ts) * math.sin(2 * math.pi * SHAKE_HZ * ts)
-                d.mocap_pos[0] = o + (0, 0, LIFT_M) + SHAKE_M * wave * SHAKE_DIRECTION
-                turn = _axis_angle_wxyz(b_axis, math.radians(SHAKE_DEG) * wave)
-                d.mocap_quat[0] = _qmul(turn, q0)
+        for k in range(len(positions)):
+            mocap_pos[:] = positions[k]
+            if k >= sched.lift_steps:
+                mocap_quat[:] = quaternions[k]
             mj.mj_step(m, d)
             if k % 50 == 49:
                 p, _ = self._object_in_hand(target)
@@ -356,6 +349,76 @@ class Runner:
             "rotation": rotation,
             "gap_closed": gap_closed,
         }
+
+
+@dataclass(frozen=True)
+class _Schedule:
+    """The parts of a trial's motion that do not depend on its pose, per step, computed
+    once: the fingers' closing fraction, the lift's height (minimum jerk) and the shake's
+    wave with the cosine and sine of its half turn."""
+
+    close: tuple
+    lift_steps: int
+    lift: np.ndarray  # (lift + shake steps, 3): (0, 0, height) during the lift, else 0
+    wave: np.ndarray  # the shake's e(t) sin(2π f t), 0 during the lift
+    half_cos: np.ndarray
+    half_sin: np.ndarray
+
+    def motion(self, o: np.ndarray, q0: np.ndarray, b_axis: np.ndarray):
+        """The hand target's position and quaternion (w, x, y, z) at every step after the
+        close: the lift along +z, then the shake about ``b_axis``. Each element is computed
+        with the same operations, in the same order, as one step at a time would."""
+        n = len(self.wave)
+        pos = o + self.lift
+        shaking = slice(self.lift_steps, n)
+        amp = SHAKE_M * self.wave[shaking]
+        pos[shaking] = (o + (0, 0, LIFT_M)) + amp[:, None] * SHAKE_DIRECTION
+        c, s = self.half_cos, self.half_sin
+        w1, x1, y1, z1 = c, b_axis[0] * s, b_axis[1] * s, b_axis[2] * s
+        w2, x2, y2, z2 = q0
+        quat = np.stack(
+            [
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ],
+            axis=1,
+        )
+        return pos, quat
+
+
+_SCHEDULES: dict = {}
+
+
+def _schedule(shake: bool) -> _Schedule:
+    if shake in _SCHEDULES:
+        return _SCHEDULES[shake]
+    close_steps = round(CLOSE_S / DT)
+    ramp = round(CLOSE_RAMP_S / DT)
+    lift_steps = round(LIFT_S / DT)
+    shake_steps = round(SHAKE_S / DT) if shake else 0
+    n = lift_steps + shake_steps
+    lift = np.zeros((n, 3))
+    wave = np.zeros(n)
+    for k in range(lift_steps):
+        tau = (k + 1) / lift_steps
+        # Minimum-jerk lift: no jump in position, velocity or acceleration.
+        lift[k, 2] = LIFT_M * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+    for k in range(lift_steps, n):
+        ts = (k + 1 - lift_steps) * DT
+        wave[k] = shake_envelope(ts) * math.sin(2 * math.pi * SHAKE_HZ * ts)
+    half = [math.radians(SHAKE_DEG) * w / 2 for w in wave]
+    s = _Schedule(
+        close=tuple(min(1.0, (k + 1) / ramp) for k in range(close_steps)),
+        lift_steps=lift_steps,
+        lift=lift,
+        wave=wave,
+        half_cos=np.array([math.cos(h) for h in half]),
+        half_sin=np.array([math.sin(h) for h in half]),
+    )
+    _SCHEDULES[shake] = s
+    return s
 
 
 def settle(xml: str, count: int, seconds: float = SETTLE_S) -> list:
