@@ -29,7 +29,7 @@ from .. import _core
 from . import mesh as _mesh
 from . import model as _model
 
-__all__ = ["simulate", "pick", "Trials", "Picks", "OUTCOME_COLUMNS", "POSE_COLUMNS"]
+__all__ = ["simulate", "pick", "dataset", "Trials", "Picks", "OUTCOME_COLUMNS", "POSE_COLUMNS"]
 
 POSE_COLUMNS = ("px", "py", "pz", "qx", "qy", "qz", "qw")
 #: The outcome columns of `trials.csv`, after `pose` and the pose columns.
@@ -482,3 +482,4 @@ def _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, w
 
 
 from .picks import Picks, pick  # noqa: E402  (pick uses the helpers above)
+from .datasets import dataset  # noqa: E402  (dataset uses simulate)

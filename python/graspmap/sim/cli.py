@@ -1,7 +1,8 @@
 """``graspmap-sim MAP_DIR|POSES.csv --mesh MESH --out DIR``: the poses executed in MuJoCo
 (SPEC §13), written as ``DIR/trials.csv`` and ``DIR/sim.json``; ``graspmap-sim pick OBJECT...
 --out DIR``: pick trials on a table (SPEC §13), written as ``DIR/picks.csv`` and
-``DIR/pick.json``."""
+``DIR/pick.json``; ``graspmap-sim dataset MESH...|DIR|MANIFEST --out DIR``: a physics-labelled
+grasp dataset, one ``DIR/<stem>.h5`` per object in ACRONYM's layout, and ``DIR/dataset.json``."""
 
 from __future__ import annotations
 
@@ -43,7 +44,8 @@ def parser() -> argparse.ArgumentParser:
         "Q_B, Q_S, the map's measures) and DIR/sim.json (settings, counts, and per measure "
         "the held rate of its top 1/5/10/20 and ROC AUC). "
         "graspmap-sim pick OBJECT... --out DIR runs pick trials on a table instead "
-        "(graspmap-sim pick --help).",
+        "(graspmap-sim pick --help); graspmap-sim dataset MESH... --out DIR makes a "
+        "physics-labelled grasp dataset (graspmap-sim dataset --help).",
     )
     p.add_argument("poses", metavar="MAP_DIR|POSES.csv", help="a map folder or a poses CSV (px,py,pz,qx,qy,qz,qw)")
     p.add_argument("--mesh", metavar="MESH", help="the object's mesh (PLY, OBJ, STL) in the map's frame [the map's cloud, when it is a mesh]")
@@ -80,6 +82,8 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["pick"]:
         return pick_main(argv[1:])
+    if argv[:1] == ["dataset"]:
+        return dataset_main(argv[1:])
     args = parser().parse_args(argv)
     try:
         trials = simulate(
@@ -226,3 +230,91 @@ def pick_main(argv) -> int:
         )
         print(f"wrote {args.out}/picks.csv and pick.json")
     return 0
+
+
+def dataset_parser() -> argparse.ArgumentParser:
+    from .datasets import FORMATS, MIX, SAMPLES, TRIALS
+
+    mix = ", ".join(f"{k} {100 * v:.0f} %%" for k, v in MIX.items())
+    p = argparse.ArgumentParser(
+        prog="graspmap-sim dataset",
+        description="A physics-labelled grasp dataset for learned grasping (docs/datasets.md): "
+        "per object, a map for the gripper (radius auto), --grasps poses drawn from it, each "
+        "executed in MuJoCo (SPEC §13), and one DIR/<stem>.h5 in ACRONYM's layout "
+        "(grasps/transforms, grasps/qualities/flex/object_in_gripper = MuJoCo's held, "
+        "object/..., gripper/...) with graspmap's keys (grasps/graspmap/poses and every map "
+        "column, grasps/qualities/mujoco/...); DIR/dataset.json lists every object. Objects run "
+        "in parallel; a rerun skips objects whose file holds the same settings.",
+    )
+    p.add_argument("inputs", nargs="+", metavar="MESH|DIR|MANIFEST", help="closed meshes (PLY, OBJ, STL), folders of them, or manifest CSVs (a path column, relative to the manifest)")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--grasps", type=int, default=2000, metavar="N", help="grasps per object [2000]")
+    p.add_argument("--sample", choices=SAMPLES, default="mix", help=f"how grasps are drawn from the map: mix ({mix}: the best ok poses by p_hold, random ok poses, perturbed ok poses, ok poses drawn back to the fingertips or just past), ok (random ok poses) or all (random poses) [mix]")
+    p.add_argument("--trial", choices=TRIALS, default="floating", help="floating (SPEC §13) or pick (on a table at the mesh's lowest point, as its frame stands) [floating]")
+    p.add_argument("--gripper", default="jaw-100", metavar="PRESET|FILE.toml", help="the gripper [jaw-100]")
+    p.add_argument("--mu", type=float, default=0.5, help="friction coefficient [0.5]")
+    p.add_argument("--force", type=float, help="closing force of each finger, newtons [the gripper's force]")
+    p.add_argument("--mass", type=float, metavar="KG", help="every object's mass, kg")
+    p.add_argument("--masses", metavar="CSV", help="a masses table: columns object (the mesh file's stem) and mass_kg")
+    p.add_argument("--density", type=float, default=500.0, metavar="KG/M3", help="kg/m³ × volume for objects without a mass [500]")
+    p.add_argument("--format", choices=FORMATS, default="h5", help="h5 (ACRONYM's layout) or parquet (one row per grasp, the same columns) [h5]")
+    p.add_argument("--shard", metavar="K/N|auto", help="this job's share of the objects: every object whose index in the sorted list is K-1 mod N; auto from a Slurm job array or a Kubernetes Indexed Job (--shards N)")
+    p.add_argument("--shards", type=int, metavar="N", help="with --shard auto in a Kubernetes Indexed Job: its completions")
+    p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS", help="one Ray task per object on the Ray cluster at ADDRESS (auto, ray://HOST:PORT); alone: a local cluster of --workers CPUs (pip install \"graspmap[sim,ray]\")")
+    p.add_argument("--directions", type=int, default=1024, metavar="K", help="the map's directions [1024]")
+    p.add_argument("--rolls", type=int, default=8, metavar="M", help="the map's rolls [8]")
+    p.add_argument("--units", choices=["m", "mm"], default="m", help="the meshes' units (object/scale is 0.001 for mm) [m]")
+    p.add_argument("--collision", choices=["auto", "hull", "decompose"], default="auto", help="the objects' collision shapes [auto]")
+    p.add_argument("--redo", action="store_true", help="make finished objects again")
+    p.add_argument("--workers", type=int, help="worker processes [all cores]; any number gives the same files")
+    p.add_argument("--seed", type=int, default=0, help="seed of every draw [0]; with it a file depends on its object alone")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    return p
+
+
+def dataset_main(argv) -> int:
+    from .datasets import dataset
+
+    args = dataset_parser().parse_args(list(argv))
+    try:
+        info = dataset(
+            args.inputs,
+            args.out,
+            grasps=args.grasps,
+            sample=args.sample,
+            trial=args.trial,
+            gripper=args.gripper,
+            mu=args.mu,
+            force=args.force,
+            mass=args.mass,
+            masses=args.masses,
+            density=args.density,
+            seed=args.seed,
+            workers=args.workers,
+            format=args.format,
+            shard=args.shard,
+            shards=args.shards,
+            ray=args.ray,
+            units=args.units,
+            collision=args.collision,
+            directions=args.directions,
+            rolls=args.rolls,
+            redo=args.redo,
+            progress=None if args.quiet else Progress("grasps"),
+        )
+    except (ValueError, ImportError, OSError) as e:
+        print(f"graspmap-sim dataset: error: {e}", file=sys.stderr)
+        return 2 if isinstance(e, ValueError) else 1
+    c = info["counts"]
+    for stem, o in info["objects"].items():
+        if o["status"] == "failed":
+            print(f"graspmap-sim dataset: {stem}: failed: {o['error']}", file=sys.stderr)
+    if not args.quiet:
+        rate = info["grasps_per_s"]
+        print(
+            f"{c['objects']} objects: {c['done']} done, {c['skipped']} skipped, {c['failed']} failed; "
+            f"{c['grasps']} grasps labelled, {c['held']} held"
+            + (f", {rate} grasps/s" if rate else "")
+        )
+        print(f"wrote {args.out}/")
+    return 1 if c["failed"] else 0
