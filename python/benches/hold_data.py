@@ -14,6 +14,10 @@ view and object, carrying the map's columns (holding's features included) and `o
 
     python python/benches/hold_data.py [--bin target/release/graspmap] [--out target/hold-data]
         [--grippers jaw-100,franka-hand] [--views whole,view] [--sample 200] [--objects ...]
+
+`--views whole,view,completed` adds views mapped with `--complete auto`, as `plan` completes
+a view on a table (ACCURACY.md, "One camera is enough": a model fitted with them as well
+ranked the pick benchmark no better, and is not shipped).
 """
 
 import argparse
@@ -110,7 +114,12 @@ def trials(a, gripper: str, view: str, mesh: pathlib.Path, folder: pathlib.Path)
         cloud = folder / "view.ply"
         subprocess.run([str(a.bin), "-q", "scan", str(placed), "--camera", ",".join(f"{c:.6f}" for c in camera),
                         "--out", str(cloud)], check=True)
-        extra = ["--camera", "file", "--com", ",".join(f"{c:.7g}" for c in shadow_hull_centroid(cloud))]
+        if view == "completed":
+            # The view completed as plan completes it; the centre of mass and volume are then
+            # the completed cloud's (its hull and shadow), as plan gives them.
+            extra = ["--camera", "file", "--complete", "auto"]
+        else:
+            extra = ["--camera", "file", "--com", ",".join(f"{c:.7g}" for c in shadow_hull_centroid(cloud))]
     m_dir = folder / "map"
     subprocess.run([str(a.bin), "-q", "map", str(cloud), *extra, "--plane", "0,0,1,0", "--radius", "auto",
                     "--directions", str(a.directions), "--rolls", "8", "--gripper", gripper,

@@ -22,12 +22,13 @@ import pathlib
 import tempfile
 import time
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
 
 from .. import _core
+from . import POSE_COLUMNS
 from . import mesh as _mesh
 
 __all__ = ["dataset", "mount_offset", "SAMPLES", "TRIALS", "FORMATS", "MIX", "ACRONYM_TYPES"]
@@ -117,7 +118,6 @@ class _Job:
     rolls: int
     format: str
     workers: int = 1
-    settings: dict = field(default_factory=dict)
 
 
 def _rng(seed: int, stem: str) -> np.random.Generator:
@@ -162,7 +162,7 @@ def _matrices(poses: np.ndarray) -> np.ndarray:
 def _draw(m, job: _Job, rng: np.random.Generator) -> tuple[np.ndarray, list, np.ndarray]:
     """The job's poses drawn from map `m`: (N, 7) poses, each one's source, and the map
     pose it came from."""
-    poses = np.stack([np.asarray(m[c], dtype=np.float64) for c in _POSE], axis=1)
+    poses = np.stack([np.asarray(m[c], dtype=np.float64) for c in POSE_COLUMNS], axis=1)
     index = np.asarray(m["pose"], dtype=np.int64)
     ok = np.flatnonzero(np.asarray(m["status"]) == "ok")
     n = job.grasps
@@ -211,9 +211,6 @@ def _draw(m, job: _Job, rng: np.random.Generator) -> tuple[np.ndarray, list, np.
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     q[q[:, 3] < 0] *= -1
     return all_poses, source, index[np.concatenate(base)]
-
-
-_POSE = ("px", "py", "pz", "qx", "qy", "qz", "qw")
 
 
 def _object_facts(shape, kg: float, units: str) -> dict:
