@@ -387,6 +387,30 @@ impl<'a> Evidence<'a> {
             .collect()
     }
 
+    /// Virtual cameras that saw a box's unseen sides, one per real camera and side it did
+    /// not see, each facing that side square (along its normal, at the real camera's
+    /// distance and elevation): a side seen at a grazing angle puts a finger beside it behind
+    /// the nearest depth of its coarse pixels, square it does not. When those and the real
+    /// cameras would pass [`crate::score::views::MAX_CAMERAS`], the real cameras turned half
+    /// a turn instead.
+    fn facing_cameras(&self, centre: Vec3, sides: [Vec3; 2]) -> Vec<Vec3> {
+        let n = self.frame.n;
+        let mut out = Vec::new();
+        for &c in self.input.cameras {
+            let d = c - centre;
+            let (rise, level) = (d.dot(n), (d - n * d.dot(n)).length());
+            for side in [sides[0], -sides[0], sides[1], -sides[1]] {
+                if side.dot(d) <= 0.0 {
+                    out.push(centre + side * level + n * rise);
+                }
+            }
+        }
+        if out.len() + self.input.cameras.len() > crate::score::views::MAX_CAMERAS {
+            return self.turned_cameras(centre);
+        }
+        out
+    }
+
     /// Spacing of a primitive's surface samples: the cloud's, grown to keep within
     /// [`MAX_PREDICTED`] for a surface of `area`.
     fn sample_spacing(&self, area: f32) -> f32 {
@@ -548,7 +572,7 @@ fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
         candidate,
         points,
         normals,
-        cameras: ev.turned_cameras(f.point(centre, top / 2.0)),
+        cameras: ev.facing_cameras(f.point(centre, top / 2.0), [f.direction(a), f.direction(b)]),
     })
 }
 

@@ -156,7 +156,27 @@ fn a_box_and_a_cylinder_are_recovered_from_one_view() {
         )
         .unwrap();
         assert_eq!(done.method, want, "{name}: {:?}", done.candidates);
-        assert!(!done.points.is_empty() && done.cameras.len() == 1, "{name}");
+        assert!(!done.points.is_empty(), "{name}");
+        if name == "box" {
+            // One virtual camera per side the real one did not see (two, from this corner),
+            // each facing its side square: level with the real camera, along the side's
+            // normal (the box's sides are along x and y), as far out.
+            let centre = Vec3::new(0.0, 0.0, 0.05);
+            let (rise, level) = (camera.z - centre.z, (camera - centre).truncate().length());
+            assert_eq!(done.cameras.len(), 2, "{:?}", done.cameras);
+            for c in &done.cameras {
+                let d = *c - centre;
+                assert!((d.z - rise).abs() < 0.005, "{c:?}");
+                assert!((d.truncate().length() - level).abs() < 0.005, "{c:?}");
+                assert!(
+                    d.x.abs().min(d.y.abs()) < 0.005,
+                    "{c:?}: not along a side's normal"
+                );
+                assert!(d.x < 0.005 || d.y < 0.005, "{c:?}: a side the camera saw");
+            }
+        } else {
+            assert_eq!(done.cameras.len(), 1, "{name}");
+        }
         // The fit's sizes are the shape's.
         let fit = done
             .candidates

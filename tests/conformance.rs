@@ -607,7 +607,7 @@ fn single_view<B: Backend>(b: &mut B) {
 }
 
 /// A single view completed (SPEC §10, `--complete box`): the generated box standing on its
-/// table, seen by one camera, its unseen side predicted and seen by a virtual camera;
+/// table, seen by one camera, its unseen sides predicted and seen by virtual cameras;
 /// the predicted points and the extra depth images score alike on every backend.
 fn completed_view<B: Backend>(b: &mut B) {
     use graspmap::cloud::generate::mesh;
@@ -636,8 +636,8 @@ fn completed_view<B: Backend>(b: &mut B) {
     let prepared = graspmap::pipeline::prepare_cloud(&inputs, cloud).unwrap();
     assert_eq!(
         prepared.scene.views.cameras.len(),
-        2,
-        "the camera and its virtual one"
+        3,
+        "the camera and its virtual ones, one facing each side it did not see"
     );
     // The brute-force twin knows no support plane: the table is tested in `obstacles`.
     let mut scene = prepared.scene.clone();
