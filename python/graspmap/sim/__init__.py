@@ -111,11 +111,16 @@ def _texts(name: str, values: np.ndarray) -> list:
     return [str(v) for v in values]
 
 
-def _write_atomic(path: pathlib.Path, text: str) -> None:
+def _write_atomic(path: pathlib.Path, data: Union[str, bytes]) -> None:
+    """Writes `data` (text or bytes) to `path` whole or not at all: a temporary file beside
+    it, given an ordinary file's mode (not mkstemp's 0600), renamed into place."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
-        with os.fdopen(fd, "w", newline="") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)

@@ -19,7 +19,6 @@ import io
 import json
 import os
 import pathlib
-import tempfile
 import time
 import zlib
 from dataclasses import dataclass
@@ -28,7 +27,7 @@ from typing import Any, Callable, Optional, Sequence, Union
 import numpy as np
 
 from .. import _core
-from . import POSE_COLUMNS
+from . import POSE_COLUMNS, _write_atomic
 from . import mesh as _mesh
 
 __all__ = ["dataset", "mount_offset", "SAMPLES", "TRIALS", "FORMATS", "MIX", "ACRONYM_TYPES"]
@@ -85,15 +84,13 @@ def mount_offset(gripper) -> np.ndarray:
 
 
 def _box_low_z(b: dict) -> float:
-    """The lowest z of a gripper box's corners (its `rpy` applied x, then y, then z)."""
-    r, p, y = (np.radians(a) for a in b.get("rpy", (0.0, 0.0, 0.0)))
-    rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
-    ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
-    rz = np.array([[np.cos(y), -np.sin(y), 0], [np.sin(y), np.cos(y), 0], [0, 0, 1]])
-    half = np.asarray(b["size"], dtype=np.float64) / 2
+    """The lowest z of a gripper box's corners, turned as the simulator turns it."""
+    from .model import _box
+    from .picks import _rotation
+
+    centre, q, half = _box(b, 1.0)
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-    z = (corners @ (rz @ ry @ rx).T)[:, 2] + float(b["center"][2])
-    return float(z.min())
+    return float((corners @ _rotation(q).T)[:, 2].min() + centre[2])
 
 
 @dataclass(frozen=True)
@@ -439,32 +436,6 @@ def _finished(path: pathlib.Path, job: _Job) -> bool:
         return False  # a damaged or foreign file: made again
 
 
-def _write_atomic(path: pathlib.Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary file, not mkstemp's 0600
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
-def _positive_int(name: str, v) -> int:
-    try:
-        i = int(v)
-    except (TypeError, ValueError):
-        i = 0
-    if isinstance(v, float) and not float(v).is_integer():
-        i = 0
-    if i < 1:
-        raise ValueError(f"{name} must be a whole number ≥ 1, got {v}")
-    return i
-
-
 def _choice(name: str, v, choices: Sequence[str]) -> str:
     if v not in choices:
         raise ValueError(f"invalid {name} '{v}' ({' or '.join(choices)})")
@@ -528,27 +499,22 @@ def dataset(
         first contact inwards). redo: make finished objects again. progress: called with
         (grasps done, grasps in all) as objects finish.
     """
-    from . import _workers
-    from .picks import read_masses
+    from . import _positive, _workers
+    from .picks import _whole_number, read_masses
 
     t0 = time.perf_counter()
     _core.quiet_window_system()
-    n = _positive_int("grasps", grasps)
+    n = _whole_number("grasps", grasps)
     _choice("sample", sample, SAMPLES)
     _choice("trial", trial, TRIALS)
     _choice("format", format, FORMATS)
     _choice("units", units, ("m", "mm"))
     _choice("collision", collision, _mesh.COLLISIONS)
-    directions, rolls = _positive_int("directions", directions), _positive_int("rolls", rolls)
-    mu = float(mu)
-    if not (np.isfinite(mu) and mu > 0):
-        raise ValueError(f"mu must be a finite number > 0, got {mu}")
-    if force is not None and not (np.isfinite(float(force)) and float(force) > 0):
-        raise ValueError(f"force must be a finite number of newtons > 0, got {force}")
-    if mass is not None and not (np.isfinite(float(mass)) and float(mass) > 0):
-        raise ValueError(f"mass must be a finite number of kilograms > 0, got {mass}")
-    if not (np.isfinite(float(density)) and float(density) > 0):
-        raise ValueError(f"density must be a finite number of kg/m³ > 0, got {density}")
+    directions, rolls = _whole_number("directions", directions), _whole_number("rolls", rolls)
+    mu = _positive("mu", mu)
+    force = None if force is None else _positive("force", force, "newtons")
+    mass = None if mass is None else _positive("mass", mass, "kilograms")
+    density = _positive("density", density, "kg/m³")
     n_workers = _workers(workers)
     index, count = _shard_of(shard, shards)
     resolved = _gripper_dict(gripper, force)  # a bad gripper fails here, before any work
@@ -572,12 +538,12 @@ def dataset(
         elif table is not None and stem in table:
             kg, source = table[stem], os.fspath(masses)
         else:
-            kg, source = None, f"density {float(density):g} kg/m³"
+            kg, source = None, f"density {density:g} kg/m³"
         jobs.append(
             _Job(
                 path=path, stem=stem, grasps=n, sample=sample, trial=trial, gripper=gripper,
-                mu=mu, force=None if force is None else float(force), mass=kg,
-                mass_source=source, density=float(density), seed=int(seed), units=units,
+                mu=mu, force=force, mass=kg,
+                mass_source=source, density=density, seed=int(seed), units=units,
                 collision=collision, directions=directions, rolls=rolls, format=format,
             )  # fmt: skip
         )
@@ -637,7 +603,7 @@ def dataset(
         "settings": {
             "grasps": n, "sample": sample, "trial": trial, "gripper": gripper if isinstance(gripper, str) else resolved,
             "mu": mu, "force_n": resolved["force"], "mass": mass, "masses": None if masses is None else os.fspath(masses),
-            "density": float(density), "seed": int(seed), "units": units, "collision": collision,
+            "density": density, "seed": int(seed), "units": units, "collision": collision,
             "directions": directions, "rolls": rolls, "radius": "auto", "points": POINTS, "format": format,
             "mix": MIX if sample == "mix" else None,
         },  # fmt: skip
