@@ -816,15 +816,10 @@ pub fn box_occluded(views: &Views, t: &Transform, lo: Vec3, hi: Vec3, steps: &mu
 /// box in gripper coordinates) and two closing sweeps.
 pub const OCCLUSION_BOXES: usize = 3 * crate::gripper::MAX_BOXES + 2;
 
-/// Whether the pose reaches unseen space (SPEC §10): a finger body or the palm, and with
-/// `strict` the closing sweep between each finger's inner face and its contact patch (more
-/// than `ε + α·t` beyond the patch; the whole closing region when it holds no point).
-pub fn occlusion(views: &Views, regions: &Regions<'_>, t: &Transform, ex: &Extremes) -> bool {
-    if views.cameras.is_empty() {
-        return false;
-    }
-    let r = regions;
-    let mut steps = 0u32;
+/// The boxes of the gripper's bodies that [`occlusion`] tests, in its order: a jaw's two
+/// finger bodies and palm, or each box of a box gripper (its bounding box in gripper
+/// coordinates); the rest of the array is free for the strict closing sweeps.
+fn body_boxes(r: &Regions<'_>) -> ([(Vec3, Vec3); OCCLUSION_BOXES], usize) {
     let mut boxes = [(Vec3::ZERO, Vec3::ZERO); OCCLUSION_BOXES];
     let mut count = 0;
     match r.solid {
@@ -842,6 +837,35 @@ pub fn occlusion(views: &Views, regions: &Regions<'_>, t: &Transform, ex: &Extre
             }
         }
     }
+    (boxes, count)
+}
+
+/// Whether [`occlusion`] (not strict) says at its first look that the pose reaches no
+/// unseen space: each body box has a camera that sees it whole, within the step budget.
+/// Those are the very steps [`box_occluded`] takes before it would split a box, so `true`
+/// is [`occlusion`]'s `false`; `false` leaves it undecided.
+fn seen_at_a_glance(views: &Views, regions: &Regions<'_>, t: &Transform) -> bool {
+    let mut steps = 0u32;
+    let (boxes, count) = body_boxes(regions);
+    boxes[..count].iter().all(|&(lo, hi)| {
+        let seen = views.cameras.iter().any(|cam| {
+            steps += 1;
+            !box_unseen(views, cam, t, lo, hi, &mut steps).0
+        });
+        seen && steps <= OCCLUSION_BUDGET
+    })
+}
+
+/// Whether the pose reaches unseen space (SPEC §10): a finger body or the palm, and with
+/// `strict` the closing sweep between each finger's inner face and its contact patch (more
+/// than `ε + α·t` beyond the patch; the whole closing region when it holds no point).
+pub fn occlusion(views: &Views, regions: &Regions<'_>, t: &Transform, ex: &Extremes) -> bool {
+    if views.cameras.is_empty() {
+        return false;
+    }
+    let r = regions;
+    let mut steps = 0u32;
+    let (mut boxes, mut count) = body_boxes(r);
     if views.strict {
         if ex.count == 0 {
             boxes[count] = (
@@ -965,16 +989,16 @@ pub fn finish(
     )
 }
 
-/// What [`score_pose`] would say of a pose that is certainly not `ok` before any point is
-/// read: `Collision` when a box reaches below the plane, `Occluded` when (with views, not
-/// strict) a finger body or the palm reaches unseen space — which [`score_pose`] reports
-/// only after the tree walk, as `Collision` if a point also lies in a box. `None` otherwise.
-/// A search for `ok` poses (`plan`) drops these without the walk.
-pub fn not_ok_before_the_walk(
-    scene: &Scene,
-    params: &ScoreParams,
-    frame: &Frame,
-) -> Option<Status> {
+/// What [`score_pose`] would say of a pose that is certainly not `ok`, found at less cost
+/// than scoring it: `Collision` when a box reaches below the plane; with views (not strict)
+/// `Occluded` when a finger body or the palm reaches unseen space, and with several cameras
+/// `Collision` when a box holds a point too — which [`score_pose`] reports as `Collision`
+/// whenever a point lies in a box. `None` otherwise. A search for `ok` poses (`plan`) drops
+/// these unscored. One camera decides occlusion at its first look, so the tree is not
+/// walked; with several, a box every camera sees partly hidden is split until one sees it
+/// whole, which costs more than the walk for a box inside the object: a pose not seen
+/// whole at a glance is walked first, and only tested further when nothing collides.
+pub fn certainly_not_ok(scene: &Scene, params: &ScoreParams, frame: &Frame) -> Option<Status> {
     let regions = Regions::new(params);
     let t = Transform::new(frame);
     if scene
@@ -984,8 +1008,19 @@ pub fn not_ok_before_the_walk(
     {
         return Some(Status::Collision);
     }
-    (!scene.views.strict && occlusion(&scene.views, &regions, &t, &Extremes::new()))
-        .then_some(Status::Occluded)
+    let views = &scene.views;
+    if views.cameras.is_empty() || views.strict {
+        return None;
+    }
+    if views.cameras.len() > 1 {
+        if seen_at_a_glance(views, &regions, &t) {
+            return None;
+        }
+        if extremes(scene, &regions, &t).collision {
+            return Some(Status::Collision);
+        }
+    }
+    occlusion(views, &regions, &t, &Extremes::new()).then_some(Status::Occluded)
 }
 
 /// Scores one pose: the plane (a pose reaching below it collides at once), `extremes`, then `occlusion` unless it collides, then `patches` when

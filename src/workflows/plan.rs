@@ -15,7 +15,7 @@ use crate::pipeline::{prepare_parts, Inputs};
 use crate::plane::Plane;
 use crate::poses::{Directions, Pose};
 use crate::rng::SplitMix64;
-use crate::score::cpu::not_ok_before_the_walk;
+use crate::score::cpu::certainly_not_ok;
 use crate::score::{PoseResult, Scorer, Status};
 
 /// How a scene is split into a plane and objects (SPEC §15).
@@ -292,8 +292,8 @@ fn perturb(
 
 /// Scores `poses` for the object of `prepared` (a pose set off any grid), in order. A pose
 /// reaching below the plane or into unseen space is not `ok` whatever its points say: it is
-/// dropped before the scorer walks them ([`not_ok_before_the_walk`], on the CPU for either
-/// backend), which is most of a view's hidden side for the price of its boxes.
+/// dropped before the scorer sees it ([`certainly_not_ok`], on the CPU for either backend),
+/// which is most of a view's hidden side for the price of its boxes.
 /// An `ok` pose whose contacts lie closer than `clearance` to a pad's inner face when open
 /// is a `collision` for `plan`: its fingers would brush the object on the way in.
 fn score_list(
@@ -305,7 +305,7 @@ fn score_list(
     use rayon::prelude::*;
     let early: Vec<Option<Status>> = poses
         .par_iter()
-        .map(|p| not_ok_before_the_walk(&prepared.scene, &prepared.params, &p.frame()))
+        .map(|p| certainly_not_ok(&prepared.scene, &prepared.params, &p.frame()))
         .collect();
     let rest: Vec<Pose> = poses
         .iter()
