@@ -480,3 +480,79 @@ fn plan_completes_by_default_on_a_table() {
         q.objects[0].ok
     );
 }
+
+/// `plan`'s early verdict (`certainly_not_ok`) against the scorer, pose by pose, on views with
+/// one camera (no completion) and with several (a completed box's facing cameras, a
+/// cylinder's turned one), for a map's poses and each 3 cm deeper: what it drops is not `ok` as the scorer says it, and what it lets
+/// through is never `occluded` (not strict, it decides occlusion whole). With several
+/// cameras, some poses are found colliding by the walk (the same scene without its table).
+#[test]
+fn plans_early_verdict_agrees_with_the_scorer() {
+    use graspmap::score::cpu::{certainly_not_ok, score_pose};
+    for (name, shape, camera) in [
+        ("box", box_mesh(), Vec3::new(0.4, 0.25, 0.35)),
+        (
+            "cylinder",
+            cylinder_mesh(0.033, 0.12),
+            Vec3::new(-0.3, 0.4, 0.35),
+        ),
+    ] {
+        for complete in [None, Some(Completion::Auto)] {
+            let v = view(&shape, camera, Vec3::new(0.0, 0.0, 0.05));
+            let prepared = graspmap::pipeline::prepare_cloud(&inputs(camera, complete), v).unwrap();
+            let (scene, params) = (&prepared.scene, &prepared.params);
+            let cameras = scene.views.cameras.len();
+            assert_eq!(cameras > 1, complete.is_some(), "{name}: {cameras} cameras");
+            let mut tableless = scene.clone();
+            tableless.plane = None;
+            // The map's poses, and each pushed 3 cm on along its approach (into the object).
+            let mut poses = prepared
+                .map_auto(Directions::Fibonacci(256), 8, 0.01, &|_| {})
+                .unwrap()
+                .poses
+                .poses;
+            let deeper: Vec<graspmap::Pose> = poses
+                .iter()
+                .map(|p| graspmap::Pose {
+                    origin: p.origin + 0.03 * p.frame().a,
+                    ..*p
+                })
+                .collect();
+            poses.extend(deeper);
+            let (mut collide, mut occluded, mut through, mut walked) = (0, 0, 0, 0);
+            for pose in &poses {
+                let frame = pose.frame();
+                let late = score_pose(scene, params, &frame).status;
+                match certainly_not_ok(scene, &scene.views, params, &frame) {
+                    Some(Status::Collision) => {
+                        assert_eq!(late, Status::Collision, "{name}: {pose:?}");
+                        collide += 1;
+                    }
+                    Some(status) => {
+                        assert_eq!(status, Status::Occluded, "{name}");
+                        assert!(
+                            matches!(late, Status::Occluded | Status::Collision),
+                            "{name}: {late:?}"
+                        );
+                        occluded += 1;
+                    }
+                    None => {
+                        assert_ne!(late, Status::Occluded, "{name}: {pose:?}");
+                        through += 1;
+                    }
+                }
+                walked += (certainly_not_ok(&tableless, &scene.views, params, &frame)
+                    == Some(Status::Collision)) as usize;
+            }
+            eprintln!(
+                "{name} {complete:?}: {collide} collide ({walked} without the table), {occluded} occluded, {through} scored"
+            );
+            assert!(collide > 0 && through > 0, "{name}");
+            if cameras > 1 {
+                assert!(walked > 0, "{name}: no pose was walked");
+            } else {
+                assert!(occluded > 0 && walked == 0, "{name}: {occluded} {walked}");
+            }
+        }
+    }
+}

@@ -990,15 +990,22 @@ pub fn finish(
 }
 
 /// What [`score_pose`] would say of a pose that is certainly not `ok`, found at less cost
-/// than scoring it: `Collision` when a box reaches below the plane; with views (not strict)
-/// `Occluded` when a finger body or the palm reaches unseen space, and with several cameras
-/// `Collision` when a box holds a point too — which [`score_pose`] reports as `Collision`
-/// whenever a point lies in a box. `None` otherwise. A search for `ok` poses (`plan`) drops
-/// these unscored. One camera decides occlusion at its first look, so the tree is not
+/// than scoring it: `Collision` when a box reaches below the plane; with `views` (not
+/// strict) `Occluded` when a finger body or the palm reaches unseen space, and with several
+/// cameras `Collision` when a box holds a point too — which [`score_pose`] reports as
+/// `Collision` whenever a point lies in a box. `None` otherwise, and then, with views not
+/// strict, the pose certainly reaches no unseen space. A search for `ok` poses (`plan`)
+/// drops these unscored. One camera decides occlusion at its first look, so the tree is not
 /// walked; with several, a box every camera sees partly hidden is split until one sees it
 /// whole, which costs more than the walk for a box inside the object: a pose not seen
 /// whole at a glance is walked first, and only tested further when nothing collides.
-pub fn certainly_not_ok(scene: &Scene, params: &ScoreParams, frame: &Frame) -> Option<Status> {
+/// `views` are the scene's (they may have been taken out of it for the scorer).
+pub fn certainly_not_ok(
+    scene: &Scene,
+    views: &Views,
+    params: &ScoreParams,
+    frame: &Frame,
+) -> Option<Status> {
     let regions = Regions::new(params);
     let t = Transform::new(frame);
     if scene
@@ -1008,7 +1015,6 @@ pub fn certainly_not_ok(scene: &Scene, params: &ScoreParams, frame: &Frame) -> O
     {
         return Some(Status::Collision);
     }
-    let views = &scene.views;
     if views.cameras.is_empty() || views.strict {
         return None;
     }

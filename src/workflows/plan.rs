@@ -16,7 +16,7 @@ use crate::plane::Plane;
 use crate::poses::{Directions, Pose};
 use crate::rng::SplitMix64;
 use crate::score::cpu::certainly_not_ok;
-use crate::score::{PoseResult, Scorer, Status};
+use crate::score::{PoseResult, Scorer, Status, Views};
 
 /// How a scene is split into a plane and objects (SPEC §15).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -293,11 +293,14 @@ fn perturb(
 /// Scores `poses` for the object of `prepared` (a pose set off any grid), in order. A pose
 /// reaching below the plane or into unseen space is not `ok` whatever its points say: it is
 /// dropped before the scorer sees it ([`certainly_not_ok`], on the CPU for either backend),
-/// which is most of a view's hidden side for the price of its boxes.
+/// which is most of a view's hidden side for the price of its boxes. `views` are the
+/// object's; they are out of `prepared`'s scene when that prepass decides occlusion alone,
+/// so that the scorer does not test again what it found.
 /// An `ok` pose whose contacts lie closer than `clearance` to a pad's inner face when open
 /// is a `collision` for `plan`: its fingers would brush the object on the way in.
 fn score_list(
     prepared: &crate::Prepared,
+    views: &Views,
     scorer: &mut Scorer,
     poses: Vec<Pose>,
     clearance: f32,
@@ -305,7 +308,7 @@ fn score_list(
     use rayon::prelude::*;
     let early: Vec<Option<Status>> = poses
         .par_iter()
-        .map(|p| certainly_not_ok(&prepared.scene, &prepared.params, &p.frame()))
+        .map(|p| certainly_not_ok(&prepared.scene, views, &prepared.params, &p.frame()))
         .collect();
     let rest: Vec<Pose> = poses
         .iter()
@@ -445,16 +448,24 @@ pub fn plan(
             .collect::<Result<_>>()?
     };
     coarse_s += t.elapsed().as_secs_f64();
-    for (o, (idx, prepared)) in segments.objects.iter().zip(&prepared).enumerate() {
+    let mut prepared = prepared;
+    for (o, (idx, prepared)) in segments.objects.iter().zip(&mut prepared).enumerate() {
         let t = Instant::now();
+        // Views not strict and no pose noise: the prepass decides every scored pose's
+        // occlusion, and the scorer is handed the scene without them.
+        let taken = (prepared.noise.is_none() && !prepared.scene.views.strict)
+            .then(|| std::mem::take(&mut prepared.scene.views));
+        let views = taken.as_ref().unwrap_or(&prepared.scene.views);
         let mut evaluated = 0;
         let mut scored: Vec<(Pose, PoseResult)> = prepared
             .approach(Directions::Fibonacci(k), m, options.step, |poses| {
                 evaluated += poses.len();
-                Ok(score_list(prepared, scorer, poses, options.clearance)?
-                    .into_iter()
-                    .map(|(_, r)| r)
-                    .collect())
+                Ok(
+                    score_list(prepared, views, scorer, poses, options.clearance)?
+                        .into_iter()
+                        .map(|(_, r)| r)
+                        .collect(),
+                )
             })?
             .into_iter()
             .map(|(p, r, _)| (p, r))
@@ -490,9 +501,18 @@ pub fn plan(
                 })
                 .collect();
             evaluated += poses.len();
-            scored.extend(score_list(prepared, scorer, poses, options.clearance)?);
+            scored.extend(score_list(
+                prepared,
+                views,
+                scorer,
+                poses,
+                options.clearance,
+            )?);
         }
         refine_s += t.elapsed().as_secs_f64();
+        if let Some(views) = taken {
+            prepared.scene.views = views;
+        }
         let ok = scored
             .iter()
             .filter(|(_, r)| r.status == Status::Ok)
