@@ -61,9 +61,11 @@ pub fn hull_volume(points: &[Vec3]) -> Option<(f64, DVec3)> {
     assign(&p, &mut faces, 0, (0..p.len()).collect(), eps);
     // Faces that may have points outside them, and each live face's directed edges.
     let mut pending: Vec<usize> = (0..4).collect();
-    let mut edge_face: std::collections::HashMap<(usize, usize), usize> = (0..4)
+    let mut edge_face: rustc_hash::FxHashMap<(usize, usize), usize> = (0..4)
         .flat_map(|g| directed(faces[g].v).map(|e| (e, g)))
         .collect();
+    // Per face, the last round that found it visible (in place of a set per round).
+    let (mut seen, mut round) = (Vec::<u32>::new(), 0u32);
     while let Some(f) = pending.pop() {
         if !faces[f].alive || faces[f].outside.is_empty() {
             continue;
@@ -76,12 +78,15 @@ pub fn hull_volume(points: &[Vec3]) -> Option<(f64, DVec3)> {
         // The faces the eye sees, found from `f` across shared edges (a numerically stray
         // face elsewhere would break the horizon).
         let mut visible = vec![f];
-        let mut seen: std::collections::HashSet<usize> = visible.iter().copied().collect();
+        round += 1;
+        seen.resize(faces.len(), 0);
+        seen[f] = round;
         let mut k = 0;
         while k < visible.len() {
             for (a, b) in directed(faces[visible[k]].v) {
                 if let Some(&g) = edge_face.get(&(b, a)) {
-                    if faces[g].distance(p[eye]) > 0.0 && seen.insert(g) {
+                    if seen[g] != round && faces[g].distance(p[eye]) > 0.0 {
+                        seen[g] = round;
                         visible.push(g);
                     }
                 }
