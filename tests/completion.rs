@@ -483,9 +483,10 @@ fn plan_completes_by_default_on_a_table() {
 
 /// `plan`'s early verdict (`certainly_not_ok`) against the scorer, pose by pose, on views with
 /// one camera (no completion) and with several (a completed box's facing cameras, a
-/// cylinder's turned one), for a map's poses and each 3 cm deeper: what it drops is not `ok` as the scorer says it, and what it lets
-/// through is never `occluded` (not strict, it decides occlusion whole). With several
-/// cameras, some poses are found colliding by the walk (the same scene without its table).
+/// cylinder's turned one), for a map's poses and each 3 cm deeper: what it drops is not `ok`
+/// as the scorer says it, and what it lets through is never `occluded` (not strict, it
+/// decides occlusion whole). With several cameras, some poses are found colliding by the
+/// walk (the same scene without its table).
 #[test]
 fn plans_early_verdict_agrees_with_the_scorer() {
     use graspmap::score::cpu::{certainly_not_ok, score_pose};

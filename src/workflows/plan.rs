@@ -411,7 +411,7 @@ pub fn plan(
     // Each object's scene (its points, the others' as obstacles, the plane, its views) is
     // built on its own thread; the scoring that follows uses every thread per object.
     let t = Instant::now();
-    let prepared: Vec<crate::Prepared> = {
+    let mut prepared: Vec<crate::Prepared> = {
         use rayon::prelude::*;
         segments
             .objects
@@ -448,7 +448,6 @@ pub fn plan(
             .collect::<Result<_>>()?
     };
     coarse_s += t.elapsed().as_secs_f64();
-    let mut prepared = prepared;
     for (o, (idx, prepared)) in segments.objects.iter().zip(&mut prepared).enumerate() {
         let t = Instant::now();
         // Views not strict and no pose noise: the prepass decides every scored pose's
