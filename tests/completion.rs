@@ -17,8 +17,11 @@ use graspmap::plane::Plane;
 use graspmap::score::score_cpu;
 use graspmap::{Directions, Inputs, Status};
 
+/// A triangle mesh: vertices and faces.
+type Mesh = (Vec<Vec3>, Vec<[u32; 3]>);
+
 /// A closed upright cylinder of `radius` and `height` standing on z = 0.
-fn cylinder_mesh(radius: f32, height: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+fn cylinder_mesh(radius: f32, height: f32) -> Mesh {
     let n = 96u32;
     let mut v = vec![Vec3::ZERO, Vec3::new(0.0, 0.0, height)];
     for i in 0..n {
@@ -40,7 +43,7 @@ fn cylinder_mesh(radius: f32, height: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
 }
 
 /// The box of the generated shapes, 60 × 40 × 100 mm, moved to stand on z = 0.
-fn box_mesh() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+fn box_mesh() -> Mesh {
     let (v, f) = mesh(Shape::Box(Vec3::new(0.06, 0.04, 0.1)));
     (
         v.into_iter()
@@ -51,7 +54,7 @@ fn box_mesh() -> (Vec<Vec3>, Vec<[u32; 3]>) {
 }
 
 /// The mesh's view from `camera` (looking at its middle) as a cloud.
-fn view(mesh: &(Vec<Vec3>, Vec<[u32; 3]>), camera: Vec3, look_at: Vec3) -> Cloud {
+fn view(mesh: &Mesh, camera: Vec3, look_at: Vec3) -> Cloud {
     let (p, n) = scan_mesh(&mesh.0, &mesh.1, &ScanCamera::new(camera, look_at)).unwrap();
     from_raw(
         Path::new("view"),
@@ -82,7 +85,7 @@ fn inputs(camera: Vec3, complete: Option<Completion>) -> Inputs {
 }
 
 /// The distance from `p` to the surface of the mesh (its triangles, brute force).
-fn to_mesh(mesh: &(Vec<Vec3>, Vec<[u32; 3]>), p: Vec3) -> f32 {
+fn to_mesh(mesh: &Mesh, p: Vec3) -> f32 {
     mesh.1
         .iter()
         .map(|t| {
@@ -266,7 +269,7 @@ fn auto_takes_no_primitive_for_an_apple_and_nothing_without_a_plane() {
 /// The completed view's map against the whole object (sampled to 20 000 points): the
 /// view's `ok` poses that collide with it, and how many `ok` poses there are.
 fn against_whole(
-    shape: &(Vec<Vec3>, Vec<[u32; 3]>),
+    shape: &Mesh,
     camera: Vec3,
     complete: Option<Completion>,
 ) -> (usize, usize, graspmap::GraspMap, graspmap::Prepared) {
@@ -305,16 +308,22 @@ fn against_whole(
     (ok, false_ok, map, prepared)
 }
 
-#[test]
-fn completed_views_are_safe_and_keep_more_grasps() {
-    for (name, shape, camera) in [
+/// The box and the upright cylinder, each with the camera that sees it (the completed views'
+/// tests).
+fn standing_shapes() -> [(&'static str, Mesh, Vec3); 2] {
+    [
         ("box", box_mesh(), Vec3::new(0.4, 0.25, 0.35)),
         (
             "cylinder",
             cylinder_mesh(0.033, 0.12),
             Vec3::new(-0.3, 0.4, 0.35),
         ),
-    ] {
+    ]
+}
+
+#[test]
+fn completed_views_are_safe_and_keep_more_grasps() {
+    for (name, shape, camera) in standing_shapes() {
         let (ok_none, false_none, _, _) = against_whole(&shape, camera, None);
         let (ok, false_ok, map, prepared) = against_whole(&shape, camera, Some(Completion::Auto));
         eprintln!("{name}: ok {ok_none} -> {ok}, false-ok {false_none} -> {false_ok}");
@@ -490,14 +499,7 @@ fn plan_completes_by_default_on_a_table() {
 #[test]
 fn plans_early_verdict_agrees_with_the_scorer() {
     use graspmap::score::cpu::{certainly_not_ok, score_pose};
-    for (name, shape, camera) in [
-        ("box", box_mesh(), Vec3::new(0.4, 0.25, 0.35)),
-        (
-            "cylinder",
-            cylinder_mesh(0.033, 0.12),
-            Vec3::new(-0.3, 0.4, 0.35),
-        ),
-    ] {
+    for (name, shape, camera) in standing_shapes() {
         for complete in [None, Some(Completion::Auto)] {
             let v = view(&shape, camera, Vec3::new(0.0, 0.0, 0.05));
             let prepared = graspmap::pipeline::prepare_cloud(&inputs(camera, complete), v).unwrap();
