@@ -40,8 +40,12 @@ pub enum Completion {
     /// An upright cylinder standing on the plane: a circle fitted to the side points'
     /// shadow, up to their top.
     Cylinder,
+    /// An upright prism standing on the plane: the convex outline of the points' shadow
+    /// extruded up to their top (a box with rounded corners, an oval tin).
+    Prism,
     /// Per object the prediction the data supports: the better fitting of box and cylinder
-    /// when one fits and its top was seen, else symmetry when a plane is found, else none.
+    /// when one fits and its top was seen, else the prism when it fits and its top was seen,
+    /// else symmetry when a plane is found, else none.
     Auto,
 }
 
@@ -69,9 +73,14 @@ impl crate::names::Named for Completion {
             "An upright cylinder standing on the support plane fitted to the side points",
         ),
         (
+            Completion::Prism,
+            "prism",
+            "An upright prism standing on the support plane: the convex outline of the points' shadow, up to their top",
+        ),
+        (
             Completion::Auto,
             "auto",
-            "Per object what the data supports: box or cylinder when one fits and its top was seen, else symmetry, else none",
+            "Per object what the data supports: box or cylinder when one fits and its top was seen, else the prism, else symmetry, else none",
         ),
     ];
 }
@@ -79,6 +88,9 @@ impl crate::names::Named for Completion {
 /// A prediction's mean distance of the seen points to its surface may be at most this share
 /// of its largest side (or [`MIN_RESIDUAL`]) for `auto` to take it.
 pub const MAX_RESIDUAL_SHARE: f32 = 0.025;
+/// The same for the prism, which `auto` tries only when neither box nor cylinder fits: a
+/// scanned tin's seams and lid rim leave its seen points some 3 mm from the extruded outline.
+pub const MAX_PRISM_RESIDUAL_SHARE: f32 = 0.04;
 /// … or this many metres, whichever is larger.
 pub const MIN_RESIDUAL: f32 = 0.002;
 /// At most this share of a prediction's points may lie where a camera saw free space.
@@ -130,8 +142,9 @@ pub struct Candidate {
     /// The share of a primitive's top holding seen points.
     pub top_coverage: Option<f32>,
     /// The fit: `centre` (x, y, z of the axis at the plane), `axes`, `size` (box: length,
-    /// width, height; cylinder: radius, height), `normal` (symmetry: the plane's normal and
-    /// offset).
+    /// width, height; cylinder: radius, height; prism: height), `outline` (prism: x, y, z of
+    /// each corner of its footprint on the plane, in turn), `normal` (symmetry: the plane's
+    /// normal and offset).
     pub parameters: BTreeMap<String, Vec<f32>>,
     /// Why it was not taken, when it was not.
     pub note: Option<String>,
@@ -419,8 +432,8 @@ impl<'a> Evidence<'a> {
             .max((area / MAX_PREDICTED as f32).sqrt())
     }
 
-    fn accept_primitive(&self, c: &mut Candidate, size: f32) {
-        let limit = MIN_RESIDUAL.max(MAX_RESIDUAL_SHARE * size);
+    fn accept_primitive(&self, c: &mut Candidate, size: f32, share: f32) {
+        let limit = MIN_RESIDUAL.max(share * size);
         let coverage = c.top_coverage.unwrap_or(0.0);
         c.note = if c.residual > limit {
             Some(format!(
@@ -567,7 +580,7 @@ fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
         ]),
         note: None,
     };
-    ev.accept_primitive(&mut candidate, w.max(d).max(top));
+    ev.accept_primitive(&mut candidate, w.max(d).max(top), MAX_RESIDUAL_SHARE);
     Some(Prediction {
         candidate,
         points,
@@ -706,7 +719,7 @@ fn fit_cylinder(ev: &Evidence<'_>) -> Option<Prediction> {
         ]),
         note: None,
     };
-    ev.accept_primitive(&mut candidate, (2.0 * radius).max(top));
+    ev.accept_primitive(&mut candidate, (2.0 * radius).max(top), MAX_RESIDUAL_SHARE);
     if candidate.accepted && arc < std::f32::consts::FRAC_PI_2 {
         candidate.accepted = false;
         candidate.note = Some(format!(
@@ -719,6 +732,135 @@ fn fit_cylinder(ev: &Evidence<'_>) -> Option<Prediction> {
         points,
         normals,
         cameras: ev.turned_cameras(f.point(centre, top / 2.0)),
+    })
+}
+
+/// The signed distance from `p` to a convex polygon (counter-clockwise), negative inside.
+fn polygon_distance(poly: &[Vec2], p: Vec2) -> f32 {
+    let mut inside = true;
+    let mut nearest = f32::INFINITY;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        let e = b - a;
+        let t = ((p - a).dot(e) / e.length_squared().max(1e-20)).clamp(0.0, 1.0);
+        nearest = nearest.min(p.distance(a + e * t));
+        inside &= e.perp_dot(p - a) >= 0.0;
+    }
+    if inside {
+        -nearest
+    } else {
+        nearest
+    }
+}
+
+/// An upright prism standing on the plane: the shadow's convex outline extruded up to the
+/// points' top. A top seen whole casts the whole footprint, so a box with rounded corners or
+/// an oval tin is completed as it is; a tapering object leaves its sides far from the
+/// extrusion (the residual), and a top not seen leaves the footprint uncovered (the
+/// coverage).
+fn fit_prism(ev: &Evidence<'_>) -> Option<Prediction> {
+    let f = ev.frame;
+    let top = ev.top;
+    let mut poly = ev.outline.clone();
+    let twice_area: f32 = (0..poly.len())
+        .map(|i| poly[i].perp_dot(poly[(i + 1) % poly.len()]))
+        .sum();
+    if poly.len() < 3 || twice_area.abs() < 1e-8 || top <= 0.001 {
+        return None;
+    }
+    if twice_area < 0.0 {
+        poly.reverse();
+    }
+    let (centre, a, half) = min_area_rectangle(&poly)?;
+    let sdf = |p: Vec3| {
+        let h = f.height(p);
+        let q = Vec2::new(
+            polygon_distance(&poly, f.uv(p)),
+            (h - top / 2.0).abs() - top / 2.0,
+        );
+        q.max(Vec2::ZERO).length() + q.max_element().min(0.0)
+    };
+    let residual = ev.residual(sdf);
+    let perimeter: f32 = (0..poly.len())
+        .map(|i| poly[i].distance(poly[(i + 1) % poly.len()]))
+        .sum();
+    let s = ev.sample_spacing(perimeter * top + 0.5 * twice_area.abs());
+    let (lo, hi) = poly.iter().fold(
+        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    // Each side moved out by `grow` along its normal, and the top over the footprint grown
+    // as much.
+    let sample = |grow: f32| {
+        let (mut pts, mut nrm) = (Vec::new(), Vec::new());
+        let nh = ((top / s).ceil() as usize).max(1);
+        for i in 0..poly.len() {
+            let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+            let Some(out) = (q - p).try_normalize().map(|d| -d.perp()) else {
+                continue;
+            };
+            let steps = ((p.distance(q) / s).ceil() as usize).max(1);
+            for k in 0..steps {
+                let at = p.lerp(q, k as f32 / steps as f32) + out * grow;
+                for j in 0..=nh {
+                    pts.push(f.point(at, top * j as f32 / nh as f32));
+                    nrm.push(f.direction(out));
+                }
+            }
+        }
+        let size = hi - lo + Vec2::splat(2.0 * grow);
+        let (nx, ny) = (
+            ((size.x / s).ceil() as usize).max(1),
+            ((size.y / s).ceil() as usize).max(1),
+        );
+        for i in 0..=nx {
+            for j in 0..=ny {
+                let c = lo - Vec2::splat(grow)
+                    + size * Vec2::new(i as f32 / nx as f32, j as f32 / ny as f32);
+                if polygon_distance(&poly, c) <= grow {
+                    pts.push(f.point(c, top));
+                    nrm.push(f.n);
+                }
+            }
+        }
+        (pts, nrm)
+    };
+    let (points, normals, violations) = ev.judge_and_grow(sample, 0.0, ev.inflate);
+    let margin = 0.25 * (hi - lo).max_element();
+    let coverage = ev.top_coverage(lo - margin, hi + margin, |c| {
+        polygon_distance(&poly, c) <= 0.0
+    });
+    let outline: Vec<f32> = poly
+        .iter()
+        .flat_map(|&p| f.point(p, 0.0).to_array())
+        .collect();
+    let mut candidate = Candidate {
+        method: "prism".into(),
+        accepted: false,
+        residual,
+        violations,
+        top_coverage: Some(coverage),
+        parameters: BTreeMap::from([
+            ("centre".into(), f.point(centre, 0.0).to_array().to_vec()),
+            ("axes".into(), f.n.to_array().to_vec()),
+            ("size".into(), vec![top]),
+            ("outline".into(), outline),
+        ]),
+        note: None,
+    };
+    ev.accept_primitive(
+        &mut candidate,
+        (2.0 * half.max_element()).max(top),
+        MAX_PRISM_RESIDUAL_SHARE,
+    );
+    Some(Prediction {
+        candidate,
+        points,
+        normals,
+        cameras: ev.facing_cameras(
+            f.point(centre, top / 2.0),
+            [f.direction(a), f.direction(a.perp())],
+        ),
     })
 }
 
@@ -886,10 +1028,14 @@ pub fn complete(method: Completion, input: &Input<'_>) -> Result<Completed> {
     match method {
         Completion::Box => tried.extend(fit_box(&ev)),
         Completion::Cylinder => tried.extend(fit_cylinder(&ev)),
+        Completion::Prism => tried.extend(fit_prism(&ev)),
         Completion::Symmetry => tried.extend(fit_symmetry(&ev)),
         Completion::Auto => {
             tried.extend(fit_box(&ev));
             tried.extend(fit_cylinder(&ev));
+            if !tried.iter().any(|p| p.candidate.accepted) {
+                tried.extend(fit_prism(&ev));
+            }
             if !tried.iter().any(|p| p.candidate.accepted) {
                 tried.extend(fit_symmetry(&ev));
             }
@@ -924,6 +1070,7 @@ pub fn complete(method: Completion, input: &Input<'_>) -> Result<Completed> {
     let method = match p.candidate.method.as_str() {
         "box" => Completion::Box,
         "cylinder" => Completion::Cylinder,
+        "prism" => Completion::Prism,
         _ => Completion::Symmetry,
     };
     Ok(Completed {
@@ -981,6 +1128,28 @@ mod tests {
             "{half}"
         );
         assert!(axis.dot(a).abs() > 0.9999 || axis.dot(b).abs() > 0.9999);
+    }
+
+    #[test]
+    fn the_distance_to_a_polygon_is_signed_and_exact() {
+        // The square [0, 1]² counter-clockwise: inside, the distance to the nearest side;
+        // outside, to the nearest side or corner.
+        let square = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ];
+        for (p, want) in [
+            (Vec2::new(0.5, 0.5), -0.5),
+            (Vec2::new(0.2, 0.6), -0.2),
+            (Vec2::new(0.5, -0.3), 0.3),
+            (Vec2::new(1.3, 1.4), 0.5),
+            (Vec2::new(-0.25, 0.5), 0.25),
+        ] {
+            let d = polygon_distance(&square, p);
+            assert!((d - want).abs() < 1e-6, "{p}: {d} vs {want}");
+        }
     }
 
     #[test]

@@ -22,11 +22,17 @@ type Mesh = (Vec<Vec3>, Vec<[u32; 3]>);
 
 /// A closed upright cylinder of `radius` and `height` standing on z = 0.
 fn cylinder_mesh(radius: f32, height: f32) -> Mesh {
+    elliptic_cylinder_mesh(radius, radius, height)
+}
+
+/// A closed upright cylinder of elliptic section (half axes `rx` along x, `ry` along y) and
+/// `height`, standing on z = 0.
+fn elliptic_cylinder_mesh(rx: f32, ry: f32, height: f32) -> Mesh {
     let n = 96u32;
     let mut v = vec![Vec3::ZERO, Vec3::new(0.0, 0.0, height)];
     for i in 0..n {
         let a = std::f32::consts::TAU * i as f32 / n as f32;
-        let (x, y) = (radius * a.cos(), radius * a.sin());
+        let (x, y) = (rx * a.cos(), ry * a.sin());
         v.push(Vec3::new(x, y, 0.0));
         v.push(Vec3::new(x, y, height));
     }
@@ -219,6 +225,83 @@ fn a_box_and_a_cylinder_are_recovered_from_one_view() {
             assert!(nearest_seen > 0.002, "{name}: {p} repeats a seen point");
         }
     }
+}
+
+/// An oval tin (an upright cylinder of elliptic section, 90 × 50 × 80 mm) is neither box nor
+/// cylinder; its top, seen whole, casts its footprint, and `auto` completes it as the prism
+/// whose outline is that ellipse, the unseen back included.
+#[test]
+fn an_oval_tin_is_completed_as_a_prism() {
+    let (rx, ry, height) = (0.045, 0.025, 0.08);
+    let tin = elliptic_cylinder_mesh(rx, ry, height);
+    let plane = table();
+    let camera = Vec3::new(0.35, 0.3, 0.35);
+    let v = view(&tin, camera, Vec3::new(0.0, 0.0, 0.04));
+    let done = complete(
+        Completion::Auto,
+        &Input {
+            points: &v.points,
+            normals: &v.normals,
+            plane: Some(&plane),
+            cameras: &[camera],
+            margin: 0.002,
+        },
+    )
+    .unwrap();
+    assert_eq!(done.method, Completion::Prism, "{:?}", done.candidates);
+    let fit = done
+        .candidates
+        .iter()
+        .find(|c| c.method == "prism")
+        .unwrap();
+    assert!(
+        (fit.parameters["size"][0] - height).abs() < 0.003,
+        "{fit:?}"
+    );
+    // The outline's corners lie on the ellipse (the distance along its normal, to first
+    // order: (|q|_e − 1) / |∇|q|_e|), the far half included.
+    let outline = &fit.parameters["outline"];
+    let mut far = 0usize;
+    for c in outline.chunks(3) {
+        let (x, y) = (c[0], c[1]);
+        let e = ((x / rx).powi(2) + (y / ry).powi(2)).sqrt();
+        let grad = ((x / (rx * rx)).powi(2) + (y / (ry * ry)).powi(2)).sqrt() / e.max(1e-6);
+        let off = (e - 1.0) / grad;
+        assert!(
+            off.abs() < 0.002,
+            "corner ({x}, {y}) lies {off} m off the ellipse"
+        );
+        assert!(
+            c[2].abs() < 1e-4,
+            "corner ({x}, {y}) off the table: {}",
+            c[2]
+        );
+        far += (Vec3::new(x, y, 0.0).dot(camera.truncate().extend(0.0)) < 0.0) as usize;
+    }
+    assert!(
+        far >= 3,
+        "the outline has {far} corners on the far side: {outline:?}"
+    );
+    // Every predicted point lies within the inflation (and 2 mm of the sampling's rounding)
+    // of the tin's surface and repeats no seen point; some lie on the far side.
+    let inflate = graspmap::complete::INFLATE.max(2.0 * graspmap::cloud::median_spacing(&v.points));
+    assert!(!done.points.is_empty());
+    for p in done.points.iter().step_by(5) {
+        let d = to_mesh(&tin, *p);
+        assert!(d < inflate + 0.002, "{p} lies {d} m from the surface");
+        let nearest_seen = v
+            .points
+            .iter()
+            .map(|q| q.distance(*p))
+            .fold(f32::INFINITY, f32::min);
+        assert!(nearest_seen > 0.002, "{p} repeats a seen point");
+    }
+    let toward = camera.truncate().normalize();
+    assert!(done
+        .points
+        .iter()
+        .any(|p| p.truncate().dot(toward) < -0.015));
+    assert!(!done.cameras.is_empty());
 }
 
 #[test]

@@ -121,7 +121,7 @@ def map(
     camera_pixel: Optional[float] = None,
     occlusion_margin: float = 0.002,
     occlusion: Literal["bodies", "strict"] = "bodies",
-    complete: Optional[Literal["none", "mirror", "symmetry", "box", "cylinder", "auto"]] = None,
+    complete: Optional[Literal["none", "mirror", "symmetry", "box", "cylinder", "prism", "auto"]] = None,
     pose_noise: Union[None, str, Sequence[float]] = None,
     noise_samples: int = 32,
     seed: int = 0,
@@ -167,7 +167,7 @@ def map(
     contact. camera: the camera(s) of a single view; poses reaching unseen space are
     occluded (SPEC §10). camera_pixel, occlusion_margin, occlusion: as the CLI. complete:
     predict the unseen side of an object on ``plane`` (none, mirror, symmetry, box, cylinder,
-    auto; plan: auto), adding the ``predicted`` column; completed_out: write the points with
+    prism, auto; plan: auto), adding the ``predicted`` column; completed_out: write the points with
     the predicted ones (label 0 seen, 1 predicted).
     pose_noise: (T metres, DEG degrees) of robot pose error, with noise_samples samples per
     pose and seed: adds p_ok, p_fc, fca_mean, q_fs_mean, q_fsp_mean (SPEC §11).

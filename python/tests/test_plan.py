@@ -100,7 +100,7 @@ def test_plan_completes_the_unseen_side_by_default_and_python_says_so(tmp_path):
     done = scorer.plan(path, camera="file", top=5)
     assert done["predicted"].dtype == bool and len(done["predicted"]) == len(done["object"])
     assert any(o["predicted_points"] > 0 for o in done["objects"])
-    assert {o["complete"] for o in done["objects"]} <= {"none", "box", "cylinder", "symmetry"}
+    assert {o["complete"] for o in done["objects"]} <= {"none", "box", "cylinder", "prism", "symmetry"}
     off = scorer.plan(path, camera="file", top=5, complete="none")
     assert not off["predicted"].any() and all(o["predicted_points"] == 0 for o in off["objects"])
     subprocess.run([BIN, "-q", "plan", path, "--camera", "file", "--backend", "cpu", "--out", tmp_path / "c"], check=True)
