@@ -302,7 +302,8 @@ pub fn prepare_cloud(inputs: &Inputs, cloud: Cloud) -> Result<Prepared> {
 }
 
 /// Like [`prepare_cloud`] with the obstacle points in memory too (`inputs.obstacles` is not
-/// read): a scene's other objects.
+/// read): a scene's other objects, seen by the same cameras, so that with cameras the space
+/// behind them is unseen too (SPEC §10, §15).
 pub fn prepare_parts(inputs: &Inputs, cloud: Cloud, obstacles: Vec<Vec3>) -> Result<Prepared> {
     let start = Instant::now();
     check_inputs(inputs)?;
@@ -341,6 +342,8 @@ fn prepare_with(
     obstacles: Option<Vec<Vec3>>,
     start: Instant,
 ) -> Result<Prepared> {
+    // Obstacles handed over in memory are a scene's other objects, seen by the same cameras.
+    let scene_obstacles = obstacles.is_some();
     let cameras: Vec<Vec3> = inputs
         .cameras
         .iter()
@@ -524,8 +527,11 @@ fn prepare_with(
             alphas.rotate_left(cameras.len());
             real_view = view_positions.len() - cameras.len();
         }
-        scene.views = crate::score::Views::build(
+        let occluders: &[Vec3] = if scene_obstacles { &obstacles } else { &[] };
+        scene.views = crate::score::Views::build_in_scene(
             &cloud.points,
+            occluders,
+            real_view..real_view + cameras.len(),
             &view_positions,
             &alphas,
             cloud.com,

@@ -1316,3 +1316,73 @@ fn plan_returns_distinct_grasps_unless_told_otherwise() {
         .any(|(i, a)| any[..i].iter().any(|b| a.1.distance(b.1) < 0.02));
     assert!(close, "some of the best grasps share their contacts");
 }
+
+/// A wall of points facing the camera at `x`, across `y0..y1`, `z` 0–4 cm (2 mm apart).
+fn wall(x: f32, y0: f32, y1: f32) -> Vec<Vec3> {
+    let mut p = Vec::new();
+    let mut y = y0;
+    while y <= y1 {
+        for k in 0..=20 {
+            p.push(Vec3::new(x, y, 0.002 * k as f32));
+        }
+        y += 0.002;
+    }
+    p
+}
+
+/// In a scene another object hides space from the camera too (SPEC §10, §15): a location
+/// behind it is unseen for the object planned, though no point of the object's own lies
+/// along that ray; a virtual camera (not among the real ones) saw the object alone.
+#[test]
+fn space_behind_another_object_of_the_scene_is_unseen() {
+    let camera = Vec3::new(0.5, 0.0, 0.02);
+    let object = wall(0.0, -0.02, 0.02);
+    let other = wall(0.2, 0.05, 0.09);
+    // On the ray from the camera through the other object's middle, 10 cm behind it.
+    let through = Vec3::new(0.2, 0.07, 0.02);
+    let behind = camera + (through - camera) * ((0.1 - camera.x) / (through.x - camera.x));
+    let alpha = [0.002 / 0.5];
+    let views = |occluders: &[Vec3], seen_by: std::ops::Range<usize>| {
+        graspmap::score::Views::build_in_scene(
+            &object,
+            occluders,
+            seen_by,
+            &[camera],
+            &alpha,
+            Vec3::ZERO,
+            0.002,
+            false,
+        )
+        .unwrap()
+    };
+    assert!(views(&other, 0..1).unseen(behind), "{behind}");
+    assert!(!views(&[], 0..0).unseen(behind));
+    assert!(
+        !views(&other, 0..0).unseen(behind),
+        "a virtual camera saw no occluder"
+    );
+    // In front of the other object it is seen free.
+    let front = camera + (through - camera) * 0.5;
+    assert!(!views(&other, 0..1).unseen(front));
+    // `prepare_parts` (plan's per-object preparation) hands the other objects to the real
+    // cameras.
+    let cloud = graspmap::cloud::from_raw(
+        std::path::Path::new("object"),
+        graspmap::cloud::RawCloud {
+            positions: object.clone(),
+            normals: Some(vec![Vec3::X; object.len()]),
+            faces: Vec::new(),
+            colors: None,
+            viewpoint: Some(camera),
+            labels: None,
+        },
+        &graspmap::cloud::LoadOptions::default(),
+    )
+    .unwrap();
+    let mut inputs = graspmap::Inputs::new("object");
+    inputs.cameras = vec![graspmap::pipeline::CameraSource::At(camera)];
+    let prepared = graspmap::pipeline::prepare_parts(&inputs, cloud.clone(), other).unwrap();
+    assert!(prepared.scene.views.unseen(behind));
+    let alone = graspmap::pipeline::prepare_parts(&inputs, cloud, Vec::new()).unwrap();
+    assert!(!alone.scene.views.unseen(behind));
+}

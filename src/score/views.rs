@@ -110,6 +110,23 @@ impl Views {
         margin: f32,
         strict: bool,
     ) -> Result<Views> {
+        Views::build_in_scene(points, &[], 0..0, positions, alphas, target, margin, strict)
+    }
+
+    /// [`Views::build`] for one object of a scene (SPEC §15): the cameras in `seen_by` (the
+    /// real ones) also saw `occluders`, the scene's other objects, so the space behind them is
+    /// unseen as well; virtual cameras see the object alone.
+    #[allow(clippy::too_many_arguments)]
+    pub fn build_in_scene(
+        points: &[Vec3],
+        occluders: &[Vec3],
+        seen_by: std::ops::Range<usize>,
+        positions: &[Vec3],
+        alphas: &[f32],
+        target: Vec3,
+        margin: f32,
+        strict: bool,
+    ) -> Result<Views> {
         if positions.len() > MAX_CAMERAS {
             return Err(Error::invalid(
                 "cameras",
@@ -151,8 +168,10 @@ impl Views {
                         format!("camera {} sits on the centre of mass {target}", k + 1),
                     )
                 })?;
+            let others = if seen_by.contains(&k) { occluders } else { &[] };
             let pixels: Vec<(i64, i64, f32)> = points
                 .iter()
+                .chain(others)
                 .filter_map(|&p| {
                     project(position, w, e1, e2, alpha, p)
                         .map(|(u, v)| (u.floor() as i64, v.floor() as i64, p.distance(position)))
