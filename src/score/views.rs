@@ -116,7 +116,10 @@ impl Views {
     /// [`Views::build`] for one object of a scene (SPEC §15): the cameras in `seen_by` (the
     /// real ones) also saw `occluders`, the scene's other objects, so the space behind them is
     /// unseen as well; virtual cameras see the object alone.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "build's arguments and the occluders with the cameras that saw them"
+    )]
     pub fn build_in_scene(
         points: &[Vec3],
         occluders: &[Vec3],
