@@ -169,8 +169,8 @@ pub struct ViewsInfo {
     pub complete: String,
     /// Points added by mirror completion (counted in `points`).
     pub mirrored_points: usize,
-    /// What a fitted completion tried and chose (`--complete` symmetry, box, cylinder or
-    /// auto).
+    /// What a fitted completion tried and chose (`--complete` symmetry, box, cylinder, prism
+    /// or auto).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub completion: Option<CompletionInfo>,
 }

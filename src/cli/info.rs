@@ -23,7 +23,7 @@ pub(crate) struct InfoArgs {
     /// With --segment plane: write each object's points and the points completion predicts for its unseen side (SPEC §10; the camera from the file), with a label field: 0 seen, 1 predicted (.ply or .pcd).
     #[arg(long, value_name = "FILE", requires = "segment")]
     pub completed_out: Option<std::path::PathBuf>,
-    /// How --completed-out completes each object: symmetry, box, cylinder or auto (mirror needs no plane: use map).
+    /// How --completed-out completes each object: symmetry, box, cylinder, prism or auto (mirror needs no plane: use map).
     #[arg(long, value_parser = super::named::<graspmap::complete::Completion>(), default_value = "auto")]
     pub complete: graspmap::complete::Completion,
 }
