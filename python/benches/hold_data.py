@@ -17,7 +17,9 @@ view and object, carrying the map's columns (holding's features included) and `o
 
 `--views whole,view,completed` adds views mapped with `--complete auto`, as `plan` completes
 a view on a table (ACCURACY.md, "One camera is enough": a model fitted with them as well
-ranked the pick benchmark no better, and is not shipped).
+ranked the pick benchmark no better, and is not shipped). `--map-mass plan` maps with the
+mass `plan` assumes (500 kg/m³ × the hull) while the trials keep the true one (the same
+section: that model ranked worse, and is not shipped).
 """
 
 import argparse
@@ -67,6 +69,9 @@ def main():
     ap.add_argument("--directions", type=int, default=512)
     ap.add_argument("--objects", default=None)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--map-mass", default="true", choices=["true", "plan"],
+                    help="the mass the maps' holding features use: the object's true one, or what plan "
+                         "assumes (500 kg/m³ × the hull; the trials keep the true mass)")
     a = ap.parse_args()
     a.out = a.out.resolve()
     names = None if a.objects is None else set(a.objects.split(","))
@@ -123,7 +128,8 @@ def trials(a, gripper: str, view: str, mesh: pathlib.Path, folder: pathlib.Path)
     m_dir = folder / "map"
     subprocess.run([str(a.bin), "-q", "map", str(cloud), *extra, "--plane", "0,0,1,0", "--radius", "auto",
                     "--directions", str(a.directions), "--rolls", "8", "--gripper", gripper,
-                    "--mass", repr(mass), "--backend", "cpu", "--no-render", "--out", str(m_dir)], check=True)
+                    *(["--mass", repr(mass)] if a.map_mass == "true" else []),
+                    "--backend", "cpu", "--no-render", "--out", str(m_dir)], check=True)
     m = graspmap.load_map(m_dir)
     ok = np.flatnonzero(m["status"] == "ok")
     rows = set()
