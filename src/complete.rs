@@ -400,12 +400,12 @@ impl<'a> Evidence<'a> {
             .collect()
     }
 
-    /// Virtual cameras that saw a box's unseen sides, one per real camera and side it did
-    /// not see, each facing that side square (along its normal, at the real camera's
-    /// distance and elevation): a side seen at a grazing angle puts a finger beside it behind
-    /// the nearest depth of its coarse pixels, square it does not. When those and the real
-    /// cameras would pass [`crate::score::views::MAX_CAMERAS`], the real cameras turned half
-    /// a turn instead.
+    /// Virtual cameras that saw a box's (or a prism's rectangle's) unseen sides, one per real
+    /// camera and side it did not see, each facing that side square (along its normal, at the
+    /// real camera's distance and elevation): a side seen at a grazing angle puts a finger
+    /// beside it behind the nearest depth of its coarse pixels, square it does not. When those
+    /// and the real cameras would pass [`crate::score::views::MAX_CAMERAS`], the real cameras
+    /// turned half a turn instead.
     fn facing_cameras(&self, centre: Vec3, sides: [Vec3; 2]) -> Vec<Vec3> {
         let n = self.frame.n;
         let mut out = Vec::new();
