@@ -304,6 +304,45 @@ fn an_oval_tin_is_completed_as_a_prism() {
     assert!(!done.cameras.is_empty());
 }
 
+/// A closed frustum standing on z = 0: radius `bottom` at the table, `top` at `height`.
+fn frustum_mesh(bottom: f32, top: f32, height: f32) -> Mesh {
+    let (mut v, f) = cylinder_mesh(1.0, height);
+    for p in &mut v {
+        let r = if p.z > 0.0 { top } else { bottom };
+        (p.x, p.y) = (p.x * r, p.y * r);
+    }
+    (v, f)
+}
+
+/// A tapering bottle (a frustum 80 mm across at the table, 40 mm at its 100 mm top) is no
+/// prism: its shadow is the wide base, and the extrusion of it up to the top lies far from
+/// the seen sides, so `auto` refuses it on its residual.
+#[test]
+fn a_tapering_bottle_is_no_prism() {
+    let bottle = frustum_mesh(0.04, 0.02, 0.1);
+    let plane = table();
+    let camera = Vec3::new(0.35, 0.3, 0.35);
+    let v = view(&bottle, camera, Vec3::new(0.0, 0.0, 0.05));
+    let input = Input {
+        points: &v.points,
+        normals: &v.normals,
+        plane: Some(&plane),
+        cameras: &[camera],
+        margin: 0.002,
+    };
+    let done = complete(Completion::Auto, &input).unwrap();
+    assert_ne!(done.method, Completion::Prism, "{:?}", done.candidates);
+    let prism = done
+        .candidates
+        .iter()
+        .find(|c| c.method == "prism")
+        .expect("auto tries the prism when neither box nor cylinder fits");
+    assert!(
+        !prism.accepted && prism.residual > 0.004,
+        "the extrusion of the base lies far from the sides: {prism:?}"
+    );
+}
+
 #[test]
 fn auto_takes_no_primitive_for_an_apple_and_nothing_without_a_plane() {
     let (v, f) = mesh(Shape::Apple);
