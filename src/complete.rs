@@ -150,6 +150,35 @@ pub struct Candidate {
     pub note: Option<String>,
 }
 
+impl Candidate {
+    /// A fitted primitive's candidate, not yet judged (`Evidence::accept_primitive`).
+    fn fitted(
+        method: &str,
+        residual: f32,
+        violations: f32,
+        coverage: f32,
+        parameters: BTreeMap<String, Vec<f32>>,
+    ) -> Candidate {
+        Candidate {
+            method: method.into(),
+            accepted: false,
+            residual,
+            violations,
+            top_coverage: Some(coverage),
+            parameters,
+            note: None,
+        }
+    }
+}
+
+/// The lower and upper corners of 2-D points.
+fn bounds_2d(points: &[Vec2]) -> (Vec2, Vec2) {
+    points.iter().fold(
+        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
 /// A completion's outcome.
 #[derive(Clone, Debug, Default)]
 pub struct Completed {
@@ -564,13 +593,12 @@ fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
         d.dot(a).abs() <= half.x && d.dot(b).abs() <= half.y
     });
     let base = f.point(centre, 0.0);
-    let mut candidate = Candidate {
-        method: "box".into(),
-        accepted: false,
+    let mut candidate = Candidate::fitted(
+        "box",
         residual,
         violations,
-        top_coverage: Some(coverage),
-        parameters: BTreeMap::from([
+        coverage,
+        BTreeMap::from([
             ("centre".into(), base.to_array().to_vec()),
             (
                 "axes".into(),
@@ -578,8 +606,7 @@ fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
             ),
             ("size".into(), vec![w, d, top]),
         ]),
-        note: None,
-    };
+    );
     ev.accept_primitive(&mut candidate, w.max(d).max(top), MAX_RESIDUAL_SHARE);
     Some(Prediction {
         candidate,
@@ -649,10 +676,7 @@ fn fit_cylinder(ev: &Evidence<'_>) -> Option<Prediction> {
         .map(|(p, _)| f.uv(*p))
         .collect();
     let (centre, radius) = fit_circle(&side)?;
-    let (lo, hi) = ev.outline.iter().fold(
-        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    let (lo, hi) = bounds_2d(&ev.outline);
     let extent = (hi - lo).max_element();
     if !(radius > 0.002 && radius < extent.max(0.01) * 2.0 && top > 0.001) {
         return None;
@@ -705,20 +729,18 @@ fn fit_cylinder(ev: &Evidence<'_>) -> Option<Prediction> {
     let coverage = ev.top_coverage(centre - radius, centre + radius, |c| {
         c.distance(centre) <= radius
     });
-    let mut candidate = Candidate {
-        method: "cylinder".into(),
-        accepted: false,
+    let mut candidate = Candidate::fitted(
+        "cylinder",
         residual,
         violations,
-        top_coverage: Some(coverage),
-        parameters: BTreeMap::from([
+        coverage,
+        BTreeMap::from([
             ("centre".into(), f.point(centre, 0.0).to_array().to_vec()),
             ("axes".into(), f.n.to_array().to_vec()),
             ("size".into(), vec![radius, top]),
             ("arc_deg".into(), vec![arc.to_degrees()]),
         ]),
-        note: None,
-    };
+    );
     ev.accept_primitive(&mut candidate, (2.0 * radius).max(top), MAX_RESIDUAL_SHARE);
     if candidate.accepted && arc < std::f32::consts::FRAC_PI_2 {
         candidate.accepted = false;
@@ -785,10 +807,7 @@ fn fit_prism(ev: &Evidence<'_>) -> Option<Prediction> {
         .map(|i| poly[i].distance(poly[(i + 1) % poly.len()]))
         .sum();
     let s = ev.sample_spacing(perimeter * top + 0.5 * twice_area.abs());
-    let (lo, hi) = poly.iter().fold(
-        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    let (lo, hi) = bounds_2d(&poly);
     // Each side moved out by `grow` along its normal, and the top over the footprint grown
     // as much.
     let sample = |grow: f32| {
@@ -834,20 +853,18 @@ fn fit_prism(ev: &Evidence<'_>) -> Option<Prediction> {
         .iter()
         .flat_map(|&p| f.point(p, 0.0).to_array())
         .collect();
-    let mut candidate = Candidate {
-        method: "prism".into(),
-        accepted: false,
+    let mut candidate = Candidate::fitted(
+        "prism",
         residual,
         violations,
-        top_coverage: Some(coverage),
-        parameters: BTreeMap::from([
+        coverage,
+        BTreeMap::from([
             ("centre".into(), f.point(centre, 0.0).to_array().to_vec()),
             ("axes".into(), f.n.to_array().to_vec()),
             ("size".into(), vec![top]),
             ("outline".into(), outline),
         ]),
-        note: None,
-    };
+    );
     ev.accept_primitive(
         &mut candidate,
         (2.0 * half.max_element()).max(top),

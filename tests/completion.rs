@@ -81,6 +81,22 @@ fn table() -> Plane {
     Plane::new(Vec3::Z, 0.0).unwrap()
 }
 
+/// `auto`'s completion of a view from `camera` on the table (margin 2 mm).
+fn auto(v: &Cloud, camera: Vec3) -> graspmap::complete::Completed {
+    let plane = table();
+    complete(
+        Completion::Auto,
+        &Input {
+            points: &v.points,
+            normals: &v.normals,
+            plane: Some(&plane),
+            cameras: &[camera],
+            margin: 0.002,
+        },
+    )
+    .unwrap()
+}
+
 fn inputs(camera: Vec3, complete: Option<Completion>) -> Inputs {
     let mut i = Inputs::new("view");
     i.backend = graspmap::Backend::Cpu;
@@ -136,7 +152,6 @@ fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
 
 #[test]
 fn a_box_and_a_cylinder_are_recovered_from_one_view() {
-    let plane = table();
     for (name, shape, camera, want) in [
         (
             "box",
@@ -153,17 +168,7 @@ fn a_box_and_a_cylinder_are_recovered_from_one_view() {
     ] {
         let look = Vec3::new(0.0, 0.0, 0.05);
         let v = view(&shape, camera, look);
-        let done = complete(
-            Completion::Auto,
-            &Input {
-                points: &v.points,
-                normals: &v.normals,
-                plane: Some(&plane),
-                cameras: &[camera],
-                margin: 0.002,
-            },
-        )
-        .unwrap();
+        let done = auto(&v, camera);
         assert_eq!(done.method, want, "{name}: {:?}", done.candidates);
         assert!(!done.points.is_empty(), "{name}");
         if name == "box" {
@@ -234,20 +239,9 @@ fn a_box_and_a_cylinder_are_recovered_from_one_view() {
 fn an_oval_tin_is_completed_as_a_prism() {
     let (rx, ry, height) = (0.045, 0.025, 0.08);
     let tin = elliptic_cylinder_mesh(rx, ry, height);
-    let plane = table();
     let camera = Vec3::new(0.35, 0.3, 0.35);
     let v = view(&tin, camera, Vec3::new(0.0, 0.0, 0.04));
-    let done = complete(
-        Completion::Auto,
-        &Input {
-            points: &v.points,
-            normals: &v.normals,
-            plane: Some(&plane),
-            cameras: &[camera],
-            margin: 0.002,
-        },
-    )
-    .unwrap();
+    let done = auto(&v, camera);
     assert_eq!(done.method, Completion::Prism, "{:?}", done.candidates);
     let fit = done
         .candidates
@@ -320,17 +314,9 @@ fn frustum_mesh(bottom: f32, top: f32, height: f32) -> Mesh {
 #[test]
 fn a_tapering_bottle_is_no_prism() {
     let bottle = frustum_mesh(0.04, 0.02, 0.1);
-    let plane = table();
     let camera = Vec3::new(0.35, 0.3, 0.35);
     let v = view(&bottle, camera, Vec3::new(0.0, 0.0, 0.05));
-    let input = Input {
-        points: &v.points,
-        normals: &v.normals,
-        plane: Some(&plane),
-        cameras: &[camera],
-        margin: 0.002,
-    };
-    let done = complete(Completion::Auto, &input).unwrap();
+    let done = auto(&v, camera);
     assert_ne!(done.method, Completion::Prism, "{:?}", done.candidates);
     let prism = done
         .candidates
