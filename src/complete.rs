@@ -93,6 +93,11 @@ pub const MAX_RESIDUAL_SHARE: f32 = 0.025;
 pub const MAX_PRISM_RESIDUAL_SHARE: f32 = 0.04;
 /// … or this many metres, whichever is larger.
 pub const MIN_RESIDUAL: f32 = 0.002;
+/// The share of the points a box's side may leave outside it (each side): a seen face's
+/// points scattered outward by depth noise do not widen the box (Kinect noise, σ ≈ 1.2 mm at
+/// 0.55 m, widened a 89 mm box by 3 mm), while an unseen side, bounded only by the top's
+/// edge, moves in by about this share of the top's points (under 1 mm on a 10 cm box).
+pub const BOX_TRIM: f32 = 0.003;
 /// At most this share of a prediction's points may lie where a camera saw free space.
 pub const MAX_VIOLATIONS: f32 = 0.02;
 /// The same for the whole mirror image of a symmetry the search (on a sample of the points,
@@ -522,10 +527,37 @@ fn min_area_rectangle(outline: &[Vec2]) -> Option<(Vec2, Vec2, Vec2)> {
     best.map(|(_, c, a, h)| (c, a, h))
 }
 
-/// A box standing on the plane about the shadow's outline, up to the points' top.
-fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
-    let (centre, a, half) = min_area_rectangle(&ev.outline)?;
+/// The rectangle along `a` and its normal that leaves [`BOX_TRIM`] of the points' shadow
+/// outside each side: its centre and half sizes. Depth noise scatters a seen face's points
+/// outward, and the outline follows the farthest of them.
+fn trimmed_rectangle(ev: &Evidence<'_>, centre: Vec2, a: Vec2) -> (Vec2, Vec2) {
     let b = a.perp();
+    let k = ((ev.input.points.len() - 1) as f32 * BOX_TRIM) as usize;
+    let range = |axis: Vec2| {
+        let mut v: Vec<f32> = ev
+            .input
+            .points
+            .iter()
+            .map(|&p| (ev.frame.uv(p) - centre).dot(axis))
+            .collect();
+        let lo = *v.select_nth_unstable_by(k, f32::total_cmp).1;
+        let last = v.len() - 1 - k;
+        let hi = *v.select_nth_unstable_by(last, f32::total_cmp).1;
+        (lo, hi)
+    };
+    let ((x0, x1), (y0, y1)) = (range(a), range(b));
+    (
+        centre + a * (x0 + x1) * 0.5 + b * (y0 + y1) * 0.5,
+        Vec2::new(x1 - x0, y1 - y0) * 0.5,
+    )
+}
+
+/// A box standing on the plane about the shadow's outline (its sides trimmed), up to the
+/// points' top.
+fn fit_box(ev: &Evidence<'_>) -> Option<Prediction> {
+    let (centre, a, _) = min_area_rectangle(&ev.outline)?;
+    let b = a.perp();
+    let (centre, half) = trimmed_rectangle(ev, centre, a);
     let top = ev.top;
     if !(half.min_element() > 0.0005 && top > 0.001) {
         return None;

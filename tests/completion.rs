@@ -9,7 +9,7 @@ use std::path::Path;
 
 use glam::Vec3;
 use graspmap::cloud::generate::{mesh, Shape};
-use graspmap::cloud::scan::{scan_mesh, ScanCamera};
+use graspmap::cloud::scan::{scan_mesh, DepthNoise, ScanCamera};
 use graspmap::cloud::{from_raw, Cloud, LoadOptions, RawCloud};
 use graspmap::complete::{complete, Completion, Input};
 use graspmap::pipeline::CameraSource;
@@ -61,7 +61,12 @@ fn box_mesh() -> Mesh {
 
 /// The mesh's view from `camera` (looking at its middle) as a cloud.
 fn view(mesh: &Mesh, camera: Vec3, look_at: Vec3) -> Cloud {
-    let (p, n) = scan_mesh(&mesh.0, &mesh.1, &ScanCamera::new(camera, look_at)).unwrap();
+    scanned(mesh, &ScanCamera::new(camera, look_at))
+}
+
+/// The mesh's view by a scan camera as a cloud.
+fn scanned(mesh: &Mesh, camera: &ScanCamera) -> Cloud {
+    let (p, n) = scan_mesh(&mesh.0, &mesh.1, camera).unwrap();
     from_raw(
         Path::new("view"),
         RawCloud {
@@ -69,7 +74,7 @@ fn view(mesh: &Mesh, camera: Vec3, look_at: Vec3) -> Cloud {
             normals: Some(n),
             faces: Vec::new(),
             colors: None,
-            viewpoint: Some(camera),
+            viewpoint: Some(camera.position),
             labels: None,
         },
         &LoadOptions::default(),
@@ -228,6 +233,52 @@ fn a_box_and_a_cylinder_are_recovered_from_one_view() {
                 .map(|q| q.distance(*p))
                 .fold(f32::INFINITY, f32::min);
             assert!(nearest_seen > 0.002, "{name}: {p} repeats a seen point");
+        }
+    }
+}
+
+/// Kinect depth noise scatters a seen face's points (and the top's edge) outward, and the
+/// shadow's outline follows the farthest of them: fitted on the outline alone, this box came
+/// out 4–6 mm too wide from each of these cameras. Its sides leave the outermost few points
+/// out, so that each side is off by less than the inflation the unseen side is grown by
+/// (3 mm), whichever way: a box 3 mm too wide leaves no room for a 100 mm jaw across an
+/// 89 mm box.
+#[test]
+fn kinect_noise_does_not_widen_the_box() {
+    let shape = box_mesh();
+    let look = Vec3::new(0.0, 0.0, 0.05);
+    for (k, camera) in [
+        Vec3::new(0.45, 0.2, 0.32),
+        Vec3::new(-0.3, 0.42, 0.32),
+        Vec3::new(0.1, -0.48, 0.32),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let cam = ScanCamera {
+            noise: DepthNoise::Kinect,
+            seed: k as u64,
+            ..ScanCamera::new(camera, look)
+        };
+        let v = scanned(&shape, &cam);
+        let done = complete(
+            Completion::Box,
+            &Input {
+                points: &v.points,
+                normals: &v.normals,
+                plane: Some(&table()),
+                cameras: &[camera],
+                margin: 0.002,
+            },
+        )
+        .unwrap();
+        let mut got = done.candidates[0].parameters["size"][..2].to_vec();
+        got.sort_by(f32::total_cmp);
+        for (g, e) in got.iter().zip([0.04, 0.06]) {
+            assert!(
+                (g - e).abs() < graspmap::complete::INFLATE,
+                "camera {k}: side {g} m for {e} m"
+            );
         }
     }
 }
@@ -446,16 +497,26 @@ fn completed_views_are_safe_and_keep_more_grasps() {
         // `predicted` against a brute-force nearest point.
         let flags = map.predicted.as_ref().expect("a predicted column");
         let points = &prepared.cloud.points;
+        // The distances from a contact to the nearest observed and predicted point.
         let nearest = |q: Vec3| {
-            (0..points.len())
-                .min_by(|&a, &b| points[a].distance(q).total_cmp(&points[b].distance(q)))
-                .unwrap()
+            let d = |r: std::ops::Range<usize>| {
+                r.map(|i| points[i].distance(q))
+                    .fold(f32::INFINITY, f32::min)
+            };
+            (
+                d(0..prepared.observed_points),
+                d(prepared.observed_points..points.len()),
+            )
         };
         let mut on_predicted = 0;
         for (r, &flag) in map.results.iter().zip(flags).step_by(3) {
-            let want = r.status == Status::Ok
-                && (nearest(r.p1) >= prepared.observed_points
-                    || nearest(r.p2) >= prepared.observed_points);
+            let (near1, near2) = (nearest(r.p1), nearest(r.p2));
+            // A contact as near to a predicted point as to a seen one may be either.
+            let tie = |(seen, predicted): (f32, f32)| (seen - predicted).abs() < 1e-6;
+            if r.status == Status::Ok && (tie(near1) || tie(near2)) {
+                continue;
+            }
+            let want = r.status == Status::Ok && (near1.1 < near1.0 || near2.1 < near2.0);
             assert_eq!(flag, want, "{name}: contacts {} {}", r.p1, r.p2);
             on_predicted += want as usize;
         }
