@@ -93,10 +93,11 @@ pub const MAX_RESIDUAL_SHARE: f32 = 0.025;
 pub const MAX_PRISM_RESIDUAL_SHARE: f32 = 0.04;
 /// … or this many metres, whichever is larger.
 pub const MIN_RESIDUAL: f32 = 0.002;
-/// The share of the points a box's side may leave outside it (each side): a seen face's
-/// points scattered outward by depth noise do not widen the box (Kinect noise, σ ≈ 1.2 mm at
-/// 0.55 m, widened a 89 mm box by 3 mm), while an unseen side, bounded only by the top's
-/// edge, moves in by about this share of the top's points (under 1 mm on a 10 cm box).
+/// The share of the points a box's side may leave outside it (each side), so that points
+/// scattered outward by depth noise do not widen the box (Kinect noise, σ ≈ 1.2 mm at 0.55 m,
+/// widened the YCB pudding box's 89.7 mm side by 2.3 mm). A side seen only as the top's
+/// edge moves in by the width of this share of the points: at most 0.6 mm on a noiseless
+/// view of a 60 × 40 × 100 mm box (1.9 mm at 1 %).
 pub const BOX_TRIM: f32 = 0.003;
 /// At most this share of a prediction's points may lie where a camera saw free space.
 pub const MAX_VIOLATIONS: f32 = 0.02;
