@@ -240,10 +240,9 @@ fn a_box_and_a_cylinder_are_recovered_from_one_view() {
 /// Kinect depth noise scatters a seen face's points (and the top's edge) outward, and the
 /// shadow's outline follows the farthest of them: fitted on the outline alone, one side of
 /// this box came out 4.4–6.3 mm too wide from each of these cameras. Its sides leave the
-/// outermost few points
-/// out, so that each side is off by less than the inflation the unseen side is grown by
-/// (3 mm), whichever way: a box 3 mm too wide leaves no room for a 100 mm jaw across an
-/// 89 mm box.
+/// outermost few points out, so that each side is off by less than the inflation the unseen
+/// side is grown by (3 mm), whichever way: a box 3 mm too wide leaves no room for a 100 mm
+/// jaw across an 89 mm box.
 #[test]
 fn kinect_noise_does_not_widen_the_box() {
     let shape = box_mesh();
