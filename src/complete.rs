@@ -104,6 +104,14 @@ pub const MAX_VIOLATIONS: f32 = 0.02;
 /// The same for the whole mirror image of a symmetry the search (on a sample of the points,
 /// at [`MAX_VIOLATIONS`]) found.
 pub const MAX_SYMMETRY_VIOLATIONS: f32 = 0.03;
+/// At least this share of a sample of the seen points, mirrored through a symmetry's plane,
+/// must land on seen points (within twice their spacing, 3 mm at least) for `auto` to take
+/// it: the seen side overlapping its own mirror image (a top seen whole, two sides seen
+/// aslant) is the evidence of the symmetry, where a plane the cameras only do not contradict
+/// bounds the back from one side. The symmetries accepted on the single-view benchmark's
+/// views land 31–81 %; the YCB bleach bottle seen face on, 7–14 %, its back 15–16 mm beyond
+/// the mirror image.
+pub const MIN_SYMMETRY_SUPPORT: f32 = 0.25;
 /// At least this share of a primitive's top must hold seen points for `auto` to take it
 /// (a top not seen leaves the footprint unknown).
 pub const MIN_TOP_COVERAGE: f32 = 0.6;
@@ -988,6 +996,11 @@ fn fit_symmetry(ev: &Evidence<'_>) -> Option<Prediction> {
             )
         })?;
     let (_, _, h, s) = best;
+    let support = sub
+        .iter()
+        .filter(|&&p| ev.nearest(reflect(p, h, s)) < ev.near)
+        .count() as f32
+        / sub.len() as f32;
     // Judged at the plane found; added from the plane moved back by half the inflation (the
     // mirror image a full inflation deeper).
     let judged = s;
@@ -1020,19 +1033,31 @@ fn fit_symmetry(ev: &Evidence<'_>) -> Option<Prediction> {
         .collect();
     let residual = landed.iter().sum::<f32>() / landed.len().max(1) as f32;
     let (points, normals, violations) = ev.filter(mirrored, mirrored_n, 0.0);
+    let note = if violations > MAX_SYMMETRY_VIOLATIONS {
+        Some(format!(
+            "{:.1} % of its points lie where the camera saw free space",
+            violations * 100.0
+        ))
+    } else if support < MIN_SYMMETRY_SUPPORT {
+        Some(format!(
+            "only {:.0} % of the mirrored points land on seen ones (at least {:.0} %)",
+            support * 100.0,
+            MIN_SYMMETRY_SUPPORT * 100.0
+        ))
+    } else {
+        None
+    };
     let candidate = Candidate {
         method: "symmetry".into(),
-        accepted: violations <= MAX_SYMMETRY_VIOLATIONS,
+        accepted: note.is_none(),
         residual,
         violations,
         top_coverage: None,
-        parameters: BTreeMap::from([("normal".into(), vec![h.x, h.y, h.z, -judged])]),
-        note: (violations > MAX_SYMMETRY_VIOLATIONS).then(|| {
-            format!(
-                "{:.1} % of its points lie where the camera saw free space",
-                violations * 100.0
-            )
-        }),
+        parameters: BTreeMap::from([
+            ("normal".into(), vec![h.x, h.y, h.z, -judged]),
+            ("support".into(), vec![support]),
+        ]),
+        note,
     };
     Some(Prediction {
         candidate,

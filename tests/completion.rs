@@ -425,6 +425,88 @@ fn auto_takes_no_primitive_for_an_apple_and_nothing_without_a_plane() {
     assert!(err.contains("complete") && err.contains("plane"), "{err}");
 }
 
+/// A symmetry needs the seen side to overlap its own mirror image. The YCB bleach bottle,
+/// standing as the pick benchmark settles it and seen by that benchmark's camera 0, is no
+/// mirror image of itself front to back: the nearest plane the camera does not contradict
+/// mirrors its seen side well short of its back, and little of that mirror image lands on
+/// seen points, so `auto` does not take it. A sphere's mirror image lands on its seen cap
+/// and side, and `auto` takes it.
+#[test]
+fn a_symmetry_needs_the_seen_side_to_overlap_its_mirror_image() {
+    use graspmap::complete::MIN_SYMMETRY_SUPPORT;
+    let support = |c: &graspmap::complete::Completed| {
+        let s = c.candidates.iter().find(|c| c.method == "symmetry");
+        s.map(|s| {
+            (
+                s.parameters["support"][0],
+                s.accepted,
+                s.parameters["normal"].clone(),
+            )
+        })
+    };
+    if let Some(path) = common::ycb("021_bleach_cleanser.ply") {
+        let ((v, f), _) = graspmap::cloud::load_mesh(&path, graspmap::cloud::Units::M).unwrap();
+        let bottle: Mesh = (
+            v.into_iter()
+                .map(|p| p + Vec3::new(0.017, -0.0116, 0.0004))
+                .collect(),
+            f,
+        );
+        let (lo, hi) = bottle
+            .0
+            .iter()
+            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), &p| {
+                (a.min(p), b.max(p))
+            });
+        let camera = Vec3::new(0.2858, 0.3484, 0.4155);
+        let v = view(&bottle, camera, (lo + hi) / 2.0);
+        let forced = complete(
+            Completion::Symmetry,
+            &Input {
+                points: &v.points,
+                normals: &v.normals,
+                plane: Some(&table()),
+                cameras: &[camera],
+                margin: 0.002,
+            },
+        )
+        .unwrap();
+        let (share, accepted, normal) = support(&forced).expect("a plane is found");
+        // The mirror image's far side against the bottle's back, along the plane's normal.
+        let h = Vec3::new(normal[0], normal[1], normal[2]);
+        let near = v
+            .points
+            .iter()
+            .map(|p| p.dot(h))
+            .fold(f32::INFINITY, f32::min);
+        let mirrored_far = -2.0 * normal[3] - near;
+        let back = bottle
+            .0
+            .iter()
+            .map(|p| p.dot(h))
+            .fold(f32::NEG_INFINITY, f32::max);
+        eprintln!(
+            "bleach bottle: support {share:.3}, back {:.1} mm beyond the mirror image",
+            1e3 * (back - mirrored_far)
+        );
+        assert!(
+            back - mirrored_far > 0.01,
+            "the mirror image reaches the back"
+        );
+        assert!(share < MIN_SYMMETRY_SUPPORT && !accepted, "support {share}");
+        assert_ne!(auto(&v, camera).method, Completion::Symmetry);
+    }
+    let (v, f) = mesh(Shape::Sphere(0.04));
+    let ball: Mesh = (v.into_iter().map(|p| p + Vec3::Z * 0.04).collect(), f);
+    let camera = Vec3::new(0.45, 0.1, 0.35);
+    let v = view(&ball, camera, Vec3::new(0.0, 0.0, 0.04));
+    let done = auto(&v, camera);
+    let (share, accepted, _) = support(&done).expect("symmetry is tried");
+    eprintln!("sphere: support {share:.3}");
+    assert!(share >= MIN_SYMMETRY_SUPPORT && accepted, "support {share}");
+    assert_eq!(done.method, Completion::Symmetry, "{:?}", done.candidates);
+}
+
 /// The completed view's map against the whole object (sampled to 20 000 points): the
 /// view's `ok` poses that collide with it, and how many `ok` poses there are.
 fn against_whole(
