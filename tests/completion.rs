@@ -86,11 +86,11 @@ fn table() -> Plane {
     Plane::new(Vec3::Z, 0.0).unwrap()
 }
 
-/// `auto`'s completion of a view from `camera` on the table (margin 2 mm).
-fn auto(v: &Cloud, camera: Vec3) -> graspmap::complete::Completed {
+/// `method`'s completion of a view from `camera` on the table (margin 2 mm).
+fn completed(method: Completion, v: &Cloud, camera: Vec3) -> graspmap::complete::Completed {
     let plane = table();
     complete(
-        Completion::Auto,
+        method,
         &Input {
             points: &v.points,
             normals: &v.normals,
@@ -100,6 +100,11 @@ fn auto(v: &Cloud, camera: Vec3) -> graspmap::complete::Completed {
         },
     )
     .unwrap()
+}
+
+/// `auto`'s completion of a view from `camera` on the table (margin 2 mm).
+fn auto(v: &Cloud, camera: Vec3) -> graspmap::complete::Completed {
+    completed(Completion::Auto, v, camera)
 }
 
 fn inputs(camera: Vec3, complete: Option<Completion>) -> Inputs {
@@ -260,18 +265,7 @@ fn kinect_noise_does_not_widen_the_box() {
             seed: k as u64,
             ..ScanCamera::new(camera, look)
         };
-        let v = scanned(&shape, &cam);
-        let done = complete(
-            Completion::Box,
-            &Input {
-                points: &v.points,
-                normals: &v.normals,
-                plane: Some(&table()),
-                cameras: &[camera],
-                margin: 0.002,
-            },
-        )
-        .unwrap();
+        let done = completed(Completion::Box, &scanned(&shape, &cam), camera);
         let mut got = done.candidates[0].parameters["size"][..2].to_vec();
         got.sort_by(f32::total_cmp);
         for (g, e) in got.iter().zip([0.04, 0.06]) {
@@ -460,17 +454,7 @@ fn a_symmetry_needs_the_seen_side_to_overlap_its_mirror_image() {
             });
         let camera = Vec3::new(0.2858, 0.3484, 0.4155);
         let v = view(&bottle, camera, (lo + hi) / 2.0);
-        let forced = complete(
-            Completion::Symmetry,
-            &Input {
-                points: &v.points,
-                normals: &v.normals,
-                plane: Some(&table()),
-                cameras: &[camera],
-                margin: 0.002,
-            },
-        )
-        .unwrap();
+        let forced = completed(Completion::Symmetry, &v, camera);
         let (share, accepted, normal) = support(&forced).expect("a plane is found");
         // The mirror image's far side against the bottle's back, along the plane's normal.
         let h = Vec3::new(normal[0], normal[1], normal[2]);
