@@ -798,6 +798,13 @@ fn fit_cylinder(ev: &Evidence<'_>) -> Option<Prediction> {
     })
 }
 
+/// Twice the signed area of a polygon (positive counter-clockwise): the shoelace sum.
+fn twice_area(poly: &[Vec2]) -> f32 {
+    (0..poly.len())
+        .map(|i| poly[i].perp_dot(poly[(i + 1) % poly.len()]))
+        .sum()
+}
+
 /// The signed distance from `p` to a convex polygon (counter-clockwise), negative inside.
 fn polygon_distance(poly: &[Vec2], p: Vec2) -> f32 {
     let mut inside = true;
@@ -825,13 +832,11 @@ fn fit_prism(ev: &Evidence<'_>) -> Option<Prediction> {
     let f = ev.frame;
     let top = ev.top;
     let mut poly = ev.outline.clone();
-    let twice_area: f32 = (0..poly.len())
-        .map(|i| poly[i].perp_dot(poly[(i + 1) % poly.len()]))
-        .sum();
-    if poly.len() < 3 || twice_area.abs() < 1e-8 || top <= 0.001 {
+    let doubled = twice_area(&poly);
+    if poly.len() < 3 || doubled.abs() < 1e-8 || top <= 0.001 {
         return None;
     }
-    if twice_area < 0.0 {
+    if doubled < 0.0 {
         poly.reverse();
     }
     let (centre, a, half) = min_area_rectangle(&poly)?;
@@ -847,7 +852,7 @@ fn fit_prism(ev: &Evidence<'_>) -> Option<Prediction> {
     let perimeter: f32 = (0..poly.len())
         .map(|i| poly[i].distance(poly[(i + 1) % poly.len()]))
         .sum();
-    let s = ev.sample_spacing(perimeter * top + 0.5 * twice_area.abs());
+    let s = ev.sample_spacing(perimeter * top + 0.5 * doubled.abs());
     let (lo, hi) = bounds_2d(&poly);
     // Each side moved out by `grow` along its normal, and the top over the footprint grown
     // as much.
@@ -954,11 +959,7 @@ fn fit_symmetry(ev: &Evidence<'_>) -> Option<Prediction> {
             .into_iter()
             .map(|p| f.uv(p))
             .collect();
-        let mut a = 0.0;
-        for i in 0..o.len() {
-            a += o[i].perp_dot(o[(i + 1) % o.len()]);
-        }
-        a.abs() / 2.0
+        twice_area(&o).abs() / 2.0
     };
     let best = (0..SYMMETRY_TURNS)
         .into_par_iter()
