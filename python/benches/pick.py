@@ -9,11 +9,13 @@ three-object scene.
 
     python python/benches/pick.py [--bin target/release/graspmap] [--out target/pick-bench]
         [--grippers jaw-100,franka-hand] [--configs view,kinect,whole,scene]
-        [--objects 013_apple,cube,...] [--plan-args "..."] [--workers 2]
+        [--objects 013_apple,cube,...] [--plan-args "..."] [--workers 2] [--cameras 4]
 
 writes OUT/<config>-<gripper>/picks.csv and pick.json, OUT/results.json, and prints the
 Markdown tables of ACCURACY.md (per object: top-1 held, held within the top 5, blocked, no
-grasp, plan time p50; the totals; and where the first grasps fail).
+grasp, plan time p50; the totals, with the top-1 rate's 95 % Wilson interval; and where the
+first grasps fail). `--cameras 12` sees each object from 12 azimuths instead of 4 (three times
+the views, for a tighter interval).
 """
 
 import argparse
@@ -88,6 +90,16 @@ def scene_file(folder: pathlib.Path) -> pathlib.Path:
     path = folder / "scene.toml"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def wilson(held: int, n: int, z: float = 1.96) -> tuple:
+    """The 95 % Wilson score interval of a rate of `held` in `n` (as fractions)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = held / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (centre - half, centre + half)
 
 
 def row_figures(figures: dict) -> str:
@@ -175,6 +187,7 @@ def main():
     ap.add_argument("--objects", default=None, help="stems to run (default: all 23)")
     ap.add_argument("--plan-args", default="", help="plan flags under test")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--cameras", type=int, default=4, help="azimuths per object (and per scene)")
     a = ap.parse_args()
     a.out = a.out.resolve()
     os.environ["GRASPMAP_BIN"] = str(a.bin.resolve())
@@ -189,9 +202,9 @@ def main():
             common = dict(gripper=gripper, plan_args=a.plan_args, workers=a.workers,
                           masses=YCB / "masses.csv", density=500.0)
             if config == "scene":
-                p = gs.pick(scene=scene_file(a.out), cameras=4, **common)
+                p = gs.pick(scene=scene_file(a.out), cameras=a.cameras, **common)
             else:
-                p = gs.pick(objects, cameras=4, noise=CONFIGS[config]["noise"],
+                p = gs.pick(objects, cameras=a.cameras, noise=CONFIGS[config]["noise"],
                             whole=CONFIGS[config]["whole"], **common)
             p.write(folder)
             seconds = time.perf_counter() - t
@@ -205,11 +218,14 @@ def main():
 
 def print_tables(out: pathlib.Path, results: dict):
     runs = results["runs"]
-    print("| run | views | top-1 held | held within top 5 | blocked | no grasp | plan p50 | plan p95 | seconds |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| run | views | top-1 held | held within top 5 | blocked | no grasp | plan p50 | plan p95 | seconds "
+          "| top-1 95 % interval |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name, r in runs.items():
         t = r["total"]
-        print(f"| {name} | {t['views']} | {row_figures(t)} | {t['plan_ms']['p95']:.0f} ms | {r['seconds']:.0f} |")
+        lo, hi = wilson(round(t["top1_held_rate"] * t["views"]), t["views"])
+        print(f"| {name} | {t['views']} | {row_figures(t)} | {t['plan_ms']['p95']:.0f} ms | {r['seconds']:.0f} "
+              f"| {100 * lo:.0f}–{100 * hi:.0f} % |")
     print(f"\nwhole benchmark: {results['seconds']:.0f} s\n")
     for name in runs:
         if name.startswith("scene"):
