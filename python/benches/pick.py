@@ -13,8 +13,9 @@ three-object scene.
 
 writes OUT/<config>-<gripper>/picks.csv and pick.json, OUT/results.json, and prints the
 Markdown tables of ACCURACY.md (per object: top-1 held, held within the top 5, blocked, no
-grasp, plan time p50; the totals, with the top-1 rate's 95 % Wilson interval; and where the
-first grasps fail). `--cameras 12` sees each object from 12 azimuths instead of 4 (three times
+grasp, plan time p50, and over all executed grasps the share held beside the mean `p_hold`
+planned; the totals, with the top-1 rate's 95 % Wilson interval; and where the first grasps
+fail). `--cameras 12` sees each object from 12 azimuths instead of 4 (three times
 the views, for a tighter interval).
 """
 
@@ -178,6 +179,19 @@ def failures(folder: pathlib.Path) -> dict:
     return counts
 
 
+def calibration(folder: pathlib.Path) -> dict:
+    """Per object, over every executed grasp (all ranks): how many, the share held, and the
+    mean `p_hold` that `plan` gave them, a check of the model's calibration on planned grasps."""
+    import csv
+
+    rows = {}
+    for r in csv.DictReader(open(folder / "picks.csv")):
+        if r["outcome"] in ("held", "dropped", "blocked") and r.get("p_hold"):
+            rows.setdefault(r["object"], []).append((r["outcome"] == "held", float(r["p_hold"])))
+    return {obj: (len(v), float(np.mean([h for h, _ in v])), float(np.mean([p for _, p in v])))
+            for obj, v in rows.items()}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=ROOT / "target" / "release" / "graspmap", type=pathlib.Path)
@@ -232,10 +246,12 @@ def print_tables(out: pathlib.Path, results: dict):
             continue
         info = json.loads((out / name / "pick.json").read_text())
         print(f"\n{name}: first-grasp failures {runs[name]['failures']}\n")
-        print("| object | top-1 held | within top 5 | blocked | no grasp | plan p50 |")
-        print("|---|---|---|---|---|---|")
+        cal = calibration(out / name)
+        print("| object | top-1 held | within top 5 | blocked | no grasp | plan p50 | executed: held / mean p_hold |")
+        print("|---|---|---|---|---|---|---|")
         for obj, f in info["objects"].items():
-            print(f"| {pathlib.Path(obj).stem} | {row_figures(f)} |")
+            n, held, p = cal.get(obj, (0, float("nan"), float("nan")))
+            print(f"| {pathlib.Path(obj).stem} | {row_figures(f)} | {n}: {100 * held:.0f} % / {100 * p:.0f} % |")
 
 
 if __name__ == "__main__":
