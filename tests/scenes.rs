@@ -471,6 +471,72 @@ fn plan_returns_the_best_grasps_none_of_which_hits_the_table_or_another_object()
 }
 
 #[test]
+fn plan_records_the_mass_each_objects_holding_assumes() {
+    let dir = common::tempdir();
+    let scene = dir.path().join("scene.ply");
+    write_scene(&scene, CAMERA);
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "-q",
+            "plan",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        common::graspmap(&args);
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+        let objects: Vec<(f64, String)> = json["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| {
+                let source = o["mass_source"].as_str().unwrap().to_string();
+                (o["mass_kg"].as_f64().unwrap(), source)
+            })
+            .collect();
+        let text = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        // Each grasp: its object's recorded mass times its grip_ratio, 2 μ F / g.
+        let products: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+                objects[v[col("object")] as usize - 1].0 * v[col("grip_ratio")]
+            })
+            .collect();
+        assert!(!products.is_empty(), "{name}: no grasp");
+        (objects, products)
+    };
+    let (given, given_products) = run("given", &["--mass", "0.25"]);
+    assert!(
+        given.iter().all(|(m, s)| *m == 0.25 && s == "given"),
+        "{given:?}"
+    );
+    let constant = given_products[0];
+    let (default, default_products) = run("default", &[]);
+    let (dense, dense_products) = run("dense", &["--density", "1000"]);
+    assert_eq!(default.len(), 3);
+    for ((m, s), (m2, _)) in default.iter().zip(&dense) {
+        assert!(*m > 0.0 && s.contains("density"), "{m} {s}");
+        assert!((m2 / m - 2.0).abs() < 1e-5, "500 → 1000 kg/m³: {m} → {m2}");
+    }
+    for p in given_products
+        .iter()
+        .chain(&default_products)
+        .chain(&dense_products)
+    {
+        assert!((p / constant - 1.0).abs() < 1e-4, "{p} against {constant}");
+    }
+}
+
+#[test]
 fn plan_says_why_there_is_no_grasp() {
     let dir = common::tempdir();
     let (points, ranges) = table_scene(0.0);

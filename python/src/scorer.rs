@@ -268,6 +268,8 @@ fn plan_dict<'py>(
         e.set_item("points", o.points)?;
         e.set_item("centre", o.centre.to_vec())?;
         e.set_item("extent", o.extent.to_vec())?;
+        e.set_item("mass_kg", o.mass_kg)?;
+        e.set_item("mass_source", o.mass_source.clone())?;
         e.set_item("poses_scored", o.poses_scored)?;
         e.set_item("ok", o.ok)?;
         e.set_item("complete", o.complete.clone())?;

@@ -2,6 +2,7 @@
 one Scorer serves several threads at once."""
 
 import csv
+import json
 import os
 import pathlib
 import subprocess
@@ -56,6 +57,10 @@ def test_scorer_plan_is_the_cli_and_serves_four_threads(tmp_path):
     cli = np.array([[float(r[k]) for k in ("px", "py", "pz", "qx", "qy", "qz", "qw")] for r in rows])
     assert np.allclose(cli, alone["poses"], atol=1e-6)
     assert np.allclose([float(r["score"]) for r in rows], alone["score"], atol=1e-6)
+    # Each object's assumed mass is plan.json's (SPEC §16: 500 kg/m³ of its hull and shadow).
+    recorded = json.loads((tmp_path / "p" / "plan.json").read_text())["objects"]
+    assert [o["mass_kg"] for o in alone["objects"]] == [o["mass_kg"] for o in recorded]
+    assert all(o["mass_kg"] > 0 and "density" in o["mass_source"] for o in alone["objects"])
     # Four threads on one Scorer: each gets what a call alone gets.
     got = [None] * 4
 

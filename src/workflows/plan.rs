@@ -118,6 +118,11 @@ pub struct PlanObject {
     pub centre: [f32; 3],
     /// Its bounding box's size, metres.
     pub extent: [f32; 3],
+    /// The mass its holding measures assume, kg (SPEC §16: `--mass`, else `--density` × the
+    /// volume of the hull of its points and their shadow on the plane).
+    pub mass_kg: f32,
+    /// Where that mass came from.
+    pub mass_source: String,
     /// Poses scored for it: every coarse shell's and every refinement's.
     pub poses_scored: usize,
     /// Its `ok` poses.
@@ -522,6 +527,8 @@ pub fn plan(
             points: idx.len(),
             centre: com.to_array(),
             extent: (hi - lo).to_array(),
+            mass_kg: prepared.params.hold.mass,
+            mass_source: prepared.params.hold.mass_source.clone(),
             poses_scored: evaluated,
             ok,
             complete: prepared.completion.as_ref().map_or_else(
