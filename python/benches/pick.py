@@ -20,6 +20,7 @@ the views, for a tighter interval).
 """
 
 import argparse
+import csv
 import json
 import os
 import pathlib
@@ -159,8 +160,6 @@ def classify(row: dict, info: dict, gripper: dict, mu: float, scorer) -> str:
 def failures(folder: pathlib.Path) -> dict:
     """How the first grasps that were not held failed: blocked, no grasp, or dropped — and
     each dropped one's class (`classify`)."""
-    import csv
-
     info = json.loads((folder / "pick.json").read_text())
     groups = info.get("objects") or {}
     gripper = info["settings"]["gripper_boxes"]
@@ -182,12 +181,11 @@ def failures(folder: pathlib.Path) -> dict:
 def calibration(folder: pathlib.Path) -> dict:
     """Per object, over every executed grasp (all ranks): how many, the share held, and the
     mean `p_hold` that `plan` gave them, a check of the model's calibration on planned grasps."""
-    import csv
-
     rows = {}
-    for r in csv.DictReader(open(folder / "picks.csv")):
-        if r["outcome"] in ("held", "dropped", "blocked") and r.get("p_hold"):
-            rows.setdefault(r["object"], []).append((r["outcome"] == "held", float(r["p_hold"])))
+    with open(folder / "picks.csv") as f:
+        for r in csv.DictReader(f):
+            if r["outcome"] in ("held", "dropped", "blocked") and r.get("p_hold"):
+                rows.setdefault(r["object"], []).append((r["outcome"] == "held", float(r["p_hold"])))
     return {obj: (len(v), float(np.mean([h for h, _ in v])), float(np.mean([p for _, p in v])))
             for obj, v in rows.items()}
 

@@ -52,7 +52,7 @@ def fit(x, y, l2=1.0):
 
 
 def first_held(rows, score):
-    """The share of views whose best-scored grasp held."""
+    """Per view (run, object, camera): the best score and whether that grasp held."""
     best = {}
     for (run, obj, cam, _, held, _), s in zip(rows, score):
         key = (run, obj, cam)
