@@ -1159,15 +1159,9 @@ pub fn complete(method: Completion, input: &Input<'_>) -> Result<Completed> {
     })
 }
 
-/// Writes a completed cloud to `path` (`.ply` or `.pcd` by extension): the points, their
-/// normals and a `label` field, 0 seen and 1 predicted, with `viewpoint` as the camera.
-pub fn write_completed(
-    path: &std::path::Path,
-    points: &[Vec3],
-    normals: &[Vec3],
-    labels: &[u32],
-    viewpoint: Vec3,
-) -> Result<()> {
+/// The format a completed cloud is written in at `path`: `.ply` or `.pcd`, which carry the
+/// label field (checked before the work that makes the cloud).
+pub fn completed_format(path: &std::path::Path) -> Result<crate::cloud::CloudFormat> {
     let format = crate::cloud::CloudFormat::from_path(path)?;
     if matches!(format, crate::cloud::CloudFormat::Xyz) {
         return Err(Error::invalid(
@@ -1178,6 +1172,19 @@ pub fn write_completed(
             ),
         ));
     }
+    Ok(format)
+}
+
+/// Writes a completed cloud to `path` (`.ply` or `.pcd` by extension): the points, their
+/// normals and a `label` field, 0 seen and 1 predicted, with `viewpoint` as the camera.
+pub fn write_completed(
+    path: &std::path::Path,
+    points: &[Vec3],
+    normals: &[Vec3],
+    labels: &[u32],
+    viewpoint: Vec3,
+) -> Result<()> {
+    let format = completed_format(path)?;
     let bytes = crate::cloud::encode_labelled(points, normals, labels, format, viewpoint);
     crate::files::write_atomic(path, &bytes)
 }

@@ -543,7 +543,7 @@ pub static OPTIONS: &[OptionDef] = &[
         Scoring,
         Some("FILE.ply|FILE.pcd"),
         None,
-        "Also write the object's points with the normals used (.ply, .pcd or .xyz, by extension)",
+        "Also write the object's points (plan: the whole view's) with the normals used (.ply, .pcd or .xyz, by extension)",
         |s, t| {
             s.normals_out = Some(t.into());
             Ok(())
@@ -554,7 +554,7 @@ pub static OPTIONS: &[OptionDef] = &[
         Scoring,
         Some("FILE.ply|FILE.pcd"),
         None,
-        "Also write the object's points and the points --complete predicted, with a label field: 0 seen, 1 predicted (.ply or .pcd)",
+        "Also write the object's points (plan: every object's) and the points --complete predicted, with a label field: 0 seen, 1 predicted (.ply or .pcd)",
         |s, t| {
             s.completed_out = Some(t.into());
             Ok(())

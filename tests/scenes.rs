@@ -536,6 +536,102 @@ fn plan_records_the_mass_each_objects_holding_assumes() {
     }
 }
 
+/// The clearance raises the table for the gripper only: each object's completion, volume
+/// and mass are those of the table it stands on, and `--completed-out` writes what was
+/// scored (seen points 0, predicted 1), as many of each as `plan.json` counts.
+#[test]
+fn plan_completes_on_the_table_itself_whatever_the_clearance() {
+    let dir = common::tempdir();
+    let scene = scene_file(dir.path(), 0.0);
+    let view = scan_view(&scene, "0.4,0.0,0.5");
+    let run = |clearance: &str| {
+        let out = dir.path().join(format!("plan-{clearance}"));
+        let completed = dir.path().join(format!("completed-{clearance}.ply"));
+        common::graspmap(&[
+            "-q",
+            "plan",
+            view.to_str().unwrap(),
+            "--camera",
+            "file",
+            "--backend",
+            "cpu",
+            "--clearance",
+            clearance,
+            "--completed-out",
+            completed.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+        let objects: Vec<(f64, String, u64, u64)> = json["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| {
+                (
+                    o["mass_kg"].as_f64().unwrap(),
+                    o["complete"].as_str().unwrap().to_string(),
+                    o["points"].as_u64().unwrap(),
+                    o["predicted_points"].as_u64().unwrap(),
+                )
+            })
+            .collect();
+        let cloud = graspmap::cloud::load(&completed, &Default::default()).unwrap();
+        let labels = cloud.labels.unwrap();
+        let predicted = labels.iter().filter(|&&l| l == 1).count() as u64;
+        let seen = labels.iter().filter(|&&l| l == 0).count() as u64;
+        assert_eq!(predicted + seen, labels.len() as u64, "labels 0 or 1");
+        assert_eq!(predicted, objects.iter().map(|o| o.3).sum::<u64>());
+        assert_eq!(seen, objects.iter().map(|o| o.2).sum::<u64>());
+        let lowest = cloud
+            .points
+            .iter()
+            .zip(&labels)
+            .filter(|(_, &l)| l == 1)
+            .map(|(p, _)| p.z)
+            .fold(f32::INFINITY, f32::min);
+        (objects, lowest)
+    };
+    let (near, near_lowest) = run("0.001");
+    let (far, far_lowest) = run("0.01");
+    assert_eq!(near.len(), 3);
+    assert!(near.iter().any(|o| o.3 > 0), "nothing predicted: {near:?}");
+    for (a, b) in near.iter().zip(&far) {
+        assert!((a.0 / b.0 - 1.0).abs() < 1e-6, "mass: {a:?} against {b:?}");
+        assert_eq!((&a.1, a.3), (&b.1, b.3), "completion: {a:?} against {b:?}");
+    }
+    // The predicted sides reach down to the table (z = 0), not to the raised one.
+    assert!(
+        near_lowest < 0.002 && far_lowest < 0.002,
+        "{near_lowest} {far_lowest}"
+    );
+    // A format without a label field is refused before anything is written.
+    let out = dir.path().join("refused");
+    let done = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args([
+            "plan",
+            view.to_str().unwrap(),
+            "--camera",
+            "file",
+            "--backend",
+            "cpu",
+        ])
+        .args([
+            "--completed-out",
+            dir.path().join("c.xyz").to_str().unwrap(),
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert!(
+        !done.status.success() && err.contains(".ply or .pcd"),
+        "{err}"
+    );
+    assert!(!out.exists(), "plan wrote {}", out.display());
+}
+
 #[test]
 fn plan_says_why_there_is_no_grasp() {
     let dir = common::tempdir();
@@ -1276,6 +1372,16 @@ fn planned(csv: &str) -> Vec<(Pose, Vec3)> {
         .collect()
 }
 
+/// A column of `plan.csv`'s text, row by row.
+fn column(csv: &str, name: &str) -> Vec<f32> {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let c = header.iter().position(|h| *h == name).unwrap();
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(c).unwrap().parse().unwrap())
+        .collect()
+}
+
 #[test]
 fn a_die_and_a_plate_on_the_table_get_fingertip_grasps_that_clear_it() {
     use graspmap::cloud::{encode_mesh, generate::mesh};
@@ -1315,16 +1421,26 @@ fn a_die_and_a_plate_on_the_table_get_fingertip_grasps_that_clear_it() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        let grasps = planned(&std::fs::read_to_string(out.join("plan.csv")).unwrap());
+        let text = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+        let grasps = planned(&text);
         assert!(!grasps.is_empty(), "{name}: a grasp");
+        let mu_min = column(&text, "mu_min");
         let table = Plane::new(Vec3::Z, 0.0).unwrap();
         let params = common::params(0.1, 0.001);
+        let mut rescored = 0;
         for (k, (pose, _)) in grasps.iter().enumerate() {
             let clearance = graspmap::score::cpu::clearance_of(&params, &table, &pose.frame());
             assert!(
                 (0.003..0.03).contains(&clearance),
                 "{name}: grasp {k}: the fingertips {clearance} m above the table"
             );
+            // A pose no friction closes (a contact's normal at 90° or more from the closing,
+            // mu_min's 10⁶: a pinch across a corner of the 3 mm by which the prediction is
+            // grown) is returned when too few others are ok, and may close on nothing.
+            if mu_min[k] >= 1e6 {
+                continue;
+            }
+            rescored += 1;
             // Rescored on the whole box with the table: the pose is ok.
             let (points, normals) = generate(Shape::Box(size), 20_000, 0.0, 0);
             let points: Vec<Vec3> = points.iter().map(|p| *p + Vec3::Z * size.z / 2.0).collect();
@@ -1337,6 +1453,7 @@ fn a_die_and_a_plate_on_the_table_get_fingertip_grasps_that_clear_it() {
                 "{name}: grasp {k} on the whole box"
             );
         }
+        assert!(rescored > 0, "{name}: every grasp has mu_min 10⁶");
     }
 }
 

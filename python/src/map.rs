@@ -72,15 +72,9 @@ pub(crate) fn map(
     finish(py, &o, &prepared, map)
 }
 
-/// Writes what `normals_out` and `out` ask for, and returns the map.
-pub(crate) fn finish(
-    py: Python<'_>,
-    o: &Options,
-    prepared: &graspmap::Prepared,
-    map: GraspMap,
-) -> PyResult<Map> {
+/// Writes `c` with its normals when `normals_out` asks (a .pcd with `pcd_data`).
+pub(crate) fn write_normals(o: &Options, c: &graspmap::cloud::Cloud) -> PyResult<()> {
     if let Some(path) = &o.normals_out {
-        let c = &prepared.cloud;
         let format = match graspmap::cloud::CloudFormat::from_path(path).map_err(py_error)? {
             graspmap::cloud::CloudFormat::Pcd(_) => graspmap::cloud::CloudFormat::Pcd(o.pcd_data),
             other => other,
@@ -88,6 +82,17 @@ pub(crate) fn finish(
         let bytes = graspmap::cloud::encode(&c.points, Some(&c.normals), format);
         graspmap::files::write_atomic(path, &bytes).map_err(py_error)?;
     }
+    Ok(())
+}
+
+/// Writes what `normals_out` and `out` ask for, and returns the map.
+pub(crate) fn finish(
+    py: Python<'_>,
+    o: &Options,
+    prepared: &graspmap::Prepared,
+    map: GraspMap,
+) -> PyResult<Map> {
+    write_normals(o, &prepared.cloud)?;
     if let Some(path) = &o.completed_out {
         prepared.write_completed(path).map_err(py_error)?;
     }

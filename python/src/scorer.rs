@@ -181,6 +181,9 @@ impl Scorer {
                 &owned
             }
         };
+        if let Some(path) = &o.completed_out {
+            graspmap::complete::completed_format(path).map_err(py_error)?;
+        }
         let inputs = o.inputs.clone();
         let options = PlanOptions {
             segmentation,
@@ -205,6 +208,12 @@ impl Scorer {
                 plan(&inputs, cloud, &options, &mut engine)
             })
             .map_err(py_error)?;
+        if let Some(path) = &o.completed_out {
+            let c = &p.completed;
+            graspmap::complete::write_completed(path, &c.points, &c.normals, &c.labels, c.camera)
+                .map_err(py_error)?;
+        }
+        crate::map::write_normals(&o, cloud)?;
         plan_dict(py, &p, &options)
     }
 }

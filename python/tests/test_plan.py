@@ -102,16 +102,22 @@ def test_plan_completes_the_unseen_side_by_default_and_python_says_so(tmp_path):
     # it off; a bad method gets the library's message.
     path = scene(tmp_path)
     scorer = graspmap.Scorer(backend="cpu")
-    done = scorer.plan(path, camera="file", top=5)
+    done = scorer.plan(path, camera="file", top=5, completed_out=tmp_path / "completed.ply")
     assert done["predicted"].dtype == bool and len(done["predicted"]) == len(done["object"])
     assert any(o["predicted_points"] > 0 for o in done["objects"])
     assert {o["complete"] for o in done["objects"]} <= {"none", "box", "cylinder", "prism", "symmetry"}
     off = scorer.plan(path, camera="file", top=5, complete="none")
     assert not off["predicted"].any() and all(o["predicted_points"] == 0 for o in off["objects"])
-    subprocess.run([BIN, "-q", "plan", path, "--camera", "file", "--backend", "cpu", "--out", tmp_path / "c"], check=True)
+    subprocess.run([BIN, "-q", "plan", path, "--camera", "file", "--backend", "cpu", "--out", tmp_path / "c",
+                    "--completed-out", tmp_path / "cli.ply"], check=True)  # fmt: skip
     with open(tmp_path / "c" / "plan.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["predicted"] == "1" for r in rows] == done["predicted"].tolist()
+    # completed_out: every object's seen and predicted points, as the CLI writes them.
+    written = (tmp_path / "completed.ply").read_bytes()
+    assert written == (tmp_path / "cli.ply").read_bytes()
+    count = sum(o["points"] + o["predicted_points"] for o in done["objects"])
+    assert f"element vertex {count}\n".encode() in written[:2000]
     try:
         scorer.plan(path, camera="file", complete="sphere")
         raise AssertionError("an unknown method is refused")

@@ -303,7 +303,14 @@ pub(crate) fn write_clouds(
             .write_completed(path)
             .with_context(|| "writing --completed-out")?;
     }
-    let cloud = &prepared.cloud;
+    write_normals(s, &prepared.cloud)
+}
+
+/// Writes `cloud` with its normals when --normals-out asks (a .pcd with --pcd-data).
+pub(crate) fn write_normals(
+    s: &graspmap::options::Settings,
+    cloud: &graspmap::cloud::Cloud,
+) -> anyhow::Result<()> {
     if let Some(path) = &s.normals_out {
         let format = match graspmap::cloud::CloudFormat::from_path(path)? {
             graspmap::cloud::CloudFormat::Pcd(_) => graspmap::cloud::CloudFormat::Pcd(s.pcd_data),

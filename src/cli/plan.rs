@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::Args;
 use graspmap::cloud::segment::SegmentOptions;
 use graspmap::workflows::plan::{plan, write_plan, PlanOptions, Segmentation};
@@ -90,6 +91,9 @@ fn parse_pair(s: &str) -> Result<(usize, usize), String> {
 pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
     let settings = super::settings_for(&args.cloud.cloud, &args.cloud.load, &args.score)?;
     let inputs = settings.inputs();
+    if let Some(path) = &settings.completed_out {
+        graspmap::complete::completed_format(path).with_context(|| "--completed-out")?;
+    }
     let start = std::time::Instant::now();
     let cloud = graspmap::cloud::load(&inputs.cloud, &graspmap::pipeline::load_options(&inputs))?;
     super::warn_all(&cloud.warnings);
@@ -111,6 +115,12 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
     p.timings.insert(0, ("load", load_s));
     let t = std::time::Instant::now();
     write_plan(&p, &options, &inputs.gripper, &args.out)?;
+    if let Some(path) = &settings.completed_out {
+        let c = &p.completed;
+        graspmap::complete::write_completed(path, &c.points, &c.normals, &c.labels, c.camera)
+            .with_context(|| "writing --completed-out")?;
+    }
+    super::write_normals(&settings, &cloud)?;
     p.timings.push(("write", t.elapsed().as_secs_f64()));
     if !quiet {
         if let Some(note) = &p.note {

@@ -150,6 +150,9 @@ pub struct Plan {
     pub timings: Vec<(&'static str, f64)>,
     /// Why there is no grasp, when there is none.
     pub note: Option<String>,
+    /// Every object's points and the points its completion predicted, as scored
+    /// (`--completed-out`).
+    pub completed: CompletedObjects,
 }
 
 /// The object of `idx` as a cloud of its own: its points and normals; its centre of mass
@@ -197,6 +200,8 @@ pub struct CompletedObjects {
     pub labels: Vec<u32>,
     /// Per object, the method used (`none` when nothing fitted).
     pub methods: Vec<String>,
+    /// The camera that saw the view.
+    pub camera: Vec3,
 }
 
 /// A view's objects completed (SPEC §10): every object `segments` found, seen by `camera`,
@@ -208,12 +213,16 @@ pub fn complete_objects(
     method: crate::complete::Completion,
     margin: f32,
 ) -> Result<CompletedObjects> {
-    let mut out = CompletedObjects::default();
+    let mut out = CompletedObjects {
+        camera,
+        ..Default::default()
+    };
     let CompletedObjects {
         points,
         normals,
         labels,
         methods,
+        ..
     } = &mut out;
     for idx in &segments.objects {
         let object = object_cloud(cloud, idx, segments.plane.as_ref());
@@ -432,12 +441,8 @@ pub fn plan(
                     .collect();
                 let mut object_inputs = inputs.clone();
                 object_inputs.gripper = gripper.clone();
-                // The table as an obstacle `clearance` higher: no part of the gripper comes
-                // closer to it.
-                object_inputs.plane = segments.plane.or(inputs.plane).map(|p| Plane {
-                    offset: p.offset - options.clearance,
-                    ..p
-                });
+                // The table the object stands on: its completion, volume and gravity.
+                object_inputs.plane = segments.plane.or(inputs.plane);
                 object_inputs.obstacles = None;
                 // The unseen side completed when the object stands on a plane (SPEC §10).
                 if object_inputs.complete.is_none() && segments.plane.is_some() {
@@ -448,7 +453,14 @@ pub fn plan(
                     object_inputs.gravity = object_inputs.plane.map(|p| -p.normal);
                 }
                 let object = object_cloud(cloud, idx, segments.plane.as_ref());
-                prepare_parts(&object_inputs, object, obstacles)
+                let mut prepared = prepare_parts(&object_inputs, object, obstacles)?;
+                // The table as an obstacle `clearance` higher: no part of the gripper comes
+                // closer to it.
+                prepared.scene.plane = prepared.scene.plane.map(|p| Plane {
+                    offset: p.offset - options.clearance,
+                    ..p
+                });
+                Ok(prepared)
             })
             .collect::<Result<_>>()?
     };
@@ -601,6 +613,26 @@ pub fn plan(
     } else {
         None
     };
+    let mut completed = CompletedObjects {
+        camera: prepared
+            .iter()
+            .find_map(|p| p.cameras.first().copied())
+            .unwrap_or(Vec3::ZERO),
+        ..Default::default()
+    };
+    for p in &prepared {
+        let seen = p.observed_points.min(p.cloud.points.len());
+        completed.points.extend_from_slice(&p.cloud.points);
+        completed.normals.extend_from_slice(&p.cloud.normals);
+        completed
+            .labels
+            .extend((0..p.cloud.points.len()).map(|i| u32::from(i >= seen)));
+        completed.methods.push(
+            p.completion
+                .as_ref()
+                .map_or_else(|| "none".to_string(), |c| c.method.clone()),
+        );
+    }
     Ok(Plan {
         grasps,
         objects,
@@ -608,6 +640,7 @@ pub fn plan(
         plane_points: segments.plane_points.len(),
         timings,
         note,
+        completed,
     })
 }
 
