@@ -536,11 +536,11 @@ fn plan_records_the_mass_each_objects_holding_assumes() {
     }
 }
 
-/// The clearance raises the table for the gripper only: each object's completion, volume
-/// and mass are those of the table it stands on, and `--completed-out` writes what was
-/// scored (seen points 0, predicted 1), as many of each as `plan.json` counts.
+/// The table clearance raises the table for the gripper only: each object's completion,
+/// volume and mass are those of the table it stands on, and `--completed-out` writes what
+/// was scored (seen points 0, predicted 1), as many of each as `plan.json` counts.
 #[test]
-fn plan_completes_on_the_table_itself_whatever_the_clearance() {
+fn plan_completes_on_the_table_itself_whatever_the_table_clearance() {
     let dir = common::tempdir();
     let scene = scene_file(dir.path(), 0.0);
     let view = scan_view(&scene, "0.4,0.0,0.5");
@@ -555,7 +555,7 @@ fn plan_completes_on_the_table_itself_whatever_the_clearance() {
             "file",
             "--backend",
             "cpu",
-            "--clearance",
+            "--table-clearance",
             clearance,
             "--completed-out",
             completed.to_str().unwrap(),
@@ -1261,6 +1261,8 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
         "100000",
         "--clearance",
         "0",
+        "--table-clearance",
+        "0",
         "--min-distance",
         "0",
         "--backend",
@@ -1388,9 +1390,9 @@ fn a_die_and_a_plate_on_the_table_get_fingertip_grasps_that_clear_it() {
     // A 17 mm die and a 6 mm plate of 8 × 5 cm, each alone on the table: the palm cannot
     // come within R_max + 5 mm of them and keep its 60 mm fingers above the table, so only
     // fingertip grasps, stopped at the table, take them.
-    for (name, size) in [
-        ("die", Vec3::splat(0.017)),
-        ("plate", Vec3::new(0.08, 0.05, 0.006)),
+    for (name, size, up) in [
+        ("die", Vec3::splat(0.017), "0.008"),
+        ("plate", Vec3::new(0.08, 0.05, 0.006), "0.004"),
     ] {
         let dir = common::tempdir();
         let (vertices, faces) = mesh(Shape::Box(size));
@@ -1409,29 +1411,38 @@ fn a_die_and_a_plate_on_the_table_get_fingertip_grasps_that_clear_it() {
         )
         .unwrap();
         let view = scan_view(&scene, "0.35,0.1,0.35");
-        let out = dir.path().join("plan");
-        common::graspmap(&[
-            "-q",
-            "plan",
-            view.to_str().unwrap(),
-            "--camera",
-            "file",
-            "--backend",
-            "cpu",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        let text = std::fs::read_to_string(out.join("plan.csv")).unwrap();
-        let grasps = planned(&text);
-        assert!(!grasps.is_empty(), "{name}: a grasp");
-        let mu_min = column(&text, "mu_min");
         let table = Plane::new(Vec3::Z, 0.0).unwrap();
         let params = common::params(0.1, 0.001);
+        // The plan's grasps and how far above the table each keeps the gripper.
+        let run = |extra: &[&str]| {
+            let out = dir.path().join(format!("plan{}", extra.len()));
+            let mut args = vec!["-q", "plan", view.to_str().unwrap(), "--camera", "file"];
+            args.extend_from_slice(extra);
+            args.extend(["--backend", "cpu", "--out", out.to_str().unwrap()]);
+            common::graspmap(&args);
+            let text = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+            let grasps = planned(&text);
+            let heights: Vec<f32> = grasps
+                .iter()
+                .map(|(pose, _)| graspmap::score::cpu::clearance_of(&params, &table, &pose.frame()))
+                .collect();
+            (text, grasps, heights)
+        };
+        let (text, grasps, heights) = run(&[]);
+        assert!(!grasps.is_empty(), "{name}: a grasp");
+        // --table-clearance (2 mm by default) keeps the whole gripper that far above the
+        // table, and a larger one raises the lowest grasp.
+        let (_, higher, raised) = run(&["--table-clearance", up]);
+        assert!(!higher.is_empty(), "{name}: a grasp {up} m up");
+        let lowest = |h: &[f32]| h.iter().copied().fold(f32::INFINITY, f32::min);
+        let up: f32 = up.parse().unwrap();
+        assert!(lowest(&raised) >= up - 1e-5, "{name}: {raised:?}");
+        assert!(lowest(&heights) < up, "{name}: {heights:?}");
+        let mu_min = column(&text, "mu_min");
         let mut rescored = 0;
-        for (k, (pose, _)) in grasps.iter().enumerate() {
-            let clearance = graspmap::score::cpu::clearance_of(&params, &table, &pose.frame());
+        for (k, ((pose, _), &clearance)) in grasps.iter().zip(&heights).enumerate() {
             assert!(
-                (0.003..0.03).contains(&clearance),
+                (0.002 - 1e-5..0.03).contains(&clearance),
                 "{name}: grasp {k}: the fingertips {clearance} m above the table"
             );
             // A pose no friction closes (a contact's normal at 90° or more from the closing,

@@ -104,13 +104,14 @@ impl Scorer {
     /// rolls, approach until contact), refined `rounds` times about its best `keep` poses,
     /// and the best `top` by `measure` (SPEC §16's `p_hold`) returned across objects, their
     /// contact midpoints at least `min_distance` apart, each keeping `clearance` (m) between
-    /// the object or the table and the palm face and fingertips. `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
+    /// the object and the palm face, fingertips and open pads, and `table_clearance` (m)
+    /// between the table and the whole gripper. `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
     /// applies, and estimated normals face the first position. Takes the scoring options of
     /// `Scorer.score`. Returns a dict: `object` (K,), `score` (K,), `poses` (K, 7: px, py,
     /// pz, qx, qy, qz, qw), each measure (K,), `predicted` (K,: a contact on a point the
     /// completion predicted; `complete="none"` turns plan's completion off), `timings_s`,
     /// `objects`, `plane` and `note` (why there is no grasp, else None).
-    #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, **options))]
+    #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, table_clearance=0.002, **options))]
     #[allow(
         clippy::too_many_arguments,
         reason = "Python keywords, each with its default"
@@ -132,6 +133,7 @@ impl Scorer {
         plane_tolerance: f32,
         cluster_tolerance: f32,
         min_cluster: usize,
+        table_clearance: f32,
         options: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         use graspmap::workflows::plan::{plan, PlanOptions, Segmentation};
@@ -200,6 +202,7 @@ impl Scorer {
             measure: measure.to_string(),
             min_distance,
             clearance,
+            table_clearance,
             ..Default::default()
         };
         let p = py

@@ -123,3 +123,21 @@ def test_plan_completes_the_unseen_side_by_default_and_python_says_so(tmp_path):
         raise AssertionError("an unknown method is refused")
     except ValueError as e:
         assert "complete" in str(e) and "auto" in str(e)
+
+
+def test_plan_refuses_a_clearance_out_of_range_from_python_and_the_cli(tmp_path):
+    # plan's clearances are lengths from 0 to 5 cm: the library names the one out of range,
+    # for Python and the CLI alike, before anything is written.
+    path = scene(tmp_path)
+    scorer = graspmap.Scorer(backend="cpu")
+    for name, value in (("clearance", -0.001), ("table_clearance", 0.06), ("table_clearance", float("nan"))):
+        try:
+            scorer.plan(path, camera="file", **{name: value})
+            raise AssertionError(f"{name}={value} is refused")
+        except ValueError as e:
+            assert name in str(e) and "0.05" in str(e), str(e)
+    out = tmp_path / "refused"
+    done = subprocess.run([BIN, "plan", path, "--camera", "file", "--backend", "cpu", "--table-clearance=-0.001",
+                           "--out", out], capture_output=True, text=True)  # fmt: skip
+    assert done.returncode != 0 and "--table-clearance" in done.stderr and "0.05" in done.stderr, done.stderr
+    assert not out.exists()

@@ -42,9 +42,12 @@ pub(crate) struct PlanArgs {
     /// The contact midpoints of returned grasps lie at least this far apart, metres (0: the same contacts at other rolls too).
     #[arg(long, value_name = "D", default_value_t = 0.02)]
     pub min_distance: f32,
-    /// Room kept between the object (and the table) and the palm face and fingertips of every grasp, metres.
+    /// Room kept between the object (and its neighbours) and the palm face, fingertips and open pads of every grasp, metres.
     #[arg(long, value_name = "M", default_value_t = graspmap::workflows::plan::DEFAULT_CLEARANCE)]
     pub clearance: f32,
+    /// Room kept between the table and every part of the gripper, metres (a fingertip pointing down keeps --clearance more).
+    #[arg(long, value_name = "M", default_value_t = graspmap::workflows::plan::DEFAULT_TABLE_CLEARANCE)]
+    pub table_clearance: f32,
     /// Output folder for plan.csv, plan.json, plan_graspnet.npy and plan_poses.npy.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -108,6 +111,7 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
         measure: args.measure.clone(),
         min_distance: args.min_distance,
         clearance: args.clearance,
+        table_clearance: args.table_clearance,
         ..Default::default()
     };
     let mut scorer = graspmap::score::Scorer::new(inputs.backend, inputs.adapter.as_deref())?;

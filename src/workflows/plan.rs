@@ -68,9 +68,13 @@ pub struct PlanOptions {
     pub min_distance: f32,
     /// Every returned grasp keeps the object and its neighbours at least this far (metres)
     /// from the palm face, the fingertips and the open pads
-    /// ([`crate::Gripper::with_clearance`]), and the whole gripper this far above the table:
-    /// room for the robot's error and for a shape a little fuller than its points.
+    /// ([`crate::Gripper::with_clearance`]): room for the robot's error and for a shape a
+    /// little fuller than its points.
     pub clearance: f32,
+    /// The table is an obstacle this much higher (metres): every part of the gripper keeps
+    /// at least this far above it, fingertips pointing down `clearance` more (their boxes
+    /// are that much longer).
+    pub table_clearance: f32,
 }
 
 impl Default for PlanOptions {
@@ -86,6 +90,7 @@ impl Default for PlanOptions {
             measure: "p_hold".into(),
             min_distance: 0.02,
             clearance: DEFAULT_CLEARANCE,
+            table_clearance: DEFAULT_TABLE_CLEARANCE,
         }
     }
 }
@@ -277,6 +282,10 @@ pub const PLAN_FIGURES: [&str; 22] = [
 /// `plan`'s clearance by default (metres).
 pub const DEFAULT_CLEARANCE: f32 = 0.003;
 
+/// `plan`'s table clearance by default (metres). With the fingers [`DEFAULT_CLEARANCE`]
+/// longer, a fingertip pointing down keeps 5 mm from the table, a tilted one at least 2 mm.
+pub const DEFAULT_TABLE_CLEARANCE: f32 = 0.002;
+
 /// Perturbed poses per kept pose and refinement round.
 const PERTURBATIONS: usize = 16;
 
@@ -382,11 +391,13 @@ pub fn plan(
     if !(options.min_distance.is_finite() && options.min_distance >= 0.0) {
         return Err(Error::invalid("min_distance", "must be a length ≥ 0"));
     }
-    if !(options.clearance.is_finite() && (0.0..=0.05).contains(&options.clearance)) {
-        return Err(Error::invalid(
-            "clearance",
-            "must be a length from 0 to 0.05 m",
-        ));
+    for (name, value) in [
+        ("clearance", options.clearance),
+        ("table_clearance", options.table_clearance),
+    ] {
+        if !(value.is_finite() && (0.0..=0.05).contains(&value)) {
+            return Err(Error::invalid(name, "must be a length from 0 to 0.05 m"));
+        }
     }
     let gripper = inputs.gripper.with_clearance(options.clearance)?;
     let start = Instant::now();
@@ -454,10 +465,10 @@ pub fn plan(
                 }
                 let object = object_cloud(cloud, idx, segments.plane.as_ref());
                 let mut prepared = prepare_parts(&object_inputs, object, obstacles)?;
-                // The table as an obstacle `clearance` higher: no part of the gripper comes
-                // closer to it.
+                // The table as an obstacle `table_clearance` higher: no part of the gripper
+                // comes closer to it.
                 prepared.scene.plane = prepared.scene.plane.map(|p| Plane {
-                    offset: p.offset - options.clearance,
+                    offset: p.offset - options.table_clearance,
                     ..p
                 });
                 Ok(prepared)
@@ -708,6 +719,7 @@ pub fn write_plan(
         "top": options.top,
         "min_distance": options.min_distance,
         "clearance": options.clearance,
+        "table_clearance": options.table_clearance,
         "coarse": [options.coarse.0, options.coarse.1],
         "rounds": options.rounds,
         "keep": options.keep,
