@@ -606,30 +606,33 @@ fn plan_completes_on_the_table_itself_whatever_the_table_clearance() {
         near_lowest < 0.002 && far_lowest < 0.002,
         "{near_lowest} {far_lowest}"
     );
-    // A format without a label field is refused before anything is written.
-    let out = dir.path().join("refused");
-    let done = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args([
-            "plan",
-            view.to_str().unwrap(),
-            "--camera",
-            "file",
-            "--backend",
-            "cpu",
-        ])
-        .args([
-            "--completed-out",
-            dir.path().join("c.xyz").to_str().unwrap(),
-        ])
-        .args(["--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&done.stderr);
-    assert!(
-        !done.status.success() && err.contains(".ply or .pcd"),
-        "{err}"
-    );
-    assert!(!out.exists(), "plan wrote {}", out.display());
+    // A format without a label field, or none graspmap writes, is refused before anything
+    // is written.
+    for (flag, file, said) in [
+        ("--completed-out", "c.xyz", ".ply or .pcd"),
+        ("--normals-out", "n.obj", ".ply, .xyz"),
+    ] {
+        let out = dir.path().join("refused");
+        let done = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
+            .args([
+                "plan",
+                view.to_str().unwrap(),
+                "--camera",
+                "file",
+                "--backend",
+                "cpu",
+            ])
+            .args([flag, dir.path().join(file).to_str().unwrap()])
+            .args(["--out", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&done.stderr);
+        assert!(
+            !done.status.success() && err.contains(said),
+            "{flag}: {err}"
+        );
+        assert!(!out.exists(), "{flag}: plan wrote {}", out.display());
+    }
 }
 
 #[test]

@@ -186,6 +186,9 @@ impl Scorer {
         if let Some(path) = &o.completed_out {
             graspmap::complete::completed_format(path).map_err(py_error)?;
         }
+        if let Some(path) = &o.normals_out {
+            graspmap::cloud::CloudFormat::from_path(path).map_err(py_error)?;
+        }
         let inputs = o.inputs.clone();
         let options = PlanOptions {
             segmentation,

@@ -125,9 +125,10 @@ def test_plan_completes_the_unseen_side_by_default_and_python_says_so(tmp_path):
         assert "complete" in str(e) and "auto" in str(e)
 
 
-def test_plan_refuses_a_clearance_out_of_range_from_python_and_the_cli(tmp_path):
+def test_plan_refuses_bad_clearances_and_output_files_from_python_and_the_cli(tmp_path):
     # plan's clearances are lengths from 0 to 5 cm: the library names the one out of range,
-    # for Python and the CLI alike, before anything is written.
+    # for Python and the CLI alike, before anything is written; so are the files it cannot
+    # write.
     path = scene(tmp_path)
     scorer = graspmap.Scorer(backend="cpu")
     for name, value in (("clearance", -0.001), ("table_clearance", 0.06), ("table_clearance", float("nan"))):
@@ -136,6 +137,13 @@ def test_plan_refuses_a_clearance_out_of_range_from_python_and_the_cli(tmp_path)
             raise AssertionError(f"{name}={value} is refused")
         except ValueError as e:
             assert name in str(e) and "0.05" in str(e), str(e)
+    for name, file in (("completed_out", "c.xyz"), ("normals_out", "n.obj")):
+        try:
+            scorer.plan(path, camera="file", **{name: tmp_path / file})
+            raise AssertionError(f"{name}={file} is refused")
+        except ValueError as e:
+            assert ".ply" in str(e), str(e)
+        assert not (tmp_path / file).exists()
     out = tmp_path / "refused"
     done = subprocess.run([BIN, "plan", path, "--camera", "file", "--backend", "cpu", "--table-clearance=-0.001",
                            "--out", out], capture_output=True, text=True)  # fmt: skip

@@ -97,6 +97,9 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
     if let Some(path) = &settings.completed_out {
         graspmap::complete::completed_format(path).with_context(|| "--completed-out")?;
     }
+    if let Some(path) = &settings.normals_out {
+        graspmap::cloud::CloudFormat::from_path(path).with_context(|| "--normals-out")?;
+    }
     let start = std::time::Instant::now();
     let cloud = graspmap::cloud::load(&inputs.cloud, &graspmap::pipeline::load_options(&inputs))?;
     super::warn_all(&cloud.warnings);
