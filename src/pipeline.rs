@@ -577,16 +577,20 @@ impl Prepared {
     /// Writes the object's points and those completion predicted to `path` (`.ply` or
     /// `.pcd`, with a `label` field: 0 seen, 1 predicted; the first camera as the viewpoint).
     pub fn write_completed(&self, path: &std::path::Path) -> Result<()> {
-        let labels: Vec<u32> = (0..self.cloud.points.len())
-            .map(|i| (i >= self.observed_points) as u32)
-            .collect();
         crate::complete::write_completed(
             path,
             &self.cloud.points,
             &self.cloud.normals,
-            &labels,
+            &self.labels(),
             self.cameras.first().copied().unwrap_or(Vec3::ZERO),
         )
+    }
+
+    /// Per point of the cloud, 0 when the camera saw it, 1 when completion predicted it.
+    pub fn labels(&self) -> Vec<u32> {
+        (0..self.cloud.points.len())
+            .map(|i| u32::from(i >= self.observed_points))
+            .collect()
     }
 
     /// Per point of the cloud, whether completion predicted it; `None` when nothing was.

@@ -206,6 +206,7 @@ impl Scorer {
             min_distance,
             clearance,
             table_clearance,
+            keep_completed: o.completed_out.is_some(),
             ..Default::default()
         };
         let p = py
@@ -214,10 +215,8 @@ impl Scorer {
                 plan(&inputs, cloud, &options, &mut engine)
             })
             .map_err(py_error)?;
-        if let Some(path) = &o.completed_out {
-            let c = &p.completed;
-            graspmap::complete::write_completed(path, &c.points, &c.normals, &c.labels, c.camera)
-                .map_err(py_error)?;
+        if let (Some(path), Some(c)) = (&o.completed_out, &p.completed) {
+            c.write(path).map_err(py_error)?;
         }
         crate::map::write_normals(&o, cloud)?;
         plan_dict(py, &p, &options)

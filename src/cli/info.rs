@@ -112,13 +112,7 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                     args.complete,
                     graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN,
                 )?;
-                graspmap::complete::write_completed(
-                    path,
-                    &done.points,
-                    &done.normals,
-                    &done.labels,
-                    camera,
-                )?;
+                done.write(path)?;
                 let predicted = done.labels.iter().filter(|&&l| l == 1).count();
                 println!(
                     "completed:   {} ({}), {predicted} points predicted; wrote {}",

@@ -115,6 +115,7 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
         min_distance: args.min_distance,
         clearance: args.clearance,
         table_clearance: args.table_clearance,
+        keep_completed: settings.completed_out.is_some(),
         ..Default::default()
     };
     let mut scorer = graspmap::score::Scorer::new(inputs.backend, inputs.adapter.as_deref())?;
@@ -122,10 +123,8 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
     p.timings.insert(0, ("load", load_s));
     let t = std::time::Instant::now();
     write_plan(&p, &options, &inputs.gripper, &args.out)?;
-    if let Some(path) = &settings.completed_out {
-        let c = &p.completed;
-        graspmap::complete::write_completed(path, &c.points, &c.normals, &c.labels, c.camera)
-            .with_context(|| "writing --completed-out")?;
+    if let (Some(path), Some(c)) = (&settings.completed_out, &p.completed) {
+        c.write(path).with_context(|| "writing --completed-out")?;
     }
     super::write_normals(&settings, &cloud)?;
     p.timings.push(("write", t.elapsed().as_secs_f64()));

@@ -75,6 +75,9 @@ pub struct PlanOptions {
     /// at least this far above it, fingertips pointing down `clearance` more (their boxes
     /// are that much longer).
     pub table_clearance: f32,
+    /// Keep every object's points and predicted points in [`Plan::completed`]
+    /// (`--completed-out`).
+    pub keep_completed: bool,
 }
 
 impl Default for PlanOptions {
@@ -91,6 +94,7 @@ impl Default for PlanOptions {
             min_distance: 0.02,
             clearance: DEFAULT_CLEARANCE,
             table_clearance: DEFAULT_TABLE_CLEARANCE,
+            keep_completed: false,
         }
     }
 }
@@ -155,9 +159,9 @@ pub struct Plan {
     pub timings: Vec<(&'static str, f64)>,
     /// Why there is no grasp, when there is none.
     pub note: Option<String>,
-    /// Every object's points and the points its completion predicted, as scored
-    /// (`--completed-out`).
-    pub completed: CompletedObjects,
+    /// Every object's points and the points its completion predicted, as scored, when
+    /// [`PlanOptions::keep_completed`] asks.
+    pub completed: Option<CompletedObjects>,
 }
 
 /// The object of `idx` as a cloud of its own: its points and normals; its centre of mass
@@ -207,6 +211,19 @@ pub struct CompletedObjects {
     pub methods: Vec<String>,
     /// The camera that saw the view.
     pub camera: Vec3,
+}
+
+impl CompletedObjects {
+    /// Writes the points to `path` (`.ply` or `.pcd`) with their `label` field.
+    pub fn write(&self, path: &std::path::Path) -> Result<()> {
+        crate::complete::write_completed(
+            path,
+            &self.points,
+            &self.normals,
+            &self.labels,
+            self.camera,
+        )
+    }
 }
 
 /// A view's objects completed (SPEC §10): every object `segments` found, seen by `camera`,
@@ -624,26 +641,19 @@ pub fn plan(
     } else {
         None
     };
-    let mut completed = CompletedObjects {
-        camera: prepared
+    let completed = options.keep_completed.then(|| CompletedObjects {
+        points: prepared
             .iter()
-            .find_map(|p| p.cameras.first().copied())
-            .unwrap_or(Vec3::ZERO),
-        ..Default::default()
-    };
-    for p in &prepared {
-        let seen = p.observed_points.min(p.cloud.points.len());
-        completed.points.extend_from_slice(&p.cloud.points);
-        completed.normals.extend_from_slice(&p.cloud.normals);
-        completed
-            .labels
-            .extend((0..p.cloud.points.len()).map(|i| u32::from(i >= seen)));
-        completed.methods.push(
-            p.completion
-                .as_ref()
-                .map_or_else(|| "none".to_string(), |c| c.method.clone()),
-        );
-    }
+            .flat_map(|p| p.cloud.points.clone())
+            .collect(),
+        normals: prepared
+            .iter()
+            .flat_map(|p| p.cloud.normals.clone())
+            .collect(),
+        labels: prepared.iter().flat_map(|p| p.labels()).collect(),
+        methods: objects.iter().map(|o| o.complete.clone()).collect(),
+        camera: camera.unwrap_or(Vec3::ZERO),
+    });
     Ok(Plan {
         grasps,
         objects,
