@@ -711,10 +711,26 @@ fn plan_completes_by_default_on_a_table() {
     assert_eq!(p.objects.len(), 1);
     assert_eq!(p.objects[0].complete, "box", "{:?}", p.objects);
     assert!(p.objects[0].predicted_points > 0 && !p.grasps.is_empty());
+    // plan.json says what was tried: the method used is the accepted candidate that lies
+    // nearest the points, and an accepted one carries no note.
+    let tried = &p.objects[0].complete_candidates;
+    let taken: Vec<_> = tried.iter().filter(|c| c.accepted).collect();
+    let best = taken
+        .iter()
+        .min_by(|a, b| a.residual.total_cmp(&b.residual))
+        .expect("an accepted candidate");
+    assert_eq!(best.method, "box", "{tried:?}");
+    assert!(taken.iter().all(|c| c.note.is_none()));
+    assert!(tried
+        .iter()
+        .filter(|c| !c.accepted)
+        .all(|c| c.note.is_some()));
+    assert!(p.objects[0].complete_note.is_none());
     i.complete = Some(Completion::None);
     let q = graspmap::workflows::plan::plan(&i, &cloud, &options, &mut scorer).unwrap();
     assert_eq!(q.objects[0].complete, "none");
     assert_eq!(q.objects[0].predicted_points, 0);
+    assert!(q.objects[0].complete_candidates.is_empty());
     assert!(q.grasps.iter().all(|g| !g.predicted));
     // Completion finds grasps across the unseen side: more ok poses than the camera alone.
     assert!(

@@ -633,6 +633,50 @@ fn plan_completes_on_the_table_itself_whatever_the_table_clearance() {
         );
         assert!(!out.exists(), "{flag}: plan wrote {}", out.display());
     }
+    // `info` completes the view as plan's completion does and says, per object, what each
+    // prediction tried came to: the method used fits, every other one says why not.
+    let printed = common::graspmap(&[
+        "info",
+        view.to_str().unwrap(),
+        "--segment",
+        "plane",
+        "--complete",
+        "auto",
+        "--completed-out",
+        dir.path().join("info.ply").to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&printed.stdout);
+    let used = text
+        .lines()
+        .find_map(|l| l.strip_prefix("completed:"))
+        .and_then(|l| l.split(" (").next())
+        .unwrap_or_else(|| panic!("no completed line: {text}"));
+    let used: Vec<&str> = used.trim().split(", ").collect();
+    assert_eq!(used.len(), near.len(), "{text}");
+    for (k, method) in used.iter().enumerate() {
+        let lines: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with(&format!("object {:<4} ", k + 1)) && l.contains(": "))
+            .filter(|l| l.contains("fits") || l.contains("not taken"))
+            .collect();
+        assert!(!lines.is_empty(), "object {}: nothing tried: {text}", k + 1);
+        if *method != "none" {
+            assert!(
+                lines
+                    .iter()
+                    .any(|l| l.contains(&format!(" {method}: fits"))),
+                "object {}: {method}: {text}",
+                k + 1
+            );
+        }
+        assert!(
+            lines.iter().filter(|l| l.contains("not taken")).all(|l| l
+                .split("not taken: ")
+                .nth(1)
+                .is_some_and(|why| !why.is_empty())),
+            "{text}"
+        );
+    }
 }
 
 #[test]

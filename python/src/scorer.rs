@@ -289,6 +289,15 @@ fn plan_dict<'py>(
         e.set_item("complete", o.complete.clone())?;
         e.set_item("predicted_points", o.predicted_points)?;
         e.set_item("complete_seconds", o.complete_seconds)?;
+        e.set_item("complete_note", o.complete_note.clone())?;
+        // Through a JSON value, as plan.json is written: the same numbers.
+        let tried = serde_json::to_value(&o.complete_candidates)
+            .expect("json serialises")
+            .to_string();
+        e.set_item(
+            "complete_candidates",
+            py.import("json")?.call_method1("loads", (tried,))?,
+        )?;
         objects.append(e)?;
     }
     d.set_item("objects", objects)?;

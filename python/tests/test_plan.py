@@ -106,10 +106,24 @@ def test_plan_completes_the_unseen_side_by_default_and_python_says_so(tmp_path):
     assert done["predicted"].dtype == bool and len(done["predicted"]) == len(done["object"])
     assert any(o["predicted_points"] > 0 for o in done["objects"])
     assert {o["complete"] for o in done["objects"]} <= {"none", "box", "cylinder", "prism", "symmetry"}
+    # What was tried, per object: the method used is the accepted candidate nearest the
+    # points; one not taken says why; an object completed by nothing says why too.
+    for o in done["objects"]:
+        taken = [c for c in o["complete_candidates"] if c["accepted"]]
+        assert all(c["note"] for c in o["complete_candidates"] if not c["accepted"])
+        if o["complete"] == "none":
+            assert not taken and o["complete_note"], o
+        else:
+            assert min(taken, key=lambda c: c["residual"])["method"] == o["complete"], o
+            assert o["complete_note"] is None
     off = scorer.plan(path, camera="file", top=5, complete="none")
     assert not off["predicted"].any() and all(o["predicted_points"] == 0 for o in off["objects"])
+    assert all(o["complete_candidates"] == [] for o in off["objects"])
     subprocess.run([BIN, "-q", "plan", path, "--camera", "file", "--backend", "cpu", "--out", tmp_path / "c",
                     "--completed-out", tmp_path / "cli.ply"], check=True)  # fmt: skip
+    cli = json.loads((tmp_path / "c" / "plan.json").read_text())["objects"]
+    assert [o["complete_candidates"] for o in cli] == [o["complete_candidates"] for o in done["objects"]]
+    assert [o["complete_note"] for o in cli] == [o["complete_note"] for o in done["objects"]]
     with open(tmp_path / "c" / "plan.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["predicted"] == "1" for r in rows] == done["predicted"].tolist()

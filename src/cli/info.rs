@@ -120,6 +120,21 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                     args.complete.name(),
                     path.display()
                 );
+                for (k, tried) in done.candidates.iter().enumerate() {
+                    for c in tried {
+                        let verdict = c.note.as_ref().map_or_else(
+                            || {
+                                format!(
+                                    "fits, {:.1} mm from the points on average, {:.1} % where the camera saw free space",
+                                    c.residual * 1000.0,
+                                    c.violations * 100.0
+                                )
+                            },
+                            |n| format!("not taken: {n}"),
+                        );
+                        println!("object {:<4} {}: {verdict}", k + 1, c.method);
+                    }
+                }
             }
         }
         Some(other) => anyhow::bail!("--segment: expected plane, got '{other}'"),

@@ -142,6 +142,12 @@ pub struct PlanObject {
     pub predicted_points: usize,
     /// Seconds the completion took (within the coarse stage).
     pub complete_seconds: f64,
+    /// Why nothing was completed, when nothing was (`--complete auto` and no prediction
+    /// fits, or no camera or plane).
+    pub complete_note: Option<String>,
+    /// Every prediction tried, with its fit and why it was not taken (as `map.json`'s
+    /// `completion.candidates`).
+    pub complete_candidates: Vec<crate::complete::Candidate>,
 }
 
 /// A plan: the grasps, best first, and what was found and done.
@@ -209,6 +215,8 @@ pub struct CompletedObjects {
     pub labels: Vec<u32>,
     /// Per object, the method used (`none` when nothing fitted).
     pub methods: Vec<String>,
+    /// Per object, every prediction tried (why each was or was not taken).
+    pub candidates: Vec<Vec<crate::complete::Candidate>>,
     /// The camera that saw the view.
     pub camera: Vec3,
 }
@@ -244,6 +252,7 @@ pub fn complete_objects(
         normals,
         labels,
         methods,
+        candidates,
         ..
     } = &mut out;
     for idx in &segments.objects {
@@ -265,6 +274,7 @@ pub fn complete_objects(
         normals.extend_from_slice(&done.normals);
         labels.extend(std::iter::repeat_n(1, done.points.len()));
         methods.push(crate::names::Named::name(done.method).to_string());
+        candidates.push(done.candidates);
     }
     Ok(out)
 }
@@ -577,6 +587,11 @@ pub fn plan(
             ),
             predicted_points: prepared.cloud.points.len() - prepared.observed_points,
             complete_seconds: prepared.completion.as_ref().map_or(0.0, |c| c.seconds),
+            complete_note: prepared.completion.as_ref().and_then(|c| c.note.clone()),
+            complete_candidates: prepared
+                .completion
+                .as_ref()
+                .map_or_else(Vec::new, |c| c.candidates.clone()),
         });
         candidates.extend(
             scored
@@ -652,6 +667,10 @@ pub fn plan(
             .collect(),
         labels: prepared.iter().flat_map(|p| p.labels()).collect(),
         methods: objects.iter().map(|o| o.complete.clone()).collect(),
+        candidates: objects
+            .iter()
+            .map(|o| o.complete_candidates.clone())
+            .collect(),
         camera: camera.unwrap_or(Vec3::ZERO),
     });
     Ok(Plan {
