@@ -10,7 +10,7 @@ between the line and the inward normal at each contact, the larger of the two pr
 bins with the share held. Then each view's executed grasps are reordered with those whose
 larger angle exceeds T degrees last (`plan`'s order otherwise), and the first grasps held
 are counted: what a feature that knew the true surface at the contacts could give.
-ACCURACY.md ("Three trials at twelve views") has the figures.
+ACCURACY.md ("Five trials at twelve views") has the figures.
 """
 
 import argparse
