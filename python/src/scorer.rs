@@ -110,7 +110,9 @@ impl Scorer {
     /// `Scorer.score`. Returns a dict: `object` (K,), `score` (K,), `poses` (K, 7: px, py,
     /// pz, qx, qy, qz, qw), each measure (K,), `predicted` (K,: a contact on a point the
     /// completion predicted; `complete="none"` turns plan's completion off), `timings_s`,
-    /// `objects`, `plane` and `note` (why there is no grasp, else None).
+    /// `objects` (plan.json's: each object's label, points, mass, `ok` count, `complete`, its
+    /// `complete_candidates` and `complete_note`, …), `plane` and `note` (why there is no
+    /// grasp, else None).
     #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, table_clearance=0.002, **options))]
     #[allow(
         clippy::too_many_arguments,
