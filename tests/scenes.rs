@@ -1627,3 +1627,182 @@ fn space_behind_another_object_of_the_scene_is_unseen() {
     let alone = graspmap::pipeline::prepare_parts(&inputs, cloud, Vec::new()).unwrap();
     assert!(!alone.scene.views.unseen(behind));
 }
+
+/// `--support`'s neighbour counts are the brute-force count: the same object, contact
+/// midpoints within 5 mm, approaches within acos 0.7, the grasp itself included.
+#[test]
+fn support_counts_are_the_brute_force_counts() {
+    use graspmap::workflows::plan::{support_counts, Grasp, SUPPORT_COS, SUPPORT_RADIUS};
+    let mut state = 7u64;
+    let mut u = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let grasps: Vec<Grasp> = (0..600)
+        .map(|i| {
+            let mid = Vec3::new(u(), u(), u()) * 0.03;
+            let axis = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5).normalize_or(Vec3::X);
+            let result = PoseResult {
+                p1: mid - Vec3::X * 0.02,
+                p2: mid + Vec3::X * 0.02,
+                ..Default::default()
+            };
+            Grasp {
+                object: 1 + i % 2,
+                index: i,
+                pose: Pose {
+                    origin: mid,
+                    rotation: Quat::from_axis_angle(axis, 3.0 * u()),
+                },
+                result,
+                score: u(),
+                predicted: false,
+            }
+        })
+        .collect();
+    let counts = support_counts(&grasps);
+    let mid = |g: &Grasp| 0.5 * (g.result.p1 + g.result.p2);
+    let a = |g: &Grasp| g.pose.rotation * Vec3::Z;
+    for (g, &n) in grasps.iter().zip(&counts) {
+        let brute = grasps
+            .iter()
+            .filter(|h| {
+                h.object == g.object
+                    && mid(h).distance(mid(g)) < SUPPORT_RADIUS
+                    && a(h).dot(a(g)) > SUPPORT_COS
+            })
+            .count();
+        assert_eq!(n, brute);
+    }
+    assert!(
+        counts.iter().all(|&n| n >= 1),
+        "a grasp is its own neighbour"
+    );
+    assert!(counts.iter().any(|&n| n >= 3), "{counts:?}");
+}
+
+/// `--support W` ranks by logit(p_hold) + W ln(1 + n): its top 5 are those a brute-force
+/// twin picks from every `ok` pose the plan scored (plan's whole pool, `--top` past its size
+/// and `--min-distance 0`), counting each pose's neighbours and keeping grasps 2 cm apart;
+/// a negative weight, or one with another measure, is refused before anything is written.
+#[test]
+fn plan_support_ranks_by_p_holds_logit_and_the_neighbours() {
+    use graspmap::workflows::plan::{SUPPORT_COS, SUPPORT_RADIUS};
+    let dir = common::tempdir();
+    let scene = scene_file(dir.path(), 0.0);
+    let view = scan_view(&scene, "0.4,0.0,0.5");
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "-q",
+            "plan",
+            view.to_str().unwrap(),
+            "--camera",
+            "file",
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        common::graspmap(&args);
+        let text = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        (header, rows)
+    };
+    let (header, pool) = run("pool", &["--top", "1000000", "--min-distance", "0"]);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (object, pose, p_hold) = (col("object"), col("pose"), col("p_hold"));
+    let mid = |r: &Vec<f64>| {
+        let c = |n: &str| r[col(n)] as f32;
+        0.5 * (Vec3::new(c("p1x"), c("p1y"), c("p1z")) + Vec3::new(c("p2x"), c("p2y"), c("p2z")))
+    };
+    let approach = |r: &Vec<f64>| {
+        Vec3::new(
+            r[col("ax")] as f32,
+            r[col("ay")] as f32,
+            r[col("az")] as f32,
+        )
+    };
+    assert!(pool.len() > 50, "{} ok poses", pool.len());
+    let w = 3.0f32;
+    let mut ranked: Vec<(f32, usize, usize)> = pool
+        .iter()
+        .map(|r| {
+            let n = pool
+                .iter()
+                .filter(|h| {
+                    h[object] == r[object]
+                        && mid(h).distance(mid(r)) < SUPPORT_RADIUS
+                        && approach(h).dot(approach(r)) > SUPPORT_COS
+                })
+                .count();
+            let p = (r[p_hold] as f32).clamp(1e-6, 1.0 - 1e-6);
+            (
+                (p / (1.0 - p)).ln() + w * (n as f32).ln_1p(),
+                r[object] as usize,
+                r[pose] as usize,
+            )
+        })
+        .collect();
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let by_key = |o: usize, i: usize| {
+        pool.iter()
+            .find(|r| r[object] as usize == o && r[pose] as usize == i)
+            .unwrap()
+    };
+    let mut twin: Vec<(usize, usize)> = Vec::new();
+    for &(_, o, i) in &ranked {
+        if twin.len() == 5 {
+            break;
+        }
+        let m = mid(by_key(o, i));
+        if twin
+            .iter()
+            .all(|&(a, b)| mid(by_key(a, b)).distance(m) >= 0.02)
+        {
+            twin.push((o, i));
+        }
+    }
+    let (_, supported) = run("supported", &["--support", "3"]);
+    let got: Vec<(usize, usize)> = supported
+        .iter()
+        .map(|r| (r[object] as usize, r[pose] as usize))
+        .collect();
+    assert_eq!(got, twin);
+    let (_, plain) = run("plain", &[]);
+    let plain: Vec<(usize, usize)> = plain
+        .iter()
+        .map(|r| (r[object] as usize, r[pose] as usize))
+        .collect();
+    assert_ne!(plain, got, "the neighbours changed nothing on this view");
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("supported").join("plan.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(json["support"].as_f64(), Some(3.0));
+    for (args, said) in [
+        (&["--support=-1"][..], "support"),
+        (&["--support", "0.5", "--measure", "fca"][..], "p_hold"),
+    ] {
+        let refused = dir.path().join("refused");
+        let done = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
+            .args(["plan", view.to_str().unwrap(), "--camera", "file"])
+            .args(args)
+            .args(["--out", refused.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&done.stderr);
+        assert!(
+            !done.status.success() && err.contains(said),
+            "{args:?}: {err}"
+        );
+        assert!(!refused.exists());
+    }
+}

@@ -105,7 +105,9 @@ impl Scorer {
     /// and the best `top` by `measure` (SPEC §16's `p_hold`) returned across objects, their
     /// contact midpoints at least `min_distance` apart, each keeping `clearance` (m) between
     /// the object and the palm face, fingertips and open pads, and `table_clearance` (m)
-    /// between the table and the whole gripper. `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
+    /// between the table and the whole gripper. `support` (≥ 0) ranks by `logit(p_hold) +
+    /// support · ln(1 + n)`, `n` the object's `ok` poses with contacts within 5 mm and an
+    /// approach within 46° of the grasp's (0: by `measure` alone). `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
     /// applies, and estimated normals face the first position. Takes the scoring options of
     /// `Scorer.score`. Returns a dict: `object` (K,), `score` (K,), `poses` (K, 7: px, py,
     /// pz, qx, qy, qz, qw), each measure (K,), `predicted` (K,: a contact on a point the
@@ -113,7 +115,7 @@ impl Scorer {
     /// `objects` (plan.json's: each object's label, points, mass, `ok` count, `complete`, its
     /// `complete_candidates` and `complete_note`, …), `plane` and `note` (why there is no
     /// grasp, else None).
-    #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, table_clearance=0.002, **options))]
+    #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, table_clearance=0.002, support=0.0, **options))]
     #[allow(
         clippy::too_many_arguments,
         reason = "Python keywords, each with its default"
@@ -136,6 +138,7 @@ impl Scorer {
         cluster_tolerance: f32,
         min_cluster: usize,
         table_clearance: f32,
+        support: f32,
         options: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         use graspmap::workflows::plan::{plan, PlanOptions, Segmentation};
@@ -208,6 +211,7 @@ impl Scorer {
             min_distance,
             clearance,
             table_clearance,
+            support,
             keep_completed: o.completed_out.is_some(),
             ..Default::default()
         };

@@ -151,6 +151,12 @@ def test_plan_refuses_bad_clearances_and_output_files_from_python_and_the_cli(tm
             raise AssertionError(f"{name}={value} is refused")
         except ValueError as e:
             assert name in str(e) and "0.05" in str(e), str(e)
+    for value, measure, said in ((-1.0, "p_hold", "support"), (0.5, "fca", "p_hold")):
+        try:
+            scorer.plan(path, camera="file", support=value, measure=measure)
+            raise AssertionError(f"support={value} with {measure} is refused")
+        except ValueError as e:
+            assert said in str(e), str(e)
     for name, file in (("completed_out", "c.xyz"), ("normals_out", "n.obj")):
         try:
             scorer.plan(path, camera="file", **{name: tmp_path / file})
@@ -163,3 +169,21 @@ def test_plan_refuses_bad_clearances_and_output_files_from_python_and_the_cli(tm
                            "--out", out], capture_output=True, text=True)  # fmt: skip
     assert done.returncode != 0 and "--table-clearance" in done.stderr and "0.05" in done.stderr, done.stderr
     assert not out.exists()
+
+
+def test_plan_support_ranks_as_the_cli_does(tmp_path):
+    # support weighs each grasp's ok neighbours against p_hold's logit: Python's grasps are
+    # the CLI's, and with a heavy weight they differ from p_hold's own order on this view.
+    path = scene(tmp_path)
+    scorer = graspmap.Scorer(backend="cpu")
+    heavy = scorer.plan(path, camera="file", support=3.0)
+    plain = scorer.plan(path, camera="file")
+    subprocess.run([BIN, "-q", "plan", path, "--camera", "file", "--backend", "cpu", "--support", "3",
+                    "--out", tmp_path / "cli"], check=True)  # fmt: skip
+    with open(tmp_path / "cli" / "plan.csv") as f:
+        rows = list(csv.DictReader(f))
+    cli = np.array([[float(r[c]) for c in ("px", "py", "pz", "qx", "qy", "qz", "qw")] for r in rows])
+    assert np.allclose(heavy["poses"], cli, atol=1e-6)
+    assert json.loads((tmp_path / "cli" / "plan.json").read_text())["support"] == 3.0
+    assert heavy["poses"].shape == plain["poses"].shape
+    assert not np.allclose(heavy["poses"], plain["poses"]), "the neighbours changed nothing"

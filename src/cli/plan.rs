@@ -48,6 +48,9 @@ pub(crate) struct PlanArgs {
     /// Room kept between the table and every part of the gripper, metres (a fingertip pointing down keeps --clearance more).
     #[arg(long, value_name = "M", default_value_t = graspmap::workflows::plan::DEFAULT_TABLE_CLEARANCE)]
     pub table_clearance: f32,
+    /// Rank by logit(p_hold) + W · ln(1 + n), n the object's ok poses whose contacts lie within 5 mm of the grasp's and whose approach is within 46° of its own: grasps a few millimetres of error leave ok first (0: by p_hold alone).
+    #[arg(long, value_name = "W", default_value_t = 0.0)]
+    pub support: f32,
     /// Output folder for plan.csv, plan.json, plan_graspnet.npy and plan_poses.npy.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -115,6 +118,7 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
         min_distance: args.min_distance,
         clearance: args.clearance,
         table_clearance: args.table_clearance,
+        support: args.support,
         keep_completed: settings.completed_out.is_some(),
         ..Default::default()
     };

@@ -75,6 +75,12 @@ pub struct PlanOptions {
     /// at least this far above it, fingertips pointing down `clearance` more (their boxes
     /// are that much longer).
     pub table_clearance: f32,
+    /// With `p_hold` as the measure, rank by `logit(p_hold) + support · ln(1 + n)`, `n` the
+    /// object's `ok` poses scored (coarse and refined) whose contact midpoint lies within
+    /// [`SUPPORT_RADIUS`] of the grasp's and whose approach is within `acos(`[`SUPPORT_COS`]`)`
+    /// of its own, itself included: grasps that a few millimetres of error leave `ok` first
+    /// (0: by `p_hold` alone, SPEC §15).
+    pub support: f32,
     /// Keep every object's points and predicted points in [`Plan::completed`]
     /// (`--completed-out`).
     pub keep_completed: bool,
@@ -94,6 +100,7 @@ impl Default for PlanOptions {
             min_distance: 0.02,
             clearance: DEFAULT_CLEARANCE,
             table_clearance: DEFAULT_TABLE_CLEARANCE,
+            support: 0.0,
             keep_completed: false,
         }
     }
@@ -110,7 +117,8 @@ pub struct Grasp {
     pub pose: Pose,
     /// Its result.
     pub result: PoseResult,
-    /// Its ranking value (the measure, negated for `mu_min`).
+    /// Its ranking value (the measure, negated for `mu_min`; with [`PlanOptions::support`],
+    /// `logit(p_hold) + support · ln(1 + n)`).
     pub score: f32,
     /// Whether a contact lies on a point completion predicted (SPEC §10).
     pub predicted: bool,
@@ -309,6 +317,51 @@ pub const PLAN_FIGURES: [&str; 22] = [
 /// `plan`'s clearance by default (metres).
 pub const DEFAULT_CLEARANCE: f32 = 0.003;
 
+/// `--support`'s neighbours: contact midpoints within this distance (metres)…
+pub const SUPPORT_RADIUS: f32 = 0.005;
+/// … and approach directions whose cosine is above this (46°).
+pub const SUPPORT_COS: f32 = 0.7;
+
+/// Per grasp, how many of `grasps` (itself included) are its `--support` neighbours: the
+/// same object, contact midpoints within [`SUPPORT_RADIUS`], approaches within
+/// `acos(`[`SUPPORT_COS`]`)`. Midpoints are hashed into cells of the radius, so each grasp
+/// looks at 27 cells.
+pub fn support_counts(grasps: &[Grasp]) -> Vec<usize> {
+    let mid = |g: &Grasp| 0.5 * (g.result.p1 + g.result.p2);
+    let cell = |p: Vec3| (p / SUPPORT_RADIUS).floor().as_ivec3();
+    let mut cells: rustc_hash::FxHashMap<(usize, glam::IVec3), Vec<usize>> = Default::default();
+    for (i, g) in grasps.iter().enumerate() {
+        cells.entry((g.object, cell(mid(g)))).or_default().push(i);
+    }
+    let approach: Vec<Vec3> = grasps.iter().map(|g| g.pose.rotation * Vec3::Z).collect();
+    grasps
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let (m, c) = (mid(g), cell(mid(g)));
+            let mut n = 0;
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let Some(near) = cells.get(&(g.object, c + glam::IVec3::new(dx, dy, dz)))
+                        else {
+                            continue;
+                        };
+                        n += near
+                            .iter()
+                            .filter(|&&j| {
+                                mid(&grasps[j]).distance(m) < SUPPORT_RADIUS
+                                    && approach[j].dot(approach[i]) > SUPPORT_COS
+                            })
+                            .count();
+                    }
+                }
+            }
+            n
+        })
+        .collect()
+}
+
 /// `plan`'s table clearance by default (metres). With the fingers [`DEFAULT_CLEARANCE`]
 /// longer, a fingertip pointing down keeps 5 mm from the table, a tilted one at least 2 mm.
 pub const DEFAULT_TABLE_CLEARANCE: f32 = 0.002;
@@ -425,6 +478,18 @@ pub fn plan(
         if !(value.is_finite() && (0.0..=0.05).contains(&value)) {
             return Err(Error::invalid(name, "must be a length from 0 to 0.05 m"));
         }
+    }
+    if !(options.support.is_finite() && (0.0..=10.0).contains(&options.support)) {
+        return Err(Error::invalid("support", "must be a weight from 0 to 10"));
+    }
+    if options.support > 0.0 && options.measure != "p_hold" {
+        return Err(Error::invalid(
+            "support",
+            format!(
+                "weighs the neighbours against p_hold's logit: it needs --measure p_hold, not {}",
+                options.measure
+            ),
+        ));
     }
     let gripper = inputs.gripper.with_clearance(options.clearance)?;
     let start = Instant::now();
@@ -610,6 +675,13 @@ pub fn plan(
     }
     timings.push(("coarse", coarse_s));
     timings.push(("refine", refine_s));
+    if options.support > 0.0 {
+        let counts = support_counts(&candidates);
+        for (g, n) in candidates.iter_mut().zip(counts) {
+            let p = g.score.clamp(1e-6, 1.0 - 1e-6);
+            g.score = (p / (1.0 - p)).ln() + options.support * (n as f32).ln_1p();
+        }
+    }
     candidates.sort_by(|a, b| {
         b.score
             .total_cmp(&a.score)
@@ -749,6 +821,7 @@ pub fn write_plan(
         "min_distance": options.min_distance,
         "clearance": options.clearance,
         "table_clearance": options.table_clearance,
+        "support": options.support,
         "coarse": [options.coarse.0, options.coarse.1],
         "rounds": options.rounds,
         "keep": options.keep,
