@@ -21,16 +21,8 @@ import pathlib
 
 import numpy as np
 import trimesh
+from graspmap.sim import picks
 from scipy.spatial import cKDTree
-
-
-def quaternion_matrix(xyzw):
-    x, y, z, w = xyzw
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])  # fmt: skip
 
 
 def surface_normal(tree, normals, p):
@@ -49,7 +41,8 @@ def contact_angles(run: pathlib.Path, samples: int) -> list:
     for name in sorted({r["object"] for r in rows}):
         placed = info["objects"][name]["objects"][0]["settled"]
         mesh = trimesh.load(name, force="mesh")
-        mesh.vertices = mesh.vertices @ quaternion_matrix(placed["quaternion_xyzw"]).T + placed["position"]
+        x, y, z, w = placed["quaternion_xyzw"]
+        mesh.vertices = mesh.vertices @ picks._rotation((w, x, y, z)).T + placed["position"]
         points, faces = trimesh.sample.sample_surface(mesh, samples, seed=1)
         tree, normals = cKDTree(points), mesh.face_normals[faces]
         mine = [r for r in rows if r["object"] == name]

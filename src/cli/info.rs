@@ -105,7 +105,7 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                 let camera = cloud.viewpoint.ok_or_else(|| {
                     anyhow::anyhow!("--completed-out: {} records no camera (a PCD VIEWPOINT or the PLY camera comment scan writes)", args.cloud.cloud.display())
                 })?;
-                let done = graspmap::workflows::plan::complete_objects(
+                let (done, tried) = graspmap::workflows::plan::complete_objects(
                     &cloud,
                     &s,
                     camera,
@@ -120,8 +120,8 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                     args.complete.name(),
                     path.display()
                 );
-                for (k, tried) in done.candidates.iter().enumerate() {
-                    for c in tried {
+                for (k, candidates) in tried.iter().enumerate() {
+                    for c in candidates {
                         let verdict = c.note.as_ref().map_or_else(
                             || {
                                 format!(

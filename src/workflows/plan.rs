@@ -223,8 +223,6 @@ pub struct CompletedObjects {
     pub labels: Vec<u32>,
     /// Per object, the method used (`none` when nothing fitted).
     pub methods: Vec<String>,
-    /// Per object, every prediction tried (why each was or was not taken).
-    pub candidates: Vec<Vec<crate::complete::Candidate>>,
     /// The camera that saw the view.
     pub camera: Vec3,
 }
@@ -243,14 +241,14 @@ impl CompletedObjects {
 }
 
 /// A view's objects completed (SPEC §10): every object `segments` found, seen by `camera`,
-/// completed by `method` on the segments' plane.
+/// completed by `method` on the segments' plane; and per object, every prediction tried.
 pub fn complete_objects(
     cloud: &Cloud,
     segments: &Segments,
     camera: Vec3,
     method: crate::complete::Completion,
     margin: f32,
-) -> Result<CompletedObjects> {
+) -> Result<(CompletedObjects, Vec<Vec<crate::complete::Candidate>>)> {
     let mut out = CompletedObjects {
         camera,
         ..Default::default()
@@ -260,9 +258,9 @@ pub fn complete_objects(
         normals,
         labels,
         methods,
-        candidates,
         ..
     } = &mut out;
+    let mut tried = Vec::with_capacity(segments.objects.len());
     for idx in &segments.objects {
         let object = object_cloud(cloud, idx, segments.plane.as_ref());
         let done = crate::complete::complete(
@@ -282,9 +280,9 @@ pub fn complete_objects(
         normals.extend_from_slice(&done.normals);
         labels.extend(std::iter::repeat_n(1, done.points.len()));
         methods.push(crate::names::Named::name(done.method).to_string());
-        candidates.push(done.candidates);
+        tried.push(done.candidates);
     }
-    Ok(out)
+    Ok((out, tried))
 }
 
 /// The figures of each grasp `plan.csv` (and Python's `Scorer.plan`) gives, after its
@@ -739,10 +737,6 @@ pub fn plan(
             .collect(),
         labels: prepared.iter().flat_map(|p| p.labels()).collect(),
         methods: objects.iter().map(|o| o.complete.clone()).collect(),
-        candidates: objects
-            .iter()
-            .map(|o| o.complete_candidates.clone())
-            .collect(),
         camera: camera.unwrap_or(Vec3::ZERO),
     });
     Ok(Plan {
