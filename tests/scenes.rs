@@ -633,6 +633,18 @@ fn plan_completes_on_the_table_itself_whatever_the_table_clearance() {
         );
         assert!(!out.exists(), "{flag}: plan wrote {}", out.display());
     }
+    // `info --complete` names what `--completed-out` writes: without it, it is refused
+    // rather than ignored.
+    let refused = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(["info", view.to_str().unwrap(), "--segment", "plane"])
+        .args(["--complete", "box"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("--completed-out"),
+        "{err}"
+    );
     // `info` completes the view as plan's completion does and says, per object, what each
     // prediction tried came to: the method used fits, every other one says why not.
     let printed = common::graspmap(&[

@@ -23,9 +23,9 @@ pub(crate) struct InfoArgs {
     /// With --segment plane: write each object's points and the points completion predicts for its unseen side (SPEC §10; the camera from the file), with a label field: 0 seen, 1 predicted (.ply or .pcd).
     #[arg(long, value_name = "FILE", requires = "segment")]
     pub completed_out: Option<std::path::PathBuf>,
-    /// How --completed-out completes each object: symmetry, box, cylinder, prism or auto (mirror needs no plane: use map).
-    #[arg(long, value_parser = super::named::<graspmap::complete::Completion>(), default_value = "auto")]
-    pub complete: graspmap::complete::Completion,
+    /// How --completed-out completes each object: symmetry, box, cylinder, prism or auto [default: auto] (mirror needs no plane: use map).
+    #[arg(long, value_parser = super::named::<graspmap::complete::Completion>(), requires = "completed_out")]
+    pub complete: Option<graspmap::complete::Completion>,
 }
 
 /// Runs `graspmap info`.
@@ -102,6 +102,9 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                 );
             }
             if let Some(path) = &args.completed_out {
+                let complete = args
+                    .complete
+                    .unwrap_or(graspmap::complete::Completion::Auto);
                 let camera = cloud.viewpoint.ok_or_else(|| {
                     anyhow::anyhow!("--completed-out: {} records no camera (a PCD VIEWPOINT or the PLY camera comment scan writes)", args.cloud.cloud.display())
                 })?;
@@ -109,7 +112,7 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                     &cloud,
                     &s,
                     camera,
-                    args.complete,
+                    complete,
                     graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN,
                 )?;
                 done.write(path)?;
@@ -117,7 +120,7 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                 println!(
                     "completed:   {} ({}), {predicted} points predicted; wrote {}",
                     done.methods.join(", "),
-                    args.complete.name(),
+                    complete.name(),
                     path.display()
                 );
                 for (k, candidates) in tried.iter().enumerate() {
