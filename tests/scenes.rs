@@ -536,6 +536,120 @@ fn plan_records_the_mass_each_objects_holding_assumes() {
     }
 }
 
+/// `--com` is an object's centre of mass: plan records it, its grasps' gravity lever is
+/// taken about it, and the mass stays what it was; in a view of several objects it is the
+/// nearest one's.
+#[test]
+fn plan_takes_a_given_centre_of_mass_for_the_object_it_lies_in() {
+    let dir = common::tempdir();
+    let (points, ranges) = table_scene(0.0);
+    let one = dir.path().join("one.xyz");
+    let text: String = points[..ranges[0].start]
+        .iter()
+        .chain(&points[ranges[1].clone()])
+        .map(|p| format!("{} {} {}\n", p.x, p.y, p.z))
+        .collect();
+    std::fs::write(&one, text).unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["-q", "plan", one.to_str().unwrap(), "--backend", "cpu"];
+        args.extend_from_slice(&["--normals", "estimate", "--out", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        common::graspmap(&args);
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+        let objects = json["objects"].as_array().unwrap();
+        assert_eq!(objects.len(), 1, "{name}: one object");
+        let c = objects[0]["centre"].as_array().unwrap();
+        let centre = Vec3::new(
+            c[0].as_f64().unwrap() as f32,
+            c[1].as_f64().unwrap() as f32,
+            c[2].as_f64().unwrap() as f32,
+        );
+        let p = json["plane"].as_array().unwrap();
+        let normal = Vec3::new(
+            p[0].as_f64().unwrap() as f32,
+            p[1].as_f64().unwrap() as f32,
+            p[2].as_f64().unwrap() as f32,
+        );
+        let csv = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+        (centre, objects[0]["mass_kg"].as_f64().unwrap(), normal, csv)
+    };
+    let (estimated, mass, _, _) = run("estimated", &[]);
+    let given = estimated + Vec3::new(0.012, -0.008, 0.01);
+    let text = format!("{},{},{}", given.x, given.y, given.z);
+    let (centre, given_mass, normal, csv) = run("given", &["--com", &text]);
+    assert!(centre.distance(given) < 1e-6, "{centre} against {given}");
+    assert!(
+        (given_mass / mass - 1.0).abs() < 1e-6,
+        "{given_mass} against {mass}"
+    );
+    // Each grasp's tau_g (SPEC §16) is gravity's lever about its contact line from the given
+    // centre: |((c_m − c̄) × ĝ) · u|, gravity towards the table.
+    let (p1, p2) = (column(&csv, "p1x"), column(&csv, "p2x"));
+    assert!(!p1.is_empty(), "no grasp");
+    let (p1y, p1z, p2y, p2z) = (
+        column(&csv, "p1y"),
+        column(&csv, "p1z"),
+        column(&csv, "p2y"),
+        column(&csv, "p2z"),
+    );
+    for (k, tau) in column(&csv, "tau_g").iter().enumerate() {
+        let a = Vec3::new(p1[k], p1y[k], p1z[k]);
+        let b = Vec3::new(p2[k], p2y[k], p2z[k]);
+        let u = (b - a).normalize();
+        let lever = ((given - (a + b) / 2.0).cross(-normal.normalize()))
+            .dot(u)
+            .abs();
+        assert!(
+            (tau - lever).abs() < 1e-4,
+            "grasp {k}: tau_g {tau} against {lever}"
+        );
+    }
+    // In a view of several objects it is the centre of the one whose points come nearest
+    // to it; the others keep theirs.
+    let scene = dir.path().join("scene.ply");
+    write_scene(&scene, CAMERA);
+    let centres = |name: &str, extra: &[&str]| -> Vec<Vec3> {
+        let out = dir.path().join(name);
+        let mut args = vec!["-q", "plan", scene.to_str().unwrap(), "--backend", "cpu"];
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        common::graspmap(&args);
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+        json["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| {
+                let c: Vec<f32> = o["centre"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_f64().unwrap() as f32)
+                    .collect();
+                Vec3::new(c[0], c[1], c[2])
+            })
+            .collect()
+    };
+    let before = centres("scene-estimated", &[]);
+    assert_eq!(before.len(), 3);
+    for (k, c) in before.iter().enumerate() {
+        let given = *c + Vec3::new(0.004, 0.003, -0.002);
+        let text = format!("{},{},{}", given.x, given.y, given.z);
+        let after = centres(&format!("scene-given-{k}"), &["--com", &text]);
+        assert_eq!(after.len(), 3);
+        for (j, (b, a)) in before.iter().zip(&after).enumerate() {
+            if j == k {
+                assert!(a.distance(given) < 1e-6, "object {j}: {a} against {given}");
+            } else {
+                assert!(a.distance(*b) < 1e-6, "object {j} moved: {b} → {a}");
+            }
+        }
+    }
+}
+
 /// The table clearance raises the table for the gripper only: each object's completion,
 /// volume and mass are those of the table it stands on, and `--completed-out` writes what
 /// was scored (seen points 0, predicted 1), as many of each as `plan.json` counts.

@@ -16,13 +16,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("GRASPMAP_BIN", ROOT / "target" / "release" / "graspmap"))
 
 
-def scene(tmp_path):
-    """A 40 cm table every 5 mm and three generated objects on it, as a PLY with a camera."""
+SCENE = (("apple", (-0.1, -0.05)), ("sphere", (0.02, -0.12)), ("box", (0.08, 0.06)))
+
+
+def scene(tmp_path, objects=SCENE):
+    """A 40 cm table every 5 mm and three generated objects on it (or `objects`), as a PLY
+    with a camera."""
     pts, nrm = [], []
     g = np.stack(np.meshgrid(np.arange(80) * 0.005 - 0.2, np.arange(80) * 0.005 - 0.2), -1).reshape(-1, 2)
     pts.append(np.c_[g, np.zeros(len(g))])
     nrm.append(np.tile([0.0, 0.0, 1.0], (len(g), 1)))
-    for name, at in (("apple", (-0.1, -0.05)), ("sphere", (0.02, -0.12)), ("box", (0.08, 0.06))):
+    for name, at in objects:
         path = tmp_path / f"{name}.ply"
         points = os.environ.get("GRASPMAP_SCENE_POINTS", "4000")
         subprocess.run([BIN, "-q", "gen", name, "--points", points, "--out", path], check=True)
@@ -187,3 +191,21 @@ def test_plan_support_ranks_as_the_cli_does(tmp_path):
     assert json.loads((tmp_path / "cli" / "plan.json").read_text())["support"] == 3.0
     assert heavy["poses"].shape == plain["poses"].shape
     assert not np.allclose(heavy["poses"], plain["poses"]), "the neighbours changed nothing"
+
+
+def test_plan_takes_the_centre_of_mass_of_the_object_nearest_to_it(tmp_path):
+    # `com` is one object's centre of mass: Python's plan takes it for a view's only object,
+    # as the CLI does (tests/scenes.rs), and in a view of three for the nearest one alone.
+    scorer = graspmap.Scorer(backend="cpu")
+    one = scene(tmp_path, objects=SCENE[2:])
+    estimated = scorer.plan(one, camera="file")["objects"][0]
+    com = np.asarray(estimated["centre"]) + [0.01, 0.0, -0.005]
+    given = scorer.plan(one, camera="file", com=com.tolist())["objects"][0]
+    assert np.allclose(given["centre"], com, atol=1e-6), (given["centre"], com)
+    assert abs(given["mass_kg"] / estimated["mass_kg"] - 1) < 1e-6
+    three = scene(tmp_path / "three")
+    before = [o["centre"] for o in scorer.plan(three, camera="file")["objects"]]
+    com = np.asarray(before[1]) + [0.003, -0.002, 0.002]
+    after = [o["centre"] for o in scorer.plan(three, camera="file", com=com.tolist())["objects"]]
+    assert np.allclose(after[1], com, atol=1e-6)
+    assert np.allclose([after[0], after[2]], [before[0], before[2]], atol=1e-6)

@@ -511,6 +511,24 @@ pub fn plan(
             segment_labels(&cloud.points, labels, toward, options.segment.min_cluster)?
         }
     };
+    // A given centre of mass is one object's: the one whose points come nearest to it (a
+    // scan can split one object, a pitcher's handle from its body; in a scene, the object
+    // the user names by it).
+    let given_com = inputs.load.com.map(|c| {
+        let nearest = |idx: &Vec<usize>| {
+            idx.iter()
+                .map(|&i| cloud.points[i].distance_squared(c))
+                .fold(f32::INFINITY, f32::min)
+        };
+        let object = (0..segments.objects.len())
+            .min_by(|&a, &b| {
+                nearest(&segments.objects[a])
+                    .total_cmp(&nearest(&segments.objects[b]))
+                    .then(a.cmp(&b))
+            })
+            .unwrap_or(0);
+        (object, c)
+    });
     let mut timings = vec![("segment", start.elapsed().as_secs_f64())];
     let value = |r: &PoseResult| if lower { -reader(r) } else { reader(r) };
     let (mut coarse_s, mut refine_s) = (0.0, 0.0);
@@ -553,7 +571,18 @@ pub fn plan(
                 if object_inputs.gravity.is_none() {
                     object_inputs.gravity = object_inputs.plane.map(|p| -p.normal);
                 }
-                let object = object_cloud(cloud, idx, segments.plane.as_ref());
+                let mut object = object_cloud(cloud, idx, segments.plane.as_ref());
+                if let Some((_, c)) = given_com.filter(|(given, _)| *given == o) {
+                    object.com = c;
+                    object.com_source = ComSource::User;
+                    // The mass stays the hull's of its (completed) points, as map's.
+                    object.volume = None;
+                    object.r_max = object
+                        .points
+                        .iter()
+                        .map(|p| p.distance(c))
+                        .fold(0.0, f32::max);
+                }
                 let mut prepared = prepare_parts(&object_inputs, object, obstacles)?;
                 // The table as an obstacle `table_clearance` higher: no part of the gripper
                 // comes closer to it.
