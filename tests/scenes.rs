@@ -536,6 +536,27 @@ fn plan_records_the_mass_each_objects_holding_assumes() {
     }
 }
 
+/// The first three numbers of a JSON array (`plan.json`'s `centre`, `plane`) as a vector.
+fn json_vec3(value: &serde_json::Value) -> Vec3 {
+    let c: Vec<f32> = value
+        .as_array()
+        .unwrap()
+        .iter()
+        .take(3)
+        .map(|v| v.as_f64().unwrap() as f32)
+        .collect();
+    Vec3::new(c[0], c[1], c[2])
+}
+
+/// Writes `points` as an XYZ text file, one point per line.
+fn write_xyz<'a>(path: &std::path::Path, points: impl IntoIterator<Item = &'a Vec3>) {
+    let text: String = points
+        .into_iter()
+        .map(|p| format!("{} {} {}\n", p.x, p.y, p.z))
+        .collect();
+    std::fs::write(path, text).unwrap();
+}
+
 /// `--com` is an object's centre of mass: plan records it, its grasps' gravity lever is
 /// taken about it, and the mass stays what it was; in a view of several objects it is the
 /// nearest one's.
@@ -544,12 +565,12 @@ fn plan_takes_a_given_centre_of_mass_for_the_object_it_lies_in() {
     let dir = common::tempdir();
     let (points, ranges) = table_scene(0.0);
     let one = dir.path().join("one.xyz");
-    let text: String = points[..ranges[0].start]
-        .iter()
-        .chain(&points[ranges[1].clone()])
-        .map(|p| format!("{} {} {}\n", p.x, p.y, p.z))
-        .collect();
-    std::fs::write(&one, text).unwrap();
+    write_xyz(
+        &one,
+        points[..ranges[0].start]
+            .iter()
+            .chain(&points[ranges[1].clone()]),
+    );
     let run = |name: &str, extra: &[&str]| {
         let out = dir.path().join(name);
         let mut args = vec!["-q", "plan", one.to_str().unwrap(), "--backend", "cpu"];
@@ -560,18 +581,8 @@ fn plan_takes_a_given_centre_of_mass_for_the_object_it_lies_in() {
             serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
         let objects = json["objects"].as_array().unwrap();
         assert_eq!(objects.len(), 1, "{name}: one object");
-        let c = objects[0]["centre"].as_array().unwrap();
-        let centre = Vec3::new(
-            c[0].as_f64().unwrap() as f32,
-            c[1].as_f64().unwrap() as f32,
-            c[2].as_f64().unwrap() as f32,
-        );
-        let p = json["plane"].as_array().unwrap();
-        let normal = Vec3::new(
-            p[0].as_f64().unwrap() as f32,
-            p[1].as_f64().unwrap() as f32,
-            p[2].as_f64().unwrap() as f32,
-        );
+        let centre = json_vec3(&objects[0]["centre"]);
+        let normal = json_vec3(&json["plane"]);
         let csv = std::fs::read_to_string(out.join("plan.csv")).unwrap();
         (centre, objects[0]["mass_kg"].as_f64().unwrap(), normal, csv)
     };
@@ -622,15 +633,7 @@ fn plan_takes_a_given_centre_of_mass_for_the_object_it_lies_in() {
             .as_array()
             .unwrap()
             .iter()
-            .map(|o| {
-                let c: Vec<f32> = o["centre"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|v| v.as_f64().unwrap() as f32)
-                    .collect();
-                Vec3::new(c[0], c[1], c[2])
-            })
+            .map(|o| json_vec3(&o["centre"]))
             .collect()
     };
     let before = centres("scene-estimated", &[]);
@@ -810,11 +813,7 @@ fn plan_says_why_there_is_no_grasp() {
     let dir = common::tempdir();
     let (points, ranges) = table_scene(0.0);
     let bare = dir.path().join("bare.xyz");
-    let text: String = points[..ranges[0].start]
-        .iter()
-        .map(|p| format!("{} {} {}\n", p.x, p.y, p.z))
-        .collect();
-    std::fs::write(&bare, text).unwrap();
+    write_xyz(&bare, &points[..ranges[0].start]);
     let out = dir.path().join("bare-plan");
     let said = common::graspmap(&[
         "plan",
@@ -1261,13 +1260,7 @@ fn no_grasp_planned_in_a_view_collides_with_the_whole_scene() {
     let mut checked = 0;
     for (o, object) in json["objects"].as_array().unwrap().iter().enumerate() {
         let label = o + 1;
-        let c: Vec<f32> = object["centre"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap() as f32)
-            .collect();
-        let centre = Vec3::new(c[0], c[1], c[2]);
+        let centre = json_vec3(&object["centre"]);
         // The placed mesh nearest the centre of the points plan saw.
         let k = (0..whole.len())
             .min_by(|&a, &b| {
