@@ -367,7 +367,7 @@ pub static OPTIONS: &[OptionDef] = &[
         Load,
         Some("X,Y,Z"),
         None,
-        "Centre of mass X,Y,Z in metres [default: mesh volume centroid, else point centroid]",
+        "Centre of mass X,Y,Z in metres [default: mesh volume centroid, else point centroid; plan: each object's from the hull of its points and their shadow, this one for the object whose points come nearest to it]",
         |s, t| {
             s.inputs.load.com = Some(vec3(t)?);
             Ok(())

@@ -236,8 +236,10 @@ class Scorer:
         (K, 7), each measure, the contacts and holding's columns, ``predicted`` (a contact
         on a point the completion of the unseen side predicted; ``complete="none"`` turns
         it off), ``timings_s``, ``objects`` (each with ``complete_candidates`` and ``complete_note``),
-        ``plane`` and ``note`` (why there is no grasp). Safe to call from
-        several threads at once."""
+        ``plane`` and ``note`` (why there is no grasp). ``com=[x, y, z]`` is the centre of
+        mass of the object whose points come nearest to it (``centre`` in ``objects``); the
+        others keep the hull of their points and its shadow's. Safe to call from several
+        threads at once."""
 
 def calibrate(
     trials: Union[str, PathLike[str], Sequence[Union[str, PathLike[str]]]],
