@@ -571,19 +571,23 @@ fn plan_takes_a_given_centre_of_mass_for_the_object_it_lies_in() {
             .iter()
             .chain(&points[ranges[1].clone()]),
     );
-    let run = |name: &str, extra: &[&str]| {
+    // plan.json and plan.csv of `cloud` planned with `extra`.
+    let plan = |cloud: &std::path::Path, name: &str, extra: &[&str]| {
         let out = dir.path().join(name);
-        let mut args = vec!["-q", "plan", one.to_str().unwrap(), "--backend", "cpu"];
-        args.extend_from_slice(&["--normals", "estimate", "--out", out.to_str().unwrap()]);
+        let mut args = vec!["-q", "plan", cloud.to_str().unwrap(), "--backend", "cpu"];
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
         args.extend_from_slice(extra);
         common::graspmap(&args);
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+        (json, std::fs::read_to_string(out.join("plan.csv")).unwrap())
+    };
+    let run = |name: &str, extra: &[&str]| {
+        let (json, csv) = plan(&one, name, &[&["--normals", "estimate"], extra].concat());
         let objects = json["objects"].as_array().unwrap();
         assert_eq!(objects.len(), 1, "{name}: one object");
         let centre = json_vec3(&objects[0]["centre"]);
         let normal = json_vec3(&json["plane"]);
-        let csv = std::fs::read_to_string(out.join("plan.csv")).unwrap();
         (centre, objects[0]["mass_kg"].as_f64().unwrap(), normal, csv)
     };
     let (estimated, mass, _, _) = run("estimated", &[]);
@@ -622,14 +626,7 @@ fn plan_takes_a_given_centre_of_mass_for_the_object_it_lies_in() {
     let scene = dir.path().join("scene.ply");
     write_scene(&scene, CAMERA);
     let centres = |name: &str, extra: &[&str]| -> Vec<Vec3> {
-        let out = dir.path().join(name);
-        let mut args = vec!["-q", "plan", scene.to_str().unwrap(), "--backend", "cpu"];
-        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
-        args.extend_from_slice(extra);
-        common::graspmap(&args);
-        let json: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
-        json["objects"]
+        plan(&scene, name, extra).0["objects"]
             .as_array()
             .unwrap()
             .iter()

@@ -181,14 +181,20 @@ pub struct Plan {
 /// The object of `idx` as a cloud of its own: its points and normals; its centre of mass
 /// the volume centroid of the hull of its points and their shadow on the support plane
 /// (the object stands on the table: a view sees its top and front, and the mean of those
-/// points lies too high and too near the camera), else the points' mean.
-fn object_cloud(cloud: &Cloud, idx: &[usize], plane: Option<&Plane>) -> Cloud {
+/// points lies too high and too near the camera), else the points' mean. A `given` centre
+/// (`--com`) is taken instead, and the volume, so the mass, is then the hull's of the points
+/// the completion leaves (as `map`'s).
+fn object_cloud(cloud: &Cloud, idx: &[usize], plane: Option<&Plane>, given: Option<Vec3>) -> Cloud {
     let points: Vec<Vec3> = idx.iter().map(|&i| cloud.points[i]).collect();
     let normals: Vec<Vec3> = idx.iter().map(|&i| cloud.normals[i]).collect();
-    let hull = plane.and_then(|p| crate::cloud::hull::shadow_hull(&points, Some(p)));
-    let (com, com_source, volume) = match hull {
-        Some((v, c)) => (c.as_vec3(), ComSource::Hull, Some(v)),
-        None => (
+    let hull = match given {
+        Some(_) => None,
+        None => plane.and_then(|p| crate::cloud::hull::shadow_hull(&points, Some(p))),
+    };
+    let (com, com_source, volume) = match (given, hull) {
+        (Some(c), _) => (c, ComSource::User, None),
+        (None, Some((v, c))) => (c.as_vec3(), ComSource::Hull, Some(v)),
+        (None, None) => (
             points.iter().sum::<Vec3>() / points.len() as f32,
             ComSource::Points,
             None,
@@ -262,7 +268,7 @@ pub fn complete_objects(
     } = &mut out;
     let mut tried = Vec::with_capacity(segments.objects.len());
     for idx in &segments.objects {
-        let object = object_cloud(cloud, idx, segments.plane.as_ref());
+        let object = object_cloud(cloud, idx, segments.plane.as_ref(), None);
         let done = crate::complete::complete(
             method,
             &crate::complete::Input {
@@ -571,18 +577,8 @@ pub fn plan(
                 if object_inputs.gravity.is_none() {
                     object_inputs.gravity = object_inputs.plane.map(|p| -p.normal);
                 }
-                let mut object = object_cloud(cloud, idx, segments.plane.as_ref());
-                if let Some((_, c)) = given_com.filter(|(given, _)| *given == o) {
-                    object.com = c;
-                    object.com_source = ComSource::User;
-                    // The mass stays the hull's of its (completed) points, as map's.
-                    object.volume = None;
-                    object.r_max = object
-                        .points
-                        .iter()
-                        .map(|p| p.distance(c))
-                        .fold(0.0, f32::max);
-                }
+                let given = given_com.filter(|(given, _)| *given == o).map(|(_, c)| c);
+                let object = object_cloud(cloud, idx, segments.plane.as_ref(), given);
                 let mut prepared = prepare_parts(&object_inputs, object, obstacles)?;
                 // The table as an obstacle `table_clearance` higher: no part of the gripper
                 // comes closer to it.
