@@ -10,13 +10,15 @@ three-object scene.
     python python/benches/pick.py [--bin target/release/graspmap] [--out target/pick-bench]
         [--grippers jaw-100,franka-hand] [--configs view,kinect,whole,scene]
         [--objects 013_apple,cube,...] [--plan-args "..."] [--workers 2] [--cameras 4]
+        [--tell mass,com]
 
 writes OUT/<config>-<gripper>/picks.csv and pick.json, OUT/results.json, and prints the
 Markdown tables of ACCURACY.md (per object: top-1 held, held within the top 5, blocked, no
 grasp, plan time p50, and over all executed grasps the share held beside the mean `p_hold`
 planned; the totals, with the top-1 rate's 95 % Wilson interval; and where the first grasps
 fail). `--cameras 12` sees each object from 12 azimuths instead of 4 (three times
-the views, for a tighter interval).
+the views, for a tighter interval). `--tell mass,com` tells `plan` each lone object's true
+mass and settled centre of mass (what knowing them is worth; the scene is planned as it is).
 """
 
 import argparse
@@ -198,6 +200,8 @@ def main():
     ap.add_argument("--configs", default="view,kinect,whole,scene")
     ap.add_argument("--objects", default=None, help="stems to run (default: all 23)")
     ap.add_argument("--plan-args", default="", help="plan flags under test")
+    ap.add_argument("--tell", default="", help="mass,com: tell plan the lone objects' true mass and centre of mass "
+                    "(the scene is planned as it is)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cameras", type=int, default=4, help="azimuths per object (and per scene)")
     a = ap.parse_args()
@@ -217,7 +221,7 @@ def main():
                 p = gs.pick(scene=scene_file(a.out), cameras=a.cameras, **common)
             else:
                 p = gs.pick(objects, cameras=a.cameras, noise=CONFIGS[config]["noise"],
-                            whole=CONFIGS[config]["whole"], **common)
+                            whole=CONFIGS[config]["whole"], tell=a.tell, **common)
             p.write(folder)
             seconds = time.perf_counter() - t
             results["runs"][folder.name] = {"seconds": round(seconds, 1), "total": p.info["total"],

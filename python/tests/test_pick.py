@@ -188,9 +188,45 @@ def test_the_command_whole_objects_and_bad_input(tmp_path):
     refused(mesh, "--plan-args", "--no-such-flag 3", match="--no-such-flag")
     refused(mesh, "--top", "0", match="top must be")
     refused(mesh, "--noise", "loud", match="noise must be")
+    refused(mesh, "--tell", "mass,weight", match="tell: 'weight' is not one of mass, com")
+    refused(mesh, "--tell", "com", "--plan-args", "--com 0,0,0.04", match="plan_args gives --com too")
     # With --density the object missing from the table gets density × volume.
     ok = gs.pick([mesh], camera=[(0.5, 0.0, 0.3)], top=1, masses=tmp_path / "masses.csv",
                  density=800, workers=1)
     assert ok.info["masses_kg"][os.fspath(mesh)] == pytest.approx(800 * 0.04 * 0.04 * 0.08)
     assert ok.info["objects"][os.fspath(mesh)]["objects"][0]["mass_source"].startswith("density")
     assert math.isclose(ok["cx"][0], 0.5) and ok["camera"][0] == 0
+
+
+def test_plan_is_told_the_true_mass_and_centre_of_mass(tmp_path):
+    # A box whose mass (0.3 kg) is not 500 kg/m³ of its volume (0.064 kg), seen from one side.
+    mesh = write_obj(tmp_path / "box.obj", *box([-0.02, -0.02, 0.0], [0.02, 0.02, 0.08]))
+    kw = dict(camera=[(0.45, 0.1, 0.3)], top=3, mass=0.3, workers=1)
+    guessed = gs.pick([mesh], **kw)
+    told = gs.pick([mesh], tell="mass,com", **kw)
+    assert told.info["settings"]["tell"] == ["mass", "com"]
+    ok = told["outcome"] != "none"
+    assert ok.any()
+    # grip_ratio = 2 μ F / (m g) with the true mass; plan's own guess is the hull's 500 kg/m³.
+    force = told.info["settings"]["force"]
+    assert np.allclose(told["grip_ratio"][ok], 2 * MU * force / (0.3 * 9.81), rtol=1e-4)
+    assert not np.allclose(guessed["grip_ratio"][guessed["outcome"] != "none"], 2 * MU * force / (0.3 * 9.81), rtol=0.05)
+    # tau_g = |((c_m − c̄) × ĝ) · u| about the settled centre of mass (the box's centroid
+    # where it rests); plan's own guess (the completed view's hull) is a little off it.
+    def lever(p):
+        ok = p["outcome"] != "none"
+        com = np.array([p["ox"][0], p["oy"][0], p["oz"][0]]) + [0.0, 0.0, 0.04]
+        p1 = np.stack([p[c] for c in ("p1x", "p1y", "p1z")], axis=1)[ok]
+        p2 = np.stack([p[c] for c in ("p2x", "p2y", "p2z")], axis=1)[ok]
+        u = (p2 - p1) / np.linalg.norm(p2 - p1, axis=1, keepdims=True)
+        return p["tau_g"][ok], np.abs(np.einsum("ij,ij->i", np.cross(com - 0.5 * (p1 + p2), [0.0, 0.0, -1.0]), u))
+
+    assert np.allclose(*lever(told), atol=2e-5), lever(told)
+    assert not np.allclose(*lever(guessed), atol=2e-5), lever(guessed)
+    with pytest.raises(ValueError, match="'weight' is not one of mass, com"):
+        gs.pick([mesh], tell="weight", **kw)
+    with pytest.raises(ValueError, match="plan_args gives --mass too"):
+        gs.pick([mesh], tell="mass", plan_args="--mass 0.2", **kw)
+    (tmp_path / "scene.toml").write_text('[table]\nheight = 0.0\n\n[[object]]\nmesh = "box.obj"\nposition = [0, 0, 0]\n')
+    with pytest.raises(ValueError, match="only for objects alone"):
+        gs.pick(scene=tmp_path / "scene.toml", tell="com", camera=[(0.45, 0.1, 0.3)], workers=1)

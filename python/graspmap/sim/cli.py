@@ -146,6 +146,7 @@ def pick_parser() -> argparse.ArgumentParser:
     p.add_argument("--plan-args", default="", metavar='"FLAGS"', help="more graspmap plan flags, in one string (--camera file is always given)")
     p.add_argument("--whole", action="store_true", help="plan on the whole object instead: its mesh sampled to --sample points with the table's, no camera")
     p.add_argument("--sample", type=int, default=20000, metavar="N", help="points of each whole object [20000]")
+    p.add_argument("--tell", default="", metavar="mass,com", help="tell plan each lone object's true mass (--mass) and settled centre of mass (--com), or either [neither: plan guesses them]")
     p.add_argument("--gripper", default="jaw-100", metavar="PRESET|FILE.toml", help="the gripper, for plan and the trials [jaw-100]")
     p.add_argument("--mu", type=float, default=0.5, help="friction coefficient, for plan and the trials [0.5]")
     p.add_argument("--force", type=float, help="closing force of each finger, newtons [the gripper's force]")
@@ -203,6 +204,7 @@ def pick_main(argv) -> int:
             density=args.density,
             whole=args.whole,
             sample=args.sample,
+            tell=args.tell,
             table=args.table,
             collision=args.collision,
             shake=args.shake == "on",

@@ -446,7 +446,7 @@ def _view(job) -> dict:
         common = ["--gripper", opts["gripper_arg"], "--mu", repr(opts["mu"]), *top]
         if camera is None:
             cloud = _whole_cloud(world, settled, opts["sample"], opts["seed"], folder)
-            args = ["plan", cloud, *common, *opts["plan_args"], "--out", folder / "plan"]
+            args = ["plan", cloud, *common, *_told(world, settled, opts["tell"]), *opts["plan_args"], "--out", folder / "plan"]
         else:
             scene = _scene_toml(world, settled, folder)
             view = folder / "view.pcd"
@@ -458,7 +458,8 @@ def _view(job) -> dict:
             )  # fmt: skip
             if done.returncode != 0:
                 raise RuntimeError(f"{world.name}: graspmap scan failed: {done.stderr.strip()}")
-            args = ["plan", view, "--camera", "file", *common, *opts["plan_args"], "--out", folder / "plan"]
+            told = _told(world, settled, opts["tell"])
+            args = ["plan", view, "--camera", "file", *common, *told, *opts["plan_args"], "--out", folder / "plan"]
         done = _run(opts["binary"], *args)
         if done.returncode != 0:
             raise RuntimeError(f"{world.name}: graspmap plan failed: {done.stderr.strip()}")
@@ -488,6 +489,36 @@ def _view(job) -> dict:
             row.update({"outcome": "none", "target": None})
         rows.append(row)
     return {"rows": rows, "plan_ms": plan_ms}
+
+
+TELL = ("mass", "com")
+
+
+def _told(world: _World, settled, tell) -> list:
+    """The ``plan`` flags that tell it the truth of a lone object: its mass (``--mass``) and
+    its settled centre of mass (``--com``, the mesh's volume centroid where it came to rest)."""
+    (o,), ((p, q),) = world.objects, settled
+    out = []
+    if "mass" in tell:
+        out += ["--mass", repr(float(o.mass))]
+    if "com" in tell:
+        out += ["--com", _fmt(p + _rotation(q) @ o.centroid)]
+    return out
+
+
+def _tell(tell, scene, plan_list) -> tuple:
+    """Checks ``tell``: a subset of `TELL`, for objects alone, and not also in the plan flags."""
+    items = [tell] if isinstance(tell, str) else list(tell)
+    items = [t.strip() for i in items for t in str(i).split(",") if t.strip()]
+    for t in items:
+        if t not in TELL:
+            raise ValueError(f"tell: '{t}' is not one of {', '.join(TELL)}")
+    if items and scene is not None:
+        raise ValueError("tell: only for objects alone on the table (plan takes one mass and one centre of mass, a scene has several objects)")
+    for t in items:
+        if f"--{t}" in plan_list or any(a.startswith(f"--{t}=") for a in plan_list):
+            raise ValueError(f"tell: {t} is told, and plan_args gives --{t} too")
+    return tuple(t for t in TELL if t in items)
 
 
 def _positive(name, v, unit=""):
@@ -545,6 +576,7 @@ def pick(
     density: Optional[float] = None,
     whole: bool = False,
     sample: int = 20000,
+    tell: Union[str, Sequence[str]] = (),
     table: float = 0.0,
     collision: str = "auto",
     shake: bool = True,
@@ -567,7 +599,10 @@ def pick(
         (degrees) from its centre; or ``camera``, positions X,Y,Z in the table's frame.
     noise: depth noise (``graspmap scan --noise``: metres or "kinect"). plan_args: more
         ``graspmap plan`` flags (``--camera file`` is always given). whole: plan on the whole
-        objects instead (``sample`` points each, with the table's, no camera).
+        objects instead (``sample`` points each, with the table's, no camera). tell: what
+        ``plan`` is told of each lone object that a robot may not know, for studies of what it
+        is worth: ``"mass"`` (its true mass, ``--mass``), ``"com"`` (its centre of mass as it
+        settled, ``--com``), or both [neither: plan guesses both, SPEC §16].
     gripper, mu, force: the gripper (preset or TOML file), friction and each finger's force
         [the gripper's]. top: grasps executed per view, in rank order.
     mass, masses, density: one mass for every object (kg), else a table (columns object =
@@ -613,6 +648,7 @@ def pick(
         if not given:
             raise ValueError("camera: give at least one position X,Y,Z")
     _check_plan_args(bin_, plan_list, top)
+    told = _tell(tell, scene, plan_list)
     n_workers = _workers(workers)
     worlds = _worlds(objects, scene, units, collision, int(seed), mass, table_masses, density, table)
     for w in worlds:
@@ -645,7 +681,7 @@ def pick(
         opts = {
             "binary": bin_, "top": top, "gripper": g, "gripper_arg": os.fspath(gripper), "mu": mu,
             "force": force, "shake": shake, "plan_args": plan_list, "noise": noise_text,
-            "sample": sample, "seed": int(seed),
+            "sample": sample, "seed": int(seed), "tell": told,
         }  # fmt: skip
         t1 = time.perf_counter()
         results = _map(_view, [(w, pr, c, j, opts) for (w, pr, c, j) in views], n_workers, progress)
@@ -657,7 +693,7 @@ def pick(
         "plan_args": plan_list, "gripper": os.fspath(gripper), "gripper_boxes": g, "mu": mu,
         "force": force, "top": top, "whole": whole, "sample": sample, "table": table,
         "collision": collision, "shake": shake, "seed": int(seed), "density": density,
-        "masses": table_masses[0] if table_masses else None, "mass": mass,
+        "masses": table_masses[0] if table_masses else None, "mass": mass, "tell": list(told),
     }  # fmt: skip
     info = _info(worlds, prepared, views, results, columns, settings, command, n_workers,
                  {"settle": t_settle, "views": t_views})
