@@ -496,7 +496,10 @@ TELL = ("mass", "com")
 
 def _told(world: _World, settled, tell) -> list:
     """The ``plan`` flags that tell it the truth of a lone object: its mass (``--mass``) and
-    its settled centre of mass (``--com``, the mesh's volume centroid where it came to rest)."""
+    its settled centre of mass (``--com``, the mesh's volume centroid where it came to rest);
+    nothing when told nothing (a scene always)."""
+    if not tell:
+        return []
     (o,), ((p, q),) = world.objects, settled
     out = []
     if "mass" in tell:
