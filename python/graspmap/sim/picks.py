@@ -224,6 +224,11 @@ def _rotation(q_wxyz) -> np.ndarray:
     )
 
 
+def _settled_centres(objects, settled) -> list:
+    """Each object's centre of mass where it came to rest: its volume centroid, posed."""
+    return [p + _rotation(q) @ o.centroid for o, (p, q) in zip(objects, settled)]
+
+
 def _inside(point: np.ndarray, v: np.ndarray, f: np.ndarray) -> bool:
     """Whether `point` lies inside the closed mesh: a ray's crossings, counted."""
     d = np.array([0.5773, 0.5774, 0.5773])
@@ -450,7 +455,7 @@ def _view(job) -> dict:
         else:
             scene = _scene_toml(world, settled, folder)
             view = folder / "view.pcd"
-            centre = np.mean([p + _rotation(q) @ o.centroid for o, (p, q) in zip(world.objects, settled)], axis=0)
+            centre = np.mean(_settled_centres(world.objects, settled), axis=0)
             seed = opts["seed"] + 1000 * world.index + cam_index
             done = _run(
                 opts["binary"], "scan", "--scene", scene, "--camera", _fmt(camera), "--look-at", _fmt(centre),
@@ -500,12 +505,12 @@ def _told(world: _World, settled, tell) -> list:
     nothing when told nothing (a scene always)."""
     if not tell:
         return []
-    (o,), ((p, q),) = world.objects, settled
+    ((o,), (com,)) = world.objects, _settled_centres(world.objects, settled)
     out = []
     if "mass" in tell:
         out += ["--mass", repr(float(o.mass))]
     if "com" in tell:
-        out += ["--com", _fmt(p + _rotation(q) @ o.centroid)]
+        out += ["--com", _fmt(com)]
     return out
 
 
@@ -671,7 +676,7 @@ def pick(
         views = []
         for w, pr in zip(worlds, prepared):
             settled = pr["settled"]
-            centre = np.mean([p + _rotation(q) @ o.centroid for o, (p, q) in zip(w.objects, settled)], axis=0)
+            centre = np.mean(_settled_centres(w.objects, settled), axis=0)
             cams = given if given is not None else _camera_positions(centre, cameras, camera_distance, elevation, w.index)
             for c in cams:
                 for o, (p, q) in zip(w.objects, settled):
