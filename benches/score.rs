@@ -34,7 +34,7 @@ fn apple_map(c: &mut Criterion) {
     });
     // The same map with one camera 0.6 m away (SPEC §10): the issue-8 target is within 1.5×.
     let mut single = inputs.clone();
-    single.cameras = vec![graspmap::pipeline::CameraSource::At(
+    single.cameras = vec![graspmap::map::pipeline::CameraSource::At(
         prepared.cloud.com + glam::Vec3::new(0.6, 0.0, 0.1),
     )];
     let single = graspmap::prepare(&single).expect("the apple loads");

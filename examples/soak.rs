@@ -8,7 +8,7 @@ fn main() -> graspmap::Result<()> {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(1000);
-    let marks = graspmap::bench::soak(calls, 100, &mut |m| {
+    let marks = graspmap::workflows::bench::soak(calls, 100, &mut |m| {
         println!(
             "call {:>5}: {:>5} points, {:>5} poses, resident {:>7} KiB, {:.1} s",
             m.call, m.points, m.poses, m.resident_kib, m.seconds

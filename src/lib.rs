@@ -31,32 +31,23 @@
 //! assert!(result.fca > 0.9 && result.sd < 0.001);
 //! ```
 
-pub mod bench;
+pub mod base;
 pub mod cloud;
-pub mod columns;
-pub mod complete;
-pub mod decimal;
 pub mod error;
-pub mod files;
 pub mod gpu;
 pub mod gripper;
 pub mod map;
-pub mod map_table;
-pub mod names;
 pub mod options;
-pub mod pipeline;
-pub mod plane;
 pub mod poses;
 pub mod render;
-mod rng;
 pub mod score;
-pub mod table;
+pub mod views;
 pub mod workflows;
 
 pub use cloud::Cloud;
 pub use error::{Error, Result};
 pub use gripper::Gripper;
+pub use map::pipeline::{prepare, Inputs, Prepared};
 pub use map::GraspMap;
-pub use pipeline::{prepare, Inputs, Prepared};
 pub use poses::{Directions, Pose, PoseSet, Sampling};
 pub use score::{Backend, PoseResult, ScoreParams, Status};

@@ -10,10 +10,10 @@ use std::path::PathBuf;
 
 use glam::Vec3;
 
+use crate::base::names::Named;
 use crate::cloud::{NormalsMode, PcdData, Units};
 use crate::error::{Error, Result};
-use crate::names::Named;
-use crate::pipeline::{CameraSource, Completion, RadiusSpec, ReachCone};
+use crate::map::pipeline::{CameraSource, Completion, RadiusSpec, ReachCone};
 use crate::poses::{parse_vec3, Directions};
 use crate::render::{picture, Aggregate, Colormap, PictureSpec, Projection};
 use crate::score::PoseNoise;

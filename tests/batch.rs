@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use graspmap::cloud::generate::{write_generated, Shape};
-use graspmap::pipeline::RadiusSpec;
-use graspmap::table::{Column, Table};
+use graspmap::map::pipeline::RadiusSpec;
+use graspmap::map::table::{Column, Table};
 use graspmap::workflows::batch::{self, BatchOptions, Shard};
 use graspmap::{Directions, Inputs};
 

@@ -9,12 +9,12 @@ use std::path::Path;
 
 use glam::Vec3;
 use graspmap::cloud::generate::{mesh, Shape};
+use graspmap::cloud::plane::Plane;
 use graspmap::cloud::scan::{scan_mesh, DepthNoise, ScanCamera};
 use graspmap::cloud::{from_raw, Cloud, LoadOptions, RawCloud};
-use graspmap::complete::{complete, Completion, Input};
-use graspmap::pipeline::CameraSource;
-use graspmap::plane::Plane;
+use graspmap::map::pipeline::CameraSource;
 use graspmap::score::score_cpu;
+use graspmap::views::complete::{complete, Completion, Input};
 use graspmap::{Directions, Inputs, Status};
 
 /// A triangle mesh: vertices and faces.
@@ -87,7 +87,7 @@ fn table() -> Plane {
 }
 
 /// `method`'s completion of a view from `camera` on the table (margin 2 mm).
-fn completed(method: Completion, v: &Cloud, camera: Vec3) -> graspmap::complete::Completed {
+fn completed(method: Completion, v: &Cloud, camera: Vec3) -> graspmap::views::complete::Completed {
     let plane = table();
     complete(
         method,
@@ -103,7 +103,7 @@ fn completed(method: Completion, v: &Cloud, camera: Vec3) -> graspmap::complete:
 }
 
 /// `auto`'s completion of a view from `camera` on the table (margin 2 mm).
-fn auto(v: &Cloud, camera: Vec3) -> graspmap::complete::Completed {
+fn auto(v: &Cloud, camera: Vec3) -> graspmap::views::complete::Completed {
     completed(Completion::Auto, v, camera)
 }
 
@@ -224,8 +224,8 @@ fn a_box_and_a_cylinder_are_recovered_from_one_view() {
         }
         // Every predicted point lies on the unseen side, at most the inflation (and the
         // sampling's rounding) outside the true surface, and none inside it by more than 2 mm.
-        let inflate =
-            graspmap::complete::INFLATE.max(2.0 * graspmap::cloud::median_spacing(&v.points));
+        let inflate = graspmap::views::complete::INFLATE
+            .max(2.0 * graspmap::cloud::median_spacing(&v.points));
         let seen: Vec<Vec3> = v.points.clone();
         for p in done.points.iter().step_by(7) {
             let d = to_mesh(&shape, *p);
@@ -270,7 +270,7 @@ fn kinect_noise_does_not_widen_the_box() {
         got.sort_by(f32::total_cmp);
         for (g, e) in got.iter().zip([0.04, 0.06]) {
             assert!(
-                (g - e).abs() < graspmap::complete::INFLATE,
+                (g - e).abs() < graspmap::views::complete::INFLATE,
                 "camera {k}: side {g} m for {e} m"
             );
         }
@@ -323,7 +323,8 @@ fn an_oval_tin_is_completed_as_a_prism() {
     );
     // Every predicted point lies within the inflation (and 2 mm of the sampling's rounding)
     // of the tin's surface and repeats no seen point; some lie on the far side.
-    let inflate = graspmap::complete::INFLATE.max(2.0 * graspmap::cloud::median_spacing(&v.points));
+    let inflate =
+        graspmap::views::complete::INFLATE.max(2.0 * graspmap::cloud::median_spacing(&v.points));
     assert!(!done.points.is_empty());
     for p in done.points.iter().step_by(5) {
         let d = to_mesh(&tin, *p);
@@ -427,8 +428,8 @@ fn auto_takes_no_primitive_for_an_apple_and_nothing_without_a_plane() {
 /// and side, and `auto` takes it.
 #[test]
 fn a_symmetry_needs_the_seen_side_to_overlap_its_mirror_image() {
-    use graspmap::complete::MIN_SYMMETRY_SUPPORT;
-    let support = |c: &graspmap::complete::Completed| {
+    use graspmap::views::complete::MIN_SYMMETRY_SUPPORT;
+    let support = |c: &graspmap::views::complete::Completed| {
         let s = c.candidates.iter().find(|c| c.method == "symmetry");
         s.map(|s| {
             (
@@ -499,7 +500,7 @@ fn against_whole(
     complete: Option<Completion>,
 ) -> (usize, usize, graspmap::GraspMap, graspmap::Prepared) {
     let v = view(shape, camera, Vec3::new(0.0, 0.0, 0.05));
-    let prepared = graspmap::pipeline::prepare_cloud(&inputs(camera, complete), v).unwrap();
+    let prepared = graspmap::map::pipeline::prepare_cloud(&inputs(camera, complete), v).unwrap();
     let map = prepared
         .map_auto(Directions::Fibonacci(512), 8, 0.005, &|_| {})
         .unwrap();
@@ -605,7 +606,7 @@ fn maps_without_completion_have_no_predicted_column_and_the_completed_cloud_is_l
     let v = view(&shape, camera, Vec3::new(0.0, 0.0, 0.05));
     let seen = v.points.len();
     let prepared =
-        graspmap::pipeline::prepare_cloud(&inputs(camera, Some(Completion::Box)), v).unwrap();
+        graspmap::map::pipeline::prepare_cloud(&inputs(camera, Some(Completion::Box)), v).unwrap();
     let dir = common::tempdir();
     let path = dir.path().join("completed.ply");
     prepared.write_completed(&path).unwrap();
@@ -631,7 +632,7 @@ fn bad_completion_inputs_are_refused() {
         let mut i = inputs(camera, None);
         i.cameras = cameras;
         i.occlusion_margin = -0.001;
-        let err = graspmap::pipeline::prepare_cloud(&i, v.clone())
+        let err = graspmap::map::pipeline::prepare_cloud(&i, v.clone())
             .unwrap_err()
             .to_string();
         assert!(err.contains("occlusion_margin"), "{err}");
@@ -639,13 +640,13 @@ fn bad_completion_inputs_are_refused() {
     // A fitted completion without its camera or plane.
     let mut i = inputs(camera, Some(Completion::Cylinder));
     i.cameras.clear();
-    let err = graspmap::pipeline::prepare_cloud(&i, v.clone())
+    let err = graspmap::map::pipeline::prepare_cloud(&i, v.clone())
         .unwrap_err()
         .to_string();
     assert!(err.contains("complete") && err.contains("camera"), "{err}");
     let mut i = inputs(camera, Some(Completion::Symmetry));
     i.plane = None;
-    let err = graspmap::pipeline::prepare_cloud(&i, v.clone())
+    let err = graspmap::map::pipeline::prepare_cloud(&i, v.clone())
         .unwrap_err()
         .to_string();
     assert!(err.contains("plane"), "{err}");
@@ -655,7 +656,7 @@ fn bad_completion_inputs_are_refused() {
     assert!(err.contains("complete") && err.contains("auto"), "{err}");
     let mut s = graspmap::options::Settings::new("view");
     s.set("occlusion_margin", "-0.5").unwrap();
-    let err = graspmap::pipeline::prepare_cloud(&s.inputs(), v)
+    let err = graspmap::map::pipeline::prepare_cloud(&s.inputs(), v)
         .unwrap_err()
         .to_string();
     assert!(err.contains("occlusion_margin"), "{err}");
@@ -753,7 +754,8 @@ fn plans_early_verdict_agrees_with_the_scorer() {
     for (name, shape, camera) in standing_shapes() {
         for complete in [None, Some(Completion::Auto)] {
             let v = view(&shape, camera, Vec3::new(0.0, 0.0, 0.05));
-            let prepared = graspmap::pipeline::prepare_cloud(&inputs(camera, complete), v).unwrap();
+            let prepared =
+                graspmap::map::pipeline::prepare_cloud(&inputs(camera, complete), v).unwrap();
             let (scene, params) = (&prepared.scene, &prepared.params);
             let cameras = scene.views.cameras.len();
             assert_eq!(cameras > 1, complete.is_some(), "{name}: {cameras} cameras");

@@ -581,10 +581,10 @@ fn single_view<B: Backend>(b: &mut B) {
         let mut scene = Scene::new(&points, &normals, &[]);
         let alphas: Vec<f32> = cameras
             .iter()
-            .map(|&c| graspmap::score::views::default_pixel(&points, spacing, c))
+            .map(|&c| graspmap::views::depth::default_pixel(&points, spacing, c))
             .collect();
         scene.views =
-            graspmap::score::Views::build(&points, cameras, &alphas, Vec3::ZERO, 0.002, strict)
+            graspmap::views::Views::build(&points, cameras, &alphas, Vec3::ZERO, 0.002, strict)
                 .unwrap();
         let poses = grid(Vec3::ZERO, 0.045, 1024, 4);
         let name = format!("single view, {} camera(s), strict {strict}", cameras.len());
@@ -630,10 +630,10 @@ fn completed_view<B: Backend>(b: &mut B) {
     )
     .unwrap();
     let mut inputs = Inputs::new("box view");
-    inputs.cameras = vec![graspmap::pipeline::CameraSource::At(cam)];
-    inputs.plane = Some(graspmap::plane::Plane::new(Vec3::Z, 0.05).unwrap());
-    inputs.complete = Some(graspmap::complete::Completion::Box);
-    let prepared = graspmap::pipeline::prepare_cloud(&inputs, cloud).unwrap();
+    inputs.cameras = vec![graspmap::map::pipeline::CameraSource::At(cam)];
+    inputs.plane = Some(graspmap::cloud::plane::Plane::new(Vec3::Z, 0.05).unwrap());
+    inputs.complete = Some(graspmap::views::complete::Completion::Box);
+    let prepared = graspmap::map::pipeline::prepare_cloud(&inputs, cloud).unwrap();
     assert_eq!(
         prepared.scene.views.cameras.len(),
         3,
@@ -709,7 +709,7 @@ fn pose_noise<B: Backend>(b: &mut B) {
     use graspmap::cloud::scan::{scan_mesh, ScanCamera};
     let (points, normals, table) = common::apple_on_table(5000, 40, 0.006);
     let params = common::params(0.08, 0.001);
-    let cone = graspmap::pipeline::ReachCone::parse("0.3,0,1,70").unwrap();
+    let cone = graspmap::map::pipeline::ReachCone::parse("0.3,0,1,70").unwrap();
     let draw = |t: f32, deg: f32| PoseNoise {
         translation: t,
         rotation_deg: deg,
@@ -761,9 +761,9 @@ fn pose_noise<B: Backend>(b: &mut B) {
         scan_mesh(&vertices, &faces, &ScanCamera::new(cam, Vec3::ZERO)).unwrap();
     let mut view = Scene::new(&seen, &seen_normals, &[]);
     let alpha =
-        graspmap::score::views::default_pixel(&seen, graspmap::cloud::median_spacing(&seen), cam);
+        graspmap::views::depth::default_pixel(&seen, graspmap::cloud::median_spacing(&seen), cam);
     view.views =
-        graspmap::score::Views::build(&seen, &[cam], &[alpha], Vec3::ZERO, 0.002, false).unwrap();
+        graspmap::views::Views::build(&seen, &[cam], &[alpha], Vec3::ZERO, 0.002, false).unwrap();
     let noisy = Noise::new(&draw(0.004, 3.0), None);
     let poses = grid(Vec3::ZERO, 0.045, 128, 4);
     let got = b.score_noisy(&view, &params, &poses, Some(&noisy));

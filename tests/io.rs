@@ -460,7 +460,7 @@ fn fuzz_findings_are_errors_not_panics() {
                 .map(|_| ())
                 .unwrap_err()
                 .to_string(),
-            "poses" => graspmap::poses::read_poses_from(&path, &data[..])
+            "poses" => graspmap::map::poses_csv::read_poses_from(&path, &data[..])
                 .map(|_| ())
                 .unwrap_err()
                 .to_string(),
@@ -473,10 +473,10 @@ fn fuzz_findings_are_errors_not_panics() {
                 .unwrap_err()
                 .to_string(),
             "map" => {
-                let table = graspmap::table::Table::read_csv_from(&path, &data[..]);
+                let table = graspmap::map::table::Table::read_csv_from(&path, &data[..]);
                 match table {
                     Err(e) => e.to_string(),
-                    Ok(t) => graspmap::map_table::MapTable::from_table(
+                    Ok(t) => graspmap::map::folder::MapTable::from_table(
                         &path,
                         &t,
                         serde_json::Value::Null,

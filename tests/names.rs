@@ -1,7 +1,7 @@
 //! Library enums keep the names the command line always took, in both directions.
 
+use graspmap::base::names::Named;
 use graspmap::cloud::{NormalsMode, Units};
-use graspmap::names::Named;
 use graspmap::render::{colormap::Colormap, Projection};
 use graspmap::score::Backend;
 

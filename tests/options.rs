@@ -70,7 +70,7 @@ fn every_option_has_help_and_a_default_that_reads() {
     );
     assert_eq!(
         default("occlusion_margin").parse::<f32>().unwrap(),
-        graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN
+        graspmap::map::pipeline::DEFAULT_OCCLUSION_MARGIN
     );
     assert_eq!(
         (s.directions(), s.rolls),

@@ -518,7 +518,7 @@ fn the_glb_holds_the_sphere_the_points_and_the_gripper_at_the_best_pose() {
     let loaded = graspmap::cloud::load(&cloud, &Default::default()).unwrap();
     assert_eq!(positions("points"), loaded.points);
     // The gripper: the map gripper's boxes at its best ok pose by q_fs, corner for corner.
-    let table = graspmap::map_table::MapTable::read(&m).unwrap();
+    let table = graspmap::map::folder::MapTable::read(&m).unwrap();
     let best = graspmap::render::scene::pose_named(&table, "best", "q_fs").unwrap();
     let gripper: graspmap::Gripper = serde_json::from_value(table.json["gripper"].clone()).unwrap();
     let want: Vec<Vec3> = graspmap::render::scene::hand_at(&gripper, &table.poses[best])

@@ -222,7 +222,7 @@ fn a_sample_outside_the_reach_cone_is_not_ok() {
     let (points, normals) = generate(Shape::Apple, 6000, 0.0, 0);
     let scene = common::scene(&points, &normals);
     let params = common::params(0.09, 0.001);
-    let cone = graspmap::pipeline::ReachCone::parse("0,0,1,60").unwrap();
+    let cone = graspmap::map::pipeline::ReachCone::parse("0,0,1,60").unwrap();
     // Poses whose wrists lie near the cone's rim: large noise moves many samples out.
     let poses: Vec<Pose> = grid(Vec3::ZERO, 0.06, 256, 4)
         .into_iter()

@@ -1700,7 +1700,7 @@ fn space_behind_another_object_of_the_scene_is_unseen() {
     let behind = camera + (through - camera) * ((0.1 - camera.x) / (through.x - camera.x));
     let alpha = [0.002 / 0.5];
     let views = |occluders: &[Vec3], seen_by: std::ops::Range<usize>| {
-        graspmap::score::Views::build_in_scene(
+        graspmap::views::Views::build_in_scene(
             &object,
             occluders,
             seen_by,
@@ -1737,10 +1737,10 @@ fn space_behind_another_object_of_the_scene_is_unseen() {
     )
     .unwrap();
     let mut inputs = graspmap::Inputs::new("object");
-    inputs.cameras = vec![graspmap::pipeline::CameraSource::At(camera)];
-    let prepared = graspmap::pipeline::prepare_parts(&inputs, cloud.clone(), other).unwrap();
+    inputs.cameras = vec![graspmap::map::pipeline::CameraSource::At(camera)];
+    let prepared = graspmap::map::pipeline::prepare_parts(&inputs, cloud.clone(), other).unwrap();
     assert!(prepared.scene.views.unseen(behind));
-    let alone = graspmap::pipeline::prepare_parts(&inputs, cloud, Vec::new()).unwrap();
+    let alone = graspmap::map::pipeline::prepare_parts(&inputs, cloud, Vec::new()).unwrap();
     assert!(!alone.scene.views.unseen(behind));
 }
 

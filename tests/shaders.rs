@@ -4,7 +4,7 @@
 use std::mem::{offset_of, size_of};
 
 use graspmap::score::gpu::{GpuChunk, GpuNode, GpuParams, GpuPose, GpuResult, GpuState, SHADER};
-use graspmap::score::views::Camera;
+use graspmap::views::depth::Camera;
 use wgpu::naga;
 
 fn parse(source: &str, name: &str) -> naga::Module {
@@ -285,7 +285,8 @@ fn const_in(source: &str, name: &str) -> String {
 
 #[test]
 fn the_shader_occlusion_constants_are_the_cpu_twins() {
-    use graspmap::score::{cpu, views};
+    use graspmap::score::cpu;
+    use graspmap::views::depth as views;
     assert_eq!(wgsl_const("TILE").parse::<u32>().unwrap(), views::TILE);
     assert_eq!(
         wgsl_const("MAX_CAMERAS").parse::<usize>().unwrap(),

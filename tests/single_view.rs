@@ -9,8 +9,9 @@ use glam::Vec3;
 use graspmap::cloud::generate::{mesh, Shape};
 use graspmap::cloud::scan::{scan_mesh, DepthNoise, ScanCamera};
 use graspmap::cloud::{encode_mesh, encode_view, CloudFormat, Encoding};
-use graspmap::pipeline::{CameraSource, Completion};
-use graspmap::score::{cpu, score_cpu, Scene, Views};
+use graspmap::map::pipeline::{CameraSource, Completion};
+use graspmap::score::{cpu, score_cpu, Scene};
+use graspmap::views::Views;
 use graspmap::{Directions, Inputs, Pose, Sampling, Status};
 
 /// Writes the mesh of `shape` and its scans from `cameras` (merged into one PLY cloud).
@@ -198,7 +199,7 @@ fn sphere_scene(cameras: &[Vec3], strict: bool) -> (Scene, graspmap::ScoreParams
     let spacing = graspmap::cloud::median_spacing(&points);
     let alphas: Vec<f32> = cameras
         .iter()
-        .map(|&c| graspmap::score::views::default_pixel(&points, spacing, c))
+        .map(|&c| graspmap::views::depth::default_pixel(&points, spacing, c))
         .collect();
     scene.views = Views::build(&points, cameras, &alphas, Vec3::ZERO, 0.002, strict).unwrap();
     (scene, common::params(0.06, 0.001))

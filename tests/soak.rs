@@ -9,7 +9,7 @@ fn the_persistent_gpu_scorer_keeps_its_memory_flat() {
     if !common::gpu_or_skip("the soak test") {
         return;
     }
-    let marks = graspmap::bench::soak(150, 50, &mut |_| {}).expect("the soak runs");
+    let marks = graspmap::workflows::bench::soak(150, 50, &mut |_| {}).expect("the soak runs");
     let at = |c: usize| marks.iter().find(|m| m.call == c).unwrap().resident_kib as f64;
     let (early, late) = (at(50), at(150));
     assert!(early > 0.0, "no /proc/self/statm");

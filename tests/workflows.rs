@@ -9,8 +9,8 @@ use std::process::Command;
 use glam::Vec3;
 use graspmap::cloud::generate::{generate, Shape};
 use graspmap::cloud::{encode, CloudFormat, Encoding};
-use graspmap::map_table::MapTable;
-use graspmap::pipeline::ReachCone;
+use graspmap::map::folder::MapTable;
+use graspmap::map::pipeline::ReachCone;
 use graspmap::workflows::{best, compare, pearson, validate};
 use graspmap::{Directions, GraspMap, Inputs, Pose, Sampling, Status};
 

@@ -122,7 +122,7 @@ pub(crate) fn object(
         normals,
         ..RawCloud::default()
     };
-    let load = graspmap::pipeline::load_options(&options.inputs);
+    let load = graspmap::map::pipeline::load_options(&options.inputs);
     py.detach(|| graspmap::cloud::from_raw(&name, raw, &load))
         .map(Some)
         .map_err(py_error)

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use graspmap::table::{Column, Table};
+use graspmap::map::table::{Column, Table};
 use graspmap::workflows::batch::{gather_where, Shard};
 use graspmap::Gripper;
 use numpy::PyReadonlyArray1;

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use crate::cloud::object;
 use crate::options::Options;
 use crate::{py_error, value_error};
-use graspmap::map_table::MapTable;
+use graspmap::map::folder::MapTable;
+use graspmap::map::table::{Column, Table};
 use graspmap::render::{picture, MapScene};
-use graspmap::table::{Column, Table};
 use graspmap::workflows::best::{best as rank, BestOptions};
 use graspmap::{Cloud as CoreCloud, GraspMap};
 use numpy::IntoPyArray;
@@ -24,7 +24,7 @@ pub(crate) fn prepare(
 ) -> PyResult<graspmap::Prepared> {
     let inputs = options.inputs.clone();
     py.detach(|| match cloud {
-        Some(c) => graspmap::pipeline::prepare_cloud(&inputs, c),
+        Some(c) => graspmap::map::pipeline::prepare_cloud(&inputs, c),
         None => graspmap::prepare(&inputs),
     })
     .map_err(py_error)
@@ -80,7 +80,7 @@ pub(crate) fn write_normals(o: &Options, c: &graspmap::cloud::Cloud) -> PyResult
             other => other,
         };
         let bytes = graspmap::cloud::encode(&c.points, Some(&c.normals), format);
-        graspmap::files::write_atomic(path, &bytes).map_err(py_error)?;
+        graspmap::base::files::write_atomic(path, &bytes).map_err(py_error)?;
     }
     Ok(())
 }
@@ -314,9 +314,12 @@ impl Map {
                     *info = m.to_json();
                 }
                 None => {
-                    graspmap::files::write_atomic(&dir.join("map.csv"), table.to_csv().as_bytes())?;
+                    graspmap::base::files::write_atomic(
+                        &dir.join("map.csv"),
+                        table.to_csv().as_bytes(),
+                    )?;
                     let text = serde_json::to_string_pretty(info).expect("json serialises");
-                    graspmap::files::write_atomic(&dir.join("map.json"), text.as_bytes())?;
+                    graspmap::base::files::write_atomic(&dir.join("map.json"), text.as_bytes())?;
                 }
             }
             Ok(())
@@ -337,7 +340,7 @@ impl Map {
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<()> {
         let html = self.html(py, cloud, options)?;
-        graspmap::files::write_atomic(&path, html.as_bytes()).map_err(py_error)
+        graspmap::base::files::write_atomic(&path, html.as_bytes()).map_err(py_error)
     }
 
     /// Shows the page of `to_html`: inline in a Jupyter notebook, else written to a
@@ -369,7 +372,7 @@ impl Map {
 #[pyfunction]
 pub(crate) fn load_map(py: Python<'_>, dir: PathBuf) -> PyResult<Map> {
     py.detach(|| -> graspmap::Result<Map> {
-        let (_, table, info) = graspmap::map_table::read_folder(&dir)?;
+        let (_, table, info) = graspmap::map::folder::read_folder(&dir)?;
         Ok(Map {
             table,
             info,
@@ -420,7 +423,7 @@ pub(crate) fn best(
 /// (256, 3) uint8 array, row k the colour of the value k / 255.
 #[pyfunction]
 pub(crate) fn colormap<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-    use graspmap::names::Named;
+    use graspmap::base::names::Named;
     let c = graspmap::render::Colormap::from_name(name)
         .map_err(|e| value_error(format!("invalid colormap: {e}")))?;
     let bytes: Vec<u8> = c

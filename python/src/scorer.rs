@@ -179,7 +179,7 @@ impl Scorer {
                         py.detach(|| {
                             graspmap::cloud::load(
                                 &inputs.cloud,
-                                &graspmap::pipeline::load_options(&inputs),
+                                &graspmap::map::pipeline::load_options(&inputs),
                             )
                         })
                         .map_err(py_error)?
@@ -189,7 +189,7 @@ impl Scorer {
             }
         };
         if let Some(path) = &o.completed_out {
-            graspmap::complete::completed_format(path).map_err(py_error)?;
+            graspmap::views::complete::completed_format(path).map_err(py_error)?;
         }
         if let Some(path) = &o.normals_out {
             graspmap::cloud::CloudFormat::from_path(path).map_err(py_error)?;

@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
+use graspmap::base::names::Named;
 use graspmap::cloud::Units;
-use graspmap::names::Named;
 use graspmap::workflows::validate::{rank_outcomes, ranking as rank, Ranking};
 use graspmap::Gripper;
 use numpy::ndarray::Array2;

@@ -82,7 +82,7 @@ pub(super) fn run(args: BenchArgs) -> anyhow::Result<()> {
         None => None,
     };
     let (rows, failures) =
-        graspmap::bench::bench(scene, params, &poses, noise.as_ref(), args.runs)?;
+        graspmap::workflows::bench::bench(scene, params, &poses, noise.as_ref(), args.runs)?;
     if args.json {
         println!(
             "{}",

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use graspmap::map_table::MapTable;
+use graspmap::map::folder::MapTable;
 use graspmap::workflows::best::{self, BestOptions};
 
 /// Arguments of `graspmap best`.

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use graspmap::map_table::MapTable;
+use graspmap::map::folder::MapTable;
 use graspmap::workflows::compare;
 
 /// Arguments of `graspmap compare`.
@@ -80,7 +80,7 @@ pub(super) fn run(args: CompareArgs, quiet: bool) -> anyhow::Result<()> {
     }
     if let Some(out) = &args.out {
         std::fs::create_dir_all(out)?;
-        graspmap::map::write_atomic(
+        graspmap::base::files::write_atomic(
             &out.join("comparison.json"),
             serde_json::to_string_pretty(&comparison)?.as_bytes(),
         )?;

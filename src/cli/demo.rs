@@ -83,7 +83,7 @@ fn scene(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
     ] {
         let (vertices, faces) = graspmap::cloud::generate::mesh(shape);
         let lowest = vertices.iter().map(|v| v.z).fold(f32::INFINITY, f32::min);
-        graspmap::map::write_atomic(
+        graspmap::base::files::write_atomic(
             &dir.join(format!("{name}.ply")),
             &graspmap::cloud::encode_mesh(&vertices, None, &faces),
         )?;
@@ -95,7 +95,7 @@ fn scene(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
         );
     }
     let scene_path = dir.join("scene.toml");
-    graspmap::map::write_atomic(&scene_path, placed.as_bytes())?;
+    graspmap::base::files::write_atomic(&scene_path, placed.as_bytes())?;
     let (vertices, faces, labels) = load_scene(&scene_path)?;
     let camera = glam::Vec3::new(0.4, 0.0, 0.5);
     let (points, normals, point_labels) = scan_mesh_labelled(
@@ -105,7 +105,7 @@ fn scene(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
         &ScanCamera::new(camera, glam::Vec3::new(0.0, 0.0, 0.03)),
     )?;
     let view = dir.join("view.ply");
-    graspmap::map::write_atomic(
+    graspmap::base::files::write_atomic(
         &view,
         &graspmap::cloud::encode_labelled(
             &points,
@@ -154,7 +154,7 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
         graspmap::cloud::CloudFormat::Pcd(graspmap::cloud::PcdData::Binary),
         Some(camera),
     );
-    graspmap::map::write_atomic(&view_path, &bytes)?;
+    graspmap::base::files::write_atomic(&view_path, &bytes)?;
     let mut whole = Inputs::new(args.out.join("apple.ply"));
     whole.backend = args.backend;
     let whole = graspmap::prepare(&whole)?;
@@ -162,7 +162,7 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
         ("apple_view_without_camera", vec![]),
         (
             "apple_view_with_camera",
-            vec![graspmap::pipeline::CameraSource::File],
+            vec![graspmap::map::pipeline::CameraSource::File],
         ),
     ] {
         let mut inputs = Inputs::new(&view_path);

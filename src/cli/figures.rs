@@ -157,7 +157,7 @@ pub(super) fn run(args: FiguresArgs, quiet: bool) -> anyhow::Result<()> {
         captions += "\nScans: the YCB Object and Model Set (Calli et al. 2015), CC BY 4.0.\n";
     }
     let captions_path: &Path = &args.out.join("captions.md");
-    graspmap::map::write_atomic(captions_path, captions.as_bytes())?;
+    graspmap::base::files::write_atomic(captions_path, captions.as_bytes())?;
     if !quiet {
         println!("wrote {}", captions_path.display());
     }

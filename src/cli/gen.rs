@@ -132,7 +132,7 @@ pub(super) fn run(args: GenArgs, quiet: bool) -> anyhow::Result<()> {
             "invalid --out: --mesh writes .ply"
         );
         let (vertices, faces) = graspmap::cloud::generate::mesh(shape);
-        graspmap::map::write_atomic(
+        graspmap::base::files::write_atomic(
             &args.out,
             &graspmap::cloud::encode_mesh(&vertices, None, &faces),
         )?;
@@ -147,7 +147,7 @@ pub(super) fn run(args: GenArgs, quiet: bool) -> anyhow::Result<()> {
         return Ok(());
     }
     let (points, normals) = generate(shape, args.points, args.noise, args.seed);
-    graspmap::map::write_atomic(&args.out, &encode(&points, Some(&normals), format))?;
+    graspmap::base::files::write_atomic(&args.out, &encode(&points, Some(&normals), format))?;
     if !quiet {
         println!("wrote {} points to {}", points.len(), args.out.display());
     }

@@ -133,7 +133,7 @@ pub(super) fn run(args: GripperArgs, quiet: bool) -> anyhow::Result<()> {
     );
     match &args.out {
         Some(path) => {
-            graspmap::files::write_atomic(path, text.as_bytes())?;
+            graspmap::base::files::write_atomic(path, text.as_bytes())?;
             if !quiet {
                 let pad = out.gripper.pad();
                 println!(

@@ -1,7 +1,7 @@
 //! `graspmap info`: what a cloud is, as graspmap reads it.
 
 use clap::Args;
-use graspmap::names::Named;
+use graspmap::base::names::Named;
 
 use super::CloudArgs;
 
@@ -24,8 +24,8 @@ pub(crate) struct InfoArgs {
     #[arg(long, value_name = "FILE", requires = "segment")]
     pub completed_out: Option<std::path::PathBuf>,
     /// How --completed-out completes each object: symmetry, box, cylinder, prism or auto [default: auto] (mirror needs no plane: use map).
-    #[arg(long, value_parser = super::named::<graspmap::complete::Completion>(), requires = "completed_out")]
-    pub complete: Option<graspmap::complete::Completion>,
+    #[arg(long, value_parser = super::named::<graspmap::views::complete::Completion>(), requires = "completed_out")]
+    pub complete: Option<graspmap::views::complete::Completion>,
 }
 
 /// Runs `graspmap info`.
@@ -104,7 +104,7 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
             if let Some(path) = &args.completed_out {
                 let complete = args
                     .complete
-                    .unwrap_or(graspmap::complete::Completion::Auto);
+                    .unwrap_or(graspmap::views::complete::Completion::Auto);
                 let camera = cloud.viewpoint.ok_or_else(|| {
                     anyhow::anyhow!("--completed-out: {} records no camera (a PCD VIEWPOINT or the PLY camera comment scan writes)", args.cloud.cloud.display())
                 })?;
@@ -113,7 +113,7 @@ pub(super) fn run(args: InfoArgs) -> anyhow::Result<()> {
                     &s,
                     camera,
                     complete,
-                    graspmap::pipeline::DEFAULT_OCCLUSION_MARGIN,
+                    graspmap::map::pipeline::DEFAULT_OCCLUSION_MARGIN,
                 )?;
                 done.write(path)?;
                 let predicted = done.labels.iter().filter(|&&l| l == 1).count();

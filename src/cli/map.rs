@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use graspmap::pipeline::RadiusSpec;
+use graspmap::map::pipeline::RadiusSpec;
 use graspmap::Sampling;
 
 use super::picture::{self, PictureArgs};

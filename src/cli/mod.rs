@@ -119,7 +119,7 @@ pub(crate) use graspmap::poses::parse_vec3;
 
 /// The value parser of a library enum chosen by name: its names, with their help, are the
 /// flag's possible values.
-pub(crate) fn named<T: graspmap::names::Named + Clone + Send + Sync>(
+pub(crate) fn named<T: graspmap::base::names::Named + Clone + Send + Sync>(
 ) -> impl clap::builder::TypedValueParser<Value = T> {
     use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
     PossibleValuesParser::new(
@@ -193,7 +193,11 @@ impl GridArgs {
     /// The directions, the shells and the rolls.
     pub(crate) fn parse(
         &self,
-    ) -> anyhow::Result<(graspmap::Directions, graspmap::pipeline::RadiusSpec, usize)> {
+    ) -> anyhow::Result<(
+        graspmap::Directions,
+        graspmap::map::pipeline::RadiusSpec,
+        usize,
+    )> {
         let mut settings = graspmap::options::Settings::new("");
         options::apply(&mut settings, &self.values)?;
         Ok((
@@ -317,7 +321,8 @@ pub(crate) fn write_normals(
             other => other,
         };
         let bytes = graspmap::cloud::encode(&cloud.points, Some(&cloud.normals), format);
-        graspmap::map::write_atomic(path, &bytes).with_context(|| "writing --normals-out")?;
+        graspmap::base::files::write_atomic(path, &bytes)
+            .with_context(|| "writing --normals-out")?;
     }
     Ok(())
 }

@@ -98,13 +98,16 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
     let settings = super::settings_for(&args.cloud.cloud, &args.cloud.load, &args.score)?;
     let inputs = settings.inputs();
     if let Some(path) = &settings.completed_out {
-        graspmap::complete::completed_format(path).with_context(|| "--completed-out")?;
+        graspmap::views::complete::completed_format(path).with_context(|| "--completed-out")?;
     }
     if let Some(path) = &settings.normals_out {
         graspmap::cloud::CloudFormat::from_path(path).with_context(|| "--normals-out")?;
     }
     let start = std::time::Instant::now();
-    let cloud = graspmap::cloud::load(&inputs.cloud, &graspmap::pipeline::load_options(&inputs))?;
+    let cloud = graspmap::cloud::load(
+        &inputs.cloud,
+        &graspmap::map::pipeline::load_options(&inputs),
+    )?;
     super::warn_all(&cloud.warnings);
     let load_s = start.elapsed().as_secs_f64();
     let options = PlanOptions {

@@ -46,7 +46,7 @@ pub(super) fn run(args: RenderArgs, quiet: bool) -> anyhow::Result<()> {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(args.map_dir.join("map.json"))?)?;
     if let Some(which) = &args.gripper_at {
-        let table = graspmap::map_table::MapTable::read(&args.map_dir)?;
+        let table = graspmap::map::folder::MapTable::read(&args.map_dir)?;
         let i = graspmap::render::scene::pose_named(&table, which, &p.measure)?;
         let gripper: graspmap::Gripper =
             serde_json::from_value(json["gripper"].clone()).map_err(|e| {

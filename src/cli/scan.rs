@@ -99,7 +99,7 @@ pub(super) fn run(args: ScanArgs, quiet: bool) -> anyhow::Result<()> {
         input.display()
     );
     let bytes = graspmap::cloud::encode_view(&points, Some(&normals), format, Some(args.camera));
-    graspmap::map::write_atomic(&args.out, &bytes)
+    graspmap::base::files::write_atomic(&args.out, &bytes)
         .with_context(|| format!("writing {}", args.out.display()))?;
     if !quiet {
         println!(
@@ -136,7 +136,7 @@ fn scan_scene(
     );
     let bytes =
         graspmap::cloud::encode_labelled(&points, &normals, &point_labels, format, args.camera);
-    graspmap::map::write_atomic(&args.out, &bytes)
+    graspmap::base::files::write_atomic(&args.out, &bytes)
         .with_context(|| format!("writing {}", args.out.display()))?;
     if !quiet {
         let objects = point_labels.iter().filter(|l| **l > 0).count();

@@ -28,7 +28,7 @@ pub(crate) struct ScoreArgs {
 pub(super) fn run(args: ScoreArgs, quiet: bool) -> anyhow::Result<()> {
     let settings = super::settings_for(&args.cloud.cloud, &args.cloud.load, &args.score)?;
     let inputs = settings.inputs();
-    let (poses, warnings) = graspmap::poses::read_poses_csv(&args.poses)?;
+    let (poses, warnings) = graspmap::map::poses_csv::read_poses_csv(&args.poses)?;
     super::warn_all(&warnings);
     let prepared = graspmap::prepare(&inputs)?;
     super::warn_all(&prepared.cloud.warnings);

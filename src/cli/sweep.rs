@@ -67,8 +67,8 @@ pub(super) fn run(args: SweepArgs, quiet: bool) -> anyhow::Result<()> {
         rows.push(row);
     }
     let (csv, md) = sweep::tables(&rows, &args.measure, args.threshold);
-    graspmap::map::write_atomic(&args.out.join("sweep.csv"), csv.as_bytes())?;
-    graspmap::map::write_atomic(&args.out.join("sweep.md"), md.as_bytes())?;
+    graspmap::base::files::write_atomic(&args.out.join("sweep.csv"), csv.as_bytes())?;
+    graspmap::base::files::write_atomic(&args.out.join("sweep.md"), md.as_bytes())?;
     let bars: Vec<(String, f32)> = rows
         .iter()
         .map(|r| (r.variant.clone(), r.graspable_fraction as f32))

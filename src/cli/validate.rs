@@ -47,11 +47,11 @@ pub(super) fn run(args: ValidateArgs, quiet: bool) -> anyhow::Result<()> {
         &args.trials,
     )?;
     std::fs::create_dir_all(&args.out)?;
-    graspmap::map::write_atomic(
+    graspmap::base::files::write_atomic(
         &args.out.join("trials.csv"),
         validate::trials_csv(&map, &trials, &v)?.as_bytes(),
     )?;
-    graspmap::map::write_atomic(
+    graspmap::base::files::write_atomic(
         &args.out.join("validation.json"),
         serde_json::to_string_pretty(&v)?.as_bytes(),
     )?;

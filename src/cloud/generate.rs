@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 
 use glam::{DVec3, Vec3};
 
-use crate::rng::SplitMix64;
+use crate::base::rng::SplitMix64;
 
 /// A generated object's shape.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,7 +57,7 @@ pub fn write_generated(path: &std::path::Path, shape: Shape, n: usize) -> crate:
         Some(&normals),
         super::CloudFormat::Ply(super::Encoding::BinaryLe),
     );
-    crate::files::write_atomic(path, &bytes)
+    crate::base::files::write_atomic(path, &bytes)
 }
 
 fn spherical(theta: f64, phi: f64) -> DVec3 {

@@ -137,7 +137,10 @@ const HULL_POINTS: usize = 1024;
 /// The volume and volume centroid of the convex hull of `points` together with their
 /// shadow on `plane` (an object seen standing on a table: what lies under it is object),
 /// or of the points alone without a plane.
-pub fn shadow_hull(points: &[Vec3], plane: Option<&crate::plane::Plane>) -> Option<(f64, DVec3)> {
+pub fn shadow_hull(
+    points: &[Vec3],
+    plane: Option<&crate::cloud::plane::Plane>,
+) -> Option<(f64, DVec3)> {
     let step = points.len().div_ceil(HULL_POINTS).max(1);
     let mut pts: Vec<Vec3> = points.iter().step_by(step).copied().collect();
     if let Some(plane) = plane {
@@ -246,9 +249,9 @@ mod tests {
                 }
             }
         }
-        let mut rng = crate::rng::SplitMix64::new(3);
+        let mut rng = crate::base::rng::SplitMix64::new(3);
         for _ in 0..500 {
-            let u = |r: &mut crate::rng::SplitMix64| r.next_f64() as f32;
+            let u = |r: &mut crate::base::rng::SplitMix64| r.next_f64() as f32;
             pts.push(Vec3::new(
                 1.0 + 0.2 * u(&mut rng),
                 -2.0 + 0.1 * u(&mut rng),

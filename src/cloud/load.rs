@@ -20,7 +20,7 @@ pub enum Units {
     Mm,
 }
 
-impl crate::names::Named for Units {
+impl crate::base::names::Named for Units {
     const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
         (Units::M, "m", "Metres (no scaling)"),
         (Units::Mm, "mm", "Millimetres (scaled by 0.001)"),
@@ -39,7 +39,7 @@ pub enum NormalsMode {
     Estimate,
 }
 
-impl crate::names::Named for NormalsMode {
+impl crate::base::names::Named for NormalsMode {
     const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
         (
             NormalsMode::Auto,

@@ -2,7 +2,7 @@
 
 use glam::{DVec3, Vec3};
 
-use crate::rng::SplitMix64;
+use crate::base::rng::SplitMix64;
 
 /// `n` points on the mesh surface, area-weighted, each with its face's normal (by winding).
 /// The same mesh, `n` and `seed` always give the same points.

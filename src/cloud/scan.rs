@@ -5,8 +5,8 @@
 
 use glam::Vec3;
 
+use crate::base::rng::SplitMix64;
 use crate::error::{Error, Result};
-use crate::rng::SplitMix64;
 
 /// Depth noise along each ray.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

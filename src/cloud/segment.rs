@@ -4,9 +4,9 @@
 use glam::{DMat3, DVec3, Vec3};
 use rayon::prelude::*;
 
+use crate::base::rng::SplitMix64;
+use crate::cloud::plane::Plane;
 use crate::error::{Error, Result};
-use crate::plane::Plane;
-use crate::rng::SplitMix64;
 
 /// RANSAC trials: fixed, so that a seed gives one answer.
 pub const RANSAC_ITERATIONS: usize = 500;

@@ -13,7 +13,7 @@ pub enum Colormap {
     Gray,
 }
 
-impl crate::names::Named for Colormap {
+impl crate::base::names::Named for Colormap {
     const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
         (
             Colormap::Viridis,

@@ -176,5 +176,5 @@ pub fn export_glb(path: &Path, scene: &MapScene, field: &Field, lut: &[[f32; 3]]
         },
     ];
     let (doc, bin) = layout(&parts);
-    crate::files::write_atomic(path, &container(&doc, &bin))
+    crate::base::files::write_atomic(path, &container(&doc, &bin))
 }

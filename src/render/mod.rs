@@ -44,7 +44,7 @@ pub enum Projection {
     Mollweide,
 }
 
-impl crate::names::Named for Projection {
+impl crate::base::names::Named for Projection {
     const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
         (
             Projection::Sphere,
@@ -149,7 +149,7 @@ impl Picture {
                 image::ExtendedColorType::Rgba8,
             )
             .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
-        crate::files::write_atomic(path, &bytes)
+        crate::base::files::write_atomic(path, &bytes)
     }
 }
 

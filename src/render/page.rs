@@ -28,12 +28,12 @@ use super::picture::{object_name, with_occluded, PictureSpec};
 use super::scene::hand_at;
 use super::view::to_byte;
 use super::Colormap;
+use crate::base::names::Named;
 use crate::error::{Error, Result};
-use crate::map_table::MapTable;
-use crate::names::Named;
+use crate::map::folder::MapTable;
+use crate::map::table::{Column, Table};
 use crate::poses::Pose;
 use crate::score::Status;
-use crate::table::{Column, Table};
 
 /// Latitude rows of the page's sphere mesh (vertices: `SPHERE_LATS + 1` rows).
 pub const SPHERE_LATS: usize = 128;
@@ -287,7 +287,7 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
 
 /// Writes the page of `input` to `path` (through a temporary file renamed into place).
 pub fn write_page(path: &Path, input: &PageInput<'_>) -> Result<()> {
-    crate::files::write_atomic(path, page_html(input)?.as_bytes())
+    crate::base::files::write_atomic(path, page_html(input)?.as_bytes())
 }
 
 /// Writes the page of `map` (about to be written, or written, to `dir`), whose object has
@@ -323,7 +323,7 @@ pub fn write_dir_page(
     spec: &PictureSpec,
     out: &Path,
 ) -> Result<()> {
-    let (csv, table, json) = crate::map_table::read_folder(dir)?;
+    let (csv, table, json) = crate::map::folder::read_folder(dir)?;
     let object = super::scene::map_cloud(&json, &dir.join("map.json"), cloud)?;
     // A completed cloud (`--completed-out`) labels its predicted points 1.
     let predicted: Option<Vec<bool>> = object
@@ -515,9 +515,9 @@ fn measure_data(
             super::scene::best_ok(g.poses.iter().copied(), |i| table.status[i], |i| column[i]);
         best.push(top.unwrap_or(g.poses[0]));
     }
-    let top = crate::map_table::best(
+    let top = crate::map::folder::best(
         table,
-        &crate::map_table::BestOptions {
+        &crate::map::folder::BestOptions {
             measure: name.into(),
             top: TOP,
             min_distance: None,

@@ -60,5 +60,5 @@ pub fn export_ply(path: &Path, scene: &MapScene, field: &Field, lut: &[[f32; 3]]
     for f in &faces {
         let _ = writeln!(out, "3 {} {} {}", f[0], f[1], f[2]);
     }
-    crate::files::write_atomic(path, out.as_bytes())
+    crate::base::files::write_atomic(path, out.as_bytes())
 }

@@ -7,8 +7,8 @@ use glam::Vec3;
 use super::field::{aggregate, Aggregate, DirectionValue, PoseSample};
 use crate::cloud::{self, LoadOptions, Units};
 use crate::error::{Error, Result};
+use crate::map::folder::MapTable;
 use crate::map::GraspMap;
-use crate::map_table::MapTable;
 use crate::score::Status;
 
 /// A map ready to draw.

@@ -10,10 +10,10 @@ use wide::{f32x8, CmpGe, CmpLe, CmpLt};
 use super::measures::measures;
 use super::robust::{accumulate, robust_mean, Accumulator, Noise, Robust};
 use super::scene::{Lanes, Node, Scene, Tree, BLOCK, KIND_OBJECT};
-use super::views::{Camera, Views, FAR, MIN_AXIS_COSINE, TILE};
 use super::{Plane, PoseResult, ScoreParams, Status, Work};
 use crate::gripper::{BoxGroup, Solid, SolidBox};
 use crate::poses::{Frame, Pose};
+use crate::views::depth::{Camera, Views, FAR, MIN_AXIS_COSINE, TILE};
 
 /// A pose frame prepared for transforming points: `q = (c·p − c·o, b·p − b·o, a·p − a·o)`.
 #[derive(Clone, Copy, Debug)]

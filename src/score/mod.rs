@@ -6,18 +6,16 @@ pub mod hold;
 pub mod measures;
 pub mod robust;
 pub mod scene;
-pub mod views;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::Vec3;
 use rayon::prelude::*;
 
-pub use crate::plane::Plane;
+pub use crate::cloud::plane::Plane;
 pub use hold::{Hold, HoldModel, HoldParams};
 pub use robust::{Noise, PoseNoise, Robust};
 pub use scene::Scene;
-pub use views::Views;
 
 use crate::error::{Error, Result};
 use crate::gripper::Gripper;
@@ -250,7 +248,7 @@ pub enum Backend {
     Gpu,
 }
 
-impl crate::names::Named for Backend {
+impl crate::base::names::Named for Backend {
     const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
         (
             Backend::Auto,

@@ -5,9 +5,9 @@
 use glam::{DQuat, DVec3, Quat, Vec3};
 
 use super::{PoseResult, Status};
+use crate::base::rng::SplitMix64;
 use crate::error::{Error, Result};
 use crate::poses::{Pose, ReachCone};
-use crate::rng::SplitMix64;
 
 /// `--noise-samples` by default.
 pub const DEFAULT_NOISE_SAMPLES: usize = 32;

@@ -4,7 +4,7 @@
 
 use glam::Vec3;
 
-use super::views::Views;
+use crate::views::depth::Views;
 
 /// Points per block at most (`BLOCK` in `shaders/score.wgsl` too). 32 culls more tightly
 /// than 64 on the CPU (1.57 s against 1.74 s for the YCB apple map).

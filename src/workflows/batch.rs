@@ -9,7 +9,7 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::pipeline::{Inputs, RadiusSpec};
+use crate::map::pipeline::{Inputs, RadiusSpec};
 use crate::poses::Directions;
 use crate::score::Scorer;
 
@@ -472,7 +472,7 @@ pub fn run(
         objects: reports,
     };
     let json = serde_json::to_string_pretty(&report).expect("the report serialises");
-    crate::files::write_atomic(&out.join(options.shard.report_name()), json.as_bytes())?;
+    crate::base::files::write_atomic(&out.join(options.shard.report_name()), json.as_bytes())?;
     Ok(report)
 }
 

@@ -6,10 +6,10 @@ use std::path::Path;
 use glam::{Mat3, Vec3};
 
 use crate::error::{Error, Result};
-use crate::map_table::MapTable;
-use crate::table::{Column, Table};
+use crate::map::folder::MapTable;
+use crate::map::table::{Column, Table};
 
-pub use crate::map_table::{best, BestOptions, SUPPRESSION_ANGLE_DEG};
+pub use crate::map::folder::{best, BestOptions, SUPPRESSION_ANGLE_DEG};
 
 /// Appends the pose columns of `best.csv` and `plan.csv` (`px..qw`, the approach `ax..az`
 /// and the closing axis `cx..cz`) of `poses`.
@@ -151,9 +151,9 @@ pub fn write_best(
         graspnet.extend_from_slice(&row17);
         matrices.extend_from_slice(&row16);
     }
-    crate::files::write_atomic(&out.join("best.csv"), csv.to_csv().as_bytes())?;
+    crate::base::files::write_atomic(&out.join("best.csv"), csv.to_csv().as_bytes())?;
     let doc = serde_json::json!({"measure": options.measure, "top": options.top, "min_distance": options.min_distance, "grasps": json});
-    crate::files::write_atomic(
+    crate::base::files::write_atomic(
         &out.join("best.json"),
         serde_json::to_string_pretty(&doc).expect("json").as_bytes(),
     )?;

@@ -534,6 +534,6 @@ pub fn calibrate_files(paths: &[PathBuf], out: &Path, options: &CalibrateOptions
     let trials = read_trials(paths, &options.features)?;
     let doc = calibrate(&trials, options)?;
     let text = serde_json::to_string_pretty(&doc).expect("json") + "\n";
-    crate::files::write_atomic(out, text.as_bytes())?;
+    crate::base::files::write_atomic(out, text.as_bytes())?;
     Ok(doc)
 }

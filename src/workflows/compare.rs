@@ -8,7 +8,7 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::map_table::MapTable;
+use crate::map::folder::MapTable;
 use crate::render::field::{aggregate, Aggregate, DirectionValue, PoseSample};
 use crate::score::Status;
 

@@ -3,6 +3,7 @@
 //! writers they share.
 
 pub mod batch;
+pub mod bench;
 pub mod best;
 pub mod calibrate;
 pub mod compare;

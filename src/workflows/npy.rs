@@ -29,5 +29,5 @@ pub fn write_f32(path: &Path, shape: &[usize], data: &[f32]) -> Result<()> {
     for v in data {
         out.extend_from_slice(&v.to_le_bytes());
     }
-    crate::files::write_atomic(path, &out)
+    crate::base::files::write_atomic(path, &out)
 }

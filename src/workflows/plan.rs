@@ -8,15 +8,16 @@ use std::time::Instant;
 use glam::{Quat, Vec3};
 use serde::Serialize;
 
+use crate::base::rng::SplitMix64;
+use crate::cloud::plane::Plane;
 use crate::cloud::segment::{segment_labels, segment_plane, SegmentOptions, Segments};
 use crate::cloud::{Cloud, ComSource};
 use crate::error::{Error, Result};
-use crate::pipeline::{prepare_parts, Inputs};
-use crate::plane::Plane;
+use crate::map::pipeline::{prepare_parts, Inputs};
 use crate::poses::{Directions, Pose};
-use crate::rng::SplitMix64;
 use crate::score::cpu::certainly_not_ok;
-use crate::score::{PoseResult, Scorer, Status, Views};
+use crate::score::{PoseResult, Scorer, Status};
+use crate::views::Views;
 
 /// How a scene is split into a plane and objects (SPEC §15).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -28,7 +29,7 @@ pub enum Segmentation {
     Labels,
 }
 
-impl crate::names::Named for Segmentation {
+impl crate::base::names::Named for Segmentation {
     const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
         (
             Segmentation::Plane,
@@ -155,7 +156,7 @@ pub struct PlanObject {
     pub complete_note: Option<String>,
     /// Every prediction tried, with its fit and why it was not taken (as `map.json`'s
     /// `completion.candidates`).
-    pub complete_candidates: Vec<crate::complete::Candidate>,
+    pub complete_candidates: Vec<crate::views::complete::Candidate>,
 }
 
 /// A plan: the grasps, best first, and what was found and done.
@@ -236,7 +237,7 @@ pub struct CompletedObjects {
 impl CompletedObjects {
     /// Writes the points to `path` (`.ply` or `.pcd`) with their `label` field.
     pub fn write(&self, path: &std::path::Path) -> Result<()> {
-        crate::complete::write_completed(
+        crate::views::complete::write_completed(
             path,
             &self.points,
             &self.normals,
@@ -252,9 +253,12 @@ pub fn complete_objects(
     cloud: &Cloud,
     segments: &Segments,
     camera: Vec3,
-    method: crate::complete::Completion,
+    method: crate::views::complete::Completion,
     margin: f32,
-) -> Result<(CompletedObjects, Vec<Vec<crate::complete::Candidate>>)> {
+) -> Result<(
+    CompletedObjects,
+    Vec<Vec<crate::views::complete::Candidate>>,
+)> {
     let mut out = CompletedObjects {
         camera,
         ..Default::default()
@@ -269,9 +273,9 @@ pub fn complete_objects(
     let mut tried = Vec::with_capacity(segments.objects.len());
     for idx in &segments.objects {
         let object = object_cloud(cloud, idx, segments.plane.as_ref(), None);
-        let done = crate::complete::complete(
+        let done = crate::views::complete::complete(
             method,
-            &crate::complete::Input {
+            &crate::views::complete::Input {
                 points: &object.points,
                 normals: &object.normals,
                 plane: segments.plane.as_ref(),
@@ -285,7 +289,7 @@ pub fn complete_objects(
         points.extend_from_slice(&done.points);
         normals.extend_from_slice(&done.normals);
         labels.extend(std::iter::repeat_n(1, done.points.len()));
-        methods.push(crate::names::Named::name(done.method).to_string());
+        methods.push(crate::base::names::Named::name(done.method).to_string());
         tried.push(done.candidates);
     }
     Ok((out, tried))
@@ -498,8 +502,8 @@ pub fn plan(
     let gripper = inputs.gripper.with_clearance(options.clearance)?;
     let start = Instant::now();
     let camera = inputs.cameras.iter().find_map(|c| match c {
-        crate::pipeline::CameraSource::At(p) => Some(*p),
-        crate::pipeline::CameraSource::File => cloud.viewpoint,
+        crate::map::pipeline::CameraSource::At(p) => Some(*p),
+        crate::map::pipeline::CameraSource::File => cloud.viewpoint,
     });
     let toward = camera.or(cloud.viewpoint);
     let segments: Segments = match options.segmentation {
@@ -571,7 +575,7 @@ pub fn plan(
                 object_inputs.obstacles = None;
                 // The unseen side completed when the object stands on a plane (SPEC §10).
                 if object_inputs.complete.is_none() && segments.plane.is_some() {
-                    object_inputs.complete = Some(crate::complete::Completion::Auto);
+                    object_inputs.complete = Some(crate::views::complete::Completion::Auto);
                 }
                 // Gravity pulls towards the table (SPEC §16).
                 if object_inputs.gravity.is_none() {
@@ -670,7 +674,10 @@ pub fn plan(
             poses_scored: evaluated,
             ok,
             complete: prepared.completion.as_ref().map_or_else(
-                || crate::names::Named::name(prepared.inputs.complete.unwrap_or_default()).into(),
+                || {
+                    crate::base::names::Named::name(prepared.inputs.complete.unwrap_or_default())
+                        .into()
+                },
                 |c| c.method.clone(),
             ),
             predicted_points: prepared.cloud.points.len() - prepared.observed_points,
@@ -783,7 +790,7 @@ pub fn write_plan(
     gripper: &crate::Gripper,
     out: &Path,
 ) -> Result<()> {
-    use crate::table::{Column, Table};
+    use crate::map::table::{Column, Table};
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let g = &plan.grasps;
     let frames: Vec<crate::poses::Frame> = g.iter().map(|x| x.pose.frame()).collect();
@@ -810,7 +817,7 @@ pub fn write_plan(
         "predicted",
         Column::Int(g.iter().map(|x| x.predicted as i64).collect()),
     );
-    crate::files::write_atomic(&out.join("plan.csv"), csv.to_csv().as_bytes())?;
+    crate::base::files::write_atomic(&out.join("plan.csv"), csv.to_csv().as_bytes())?;
     let pad = gripper.pad();
     let mut graspnet = Vec::new();
     let mut matrices = Vec::new();
@@ -856,7 +863,7 @@ pub fn write_plan(
             "quaternion_xyzw": [x.pose.rotation.x, x.pose.rotation.y, x.pose.rotation.z, x.pose.rotation.w],
         })).collect::<Vec<_>>(),
     });
-    crate::files::write_atomic(
+    crate::base::files::write_atomic(
         &out.join("plan.json"),
         serde_json::to_string_pretty(&doc).expect("json").as_bytes(),
     )

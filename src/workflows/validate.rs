@@ -7,9 +7,10 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::map::pipeline::Prepared;
+use crate::map::poses_csv::read_poses_from;
 use crate::map::{GraspMap, SamplingInfo};
-use crate::pipeline::Prepared;
-use crate::poses::{read_poses_from, PoseSet};
+use crate::poses::PoseSet;
 use crate::render::scene::measure_reader;
 
 /// One trial's grades: task completed (0/1), motion stable (0/1), damage and appearance (1..5).

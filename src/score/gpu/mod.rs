@@ -17,11 +17,11 @@ use super::measures::Derived;
 use super::robust::Noise;
 use super::scene::{Scene, Tree, BLOCK};
 pub use super::scene::{DEFAULT_CHUNK_BLOCKS, KIND_OBJECT};
-use super::views::{Camera, FAR, MAX_CAMERAS};
 use super::{PoseResult, ScoreParams};
 use crate::error::{Error, Result};
 use crate::gpu::{AdapterFilter, AdapterSummary, Gpu};
 use crate::poses::Pose;
+use crate::views::depth::{Camera, FAR, MAX_CAMERAS};
 
 /// The WGSL source of the scorer.
 pub const SHADER: &str = include_str!("../../../shaders/score.wgsl");

@@ -1,17 +1,25 @@
 //! A scored map: poses, results and the run's metadata; `map.csv` and `map.json` (SPEC §9).
 
+pub mod columns;
+pub mod decimal;
+pub mod folder;
+pub mod pipeline;
+pub mod poses_csv;
+pub mod table;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::base::files::write_atomic;
 use crate::error::{Error, Result};
 use crate::gripper::Gripper;
+use crate::map::table::{Column, Table};
 use crate::poses::{Pose, PoseSet};
 use crate::score::{PoseResult, Status};
-use crate::table::{Column, Table};
 
-pub use crate::columns::{COLUMNS, HOLD_COLUMNS, OUTCOME_COLUMNS, ROBUST_COLUMNS};
+pub use columns::{COLUMNS, HOLD_COLUMNS, OUTCOME_COLUMNS, ROBUST_COLUMNS};
 
 /// Reads one figure of a result.
 pub type Measure = fn(&PoseResult) -> f32;
@@ -187,7 +195,7 @@ pub struct CompletionInfo {
     /// The cameras added as having seen them.
     pub virtual_cameras: Vec<[f32; 3]>,
     /// Every prediction tried, with its fit.
-    pub candidates: Vec<crate::complete::Candidate>,
+    pub candidates: Vec<crate::views::complete::Candidate>,
     /// Why nothing was completed, when nothing was.
     pub note: Option<String>,
     /// Seconds the completion took.
@@ -548,5 +556,3 @@ impl GraspMap {
         self.to_table().write_parquet(&dir.join("map.parquet"))
     }
 }
-
-pub use crate::files::write_atomic;

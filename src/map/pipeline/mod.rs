@@ -91,7 +91,7 @@ impl CameraSource {
     }
 }
 
-pub use crate::complete::Completion;
+pub use crate::views::complete::Completion;
 
 /// What both `map` and `score` take.
 #[derive(Clone, Debug)]
@@ -394,9 +394,9 @@ fn prepare_with(
             .fold(0.0f32, f32::max);
     } else if complete != Completion::None {
         let start = Instant::now();
-        let done = crate::complete::complete(
+        let done = crate::views::complete::complete(
             complete,
-            &crate::complete::Input {
+            &crate::views::complete::Input {
                 points: &cloud.points,
                 normals: &cloud.normals,
                 plane: inputs.plane.as_ref(),
@@ -404,14 +404,14 @@ fn prepare_with(
                 margin: inputs.occlusion_margin,
             },
         )?;
-        if done.cameras.len() + view_positions.len() > crate::score::views::MAX_CAMERAS {
+        if done.cameras.len() + view_positions.len() > crate::views::depth::MAX_CAMERAS {
             return Err(Error::invalid(
                 "complete",
                 format!(
                     "{} cameras and their {} virtual ones exceed {}",
                     view_positions.len(),
                     done.cameras.len(),
-                    crate::score::views::MAX_CAMERAS
+                    crate::views::depth::MAX_CAMERAS
                 ),
             ));
         }
@@ -439,8 +439,8 @@ fn prepare_with(
                 .fold(0.0f32, f32::max);
         }
         completion = Some(crate::map::CompletionInfo {
-            requested: crate::names::Named::name(complete).into(),
-            method: crate::names::Named::name(done.method).into(),
+            requested: crate::base::names::Named::name(complete).into(),
+            method: crate::base::names::Named::name(done.method).into(),
             predicted_points: done.points.len(),
             virtual_cameras: if done.points.is_empty() {
                 Vec::new()
@@ -502,10 +502,10 @@ fn prepare_with(
             .enumerate()
             .map(|(k, &c)| {
                 inputs.camera_pixel.unwrap_or_else(|| {
-                    let a = crate::score::views::default_pixel(&cloud.points, spacing, c);
+                    let a = crate::views::depth::default_pixel(&cloud.points, spacing, c);
                     if fitted && k >= cameras.len() {
-                        let sparse = crate::complete::MIN_PREDICTED_SPACING.max(spacing);
-                        a.max(crate::score::views::default_pixel(&cloud.points, sparse, c))
+                        let sparse = crate::views::complete::MIN_PREDICTED_SPACING.max(spacing);
+                        a.max(crate::views::depth::default_pixel(&cloud.points, sparse, c))
                     } else {
                         a
                     }
@@ -528,7 +528,7 @@ fn prepare_with(
             real_view = view_positions.len() - cameras.len();
         }
         let occluders: &[Vec3] = if scene_obstacles { &obstacles } else { &[] };
-        scene.views = crate::score::Views::build_in_scene(
+        scene.views = crate::views::Views::build_in_scene(
             &cloud.points,
             occluders,
             real_view..real_view + cameras.len(),
@@ -568,7 +568,8 @@ impl Prepared {
             image_size: real.iter().map(|c| [c.width, c.height]).collect(),
             occlusion_margin: self.inputs.occlusion_margin,
             occlusion: if views.strict { "strict" } else { "bodies" }.into(),
-            complete: crate::names::Named::name(self.inputs.complete.unwrap_or_default()).into(),
+            complete: crate::base::names::Named::name(self.inputs.complete.unwrap_or_default())
+                .into(),
             mirrored_points: self.mirrored_points,
             completion: self.completion.clone(),
         })
@@ -577,7 +578,7 @@ impl Prepared {
     /// Writes the object's points and those completion predicted to `path` (`.ply` or
     /// `.pcd`, with a `label` field: 0 seen, 1 predicted; the first camera as the viewpoint).
     pub fn write_completed(&self, path: &std::path::Path) -> Result<()> {
-        crate::complete::write_completed(
+        crate::views::complete::write_completed(
             path,
             &self.cloud.points,
             &self.cloud.normals,

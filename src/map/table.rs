@@ -62,7 +62,7 @@ impl Column {
                 let _ = write!(out, "{}", v[row]);
             }
             // Display of f32 (the shortest text that reads back as the same f32), faster.
-            Column::Float(v) => crate::decimal::push_f32(out, v[row]),
+            Column::Float(v) => crate::map::decimal::push_f32(out, v[row]),
             Column::Text(v) => out.push_str(&v[row]),
         }
     }
@@ -215,7 +215,7 @@ impl Table {
     /// strings, zstd-compressed, one row group.
     pub fn write_parquet(&self, path: &Path) -> Result<()> {
         let bytes = self.to_parquet().map_err(|e| parquet_error(path, e))?;
-        crate::files::write_atomic(path, &bytes)
+        crate::base::files::write_atomic(path, &bytes)
     }
 
     /// The table as the bytes of a Parquet file, as [`Table::write_parquet`] writes it.

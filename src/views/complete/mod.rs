@@ -14,9 +14,9 @@ use glam::{Vec2, Vec3};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use serde::Serialize;
 
+use crate::cloud::plane::Plane;
 use crate::error::{Error, Result};
-use crate::plane::Plane;
-use crate::score::Views;
+use crate::views::Views;
 
 /// How the unseen side is completed (`--complete`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -49,7 +49,7 @@ pub enum Completion {
     Auto,
 }
 
-impl crate::names::Named for Completion {
+impl crate::base::names::Named for Completion {
     const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
         (Completion::None, "none", "No completion: unseen space stays unseen"),
         (
@@ -281,7 +281,7 @@ impl<'a> Evidence<'a> {
         let alphas: Vec<f32> = input
             .cameras
             .iter()
-            .map(|&c| crate::score::views::default_pixel(input.points, spacing, c))
+            .map(|&c| crate::views::depth::default_pixel(input.points, spacing, c))
             .collect();
         let views = Views::build(
             input.points,
@@ -447,7 +447,7 @@ impl<'a> Evidence<'a> {
     /// camera and side it did not see, each facing that side square (along its normal, at the
     /// real camera's distance and elevation): a side seen at a grazing angle puts a finger
     /// beside it behind the nearest depth of its coarse pixels, square it does not. When those
-    /// and the real cameras would pass [`crate::score::views::MAX_CAMERAS`], the real cameras
+    /// and the real cameras would pass [`crate::views::depth::MAX_CAMERAS`], the real cameras
     /// turned half a turn instead.
     fn facing_cameras(&self, centre: Vec3, sides: [Vec3; 2]) -> Vec<Vec3> {
         let n = self.frame.n;
@@ -461,7 +461,7 @@ impl<'a> Evidence<'a> {
                 }
             }
         }
-        if out.len() + self.input.cameras.len() > crate::score::views::MAX_CAMERAS {
+        if out.len() + self.input.cameras.len() > crate::views::depth::MAX_CAMERAS {
             return self.turned_cameras(centre);
         }
         out
@@ -1072,7 +1072,7 @@ fn fit_symmetry(ev: &Evidence<'_>) -> Option<Prediction> {
 /// the pipeline does itself). `box`, `cylinder` and `symmetry` need the plane and a camera;
 /// `auto` completes nothing without them.
 pub fn complete(method: Completion, input: &Input<'_>) -> Result<Completed> {
-    let name = crate::names::Named::name(method);
+    let name = crate::base::names::Named::name(method);
     let none = |note: &str| Completed {
         note: Some(note.into()),
         ..Default::default()
@@ -1186,7 +1186,7 @@ pub fn write_completed(
 ) -> Result<()> {
     let format = completed_format(path)?;
     let bytes = crate::cloud::encode_labelled(points, normals, labels, format, viewpoint);
-    crate::files::write_atomic(path, &bytes)
+    crate::base::files::write_atomic(path, &bytes)
 }
 
 #[cfg(test)]

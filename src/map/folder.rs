@@ -7,9 +7,9 @@ use std::path::Path;
 use glam::{Quat, Vec3};
 
 use crate::error::{Error, Result};
+use crate::map::table::{Column, Table};
 use crate::poses::Pose;
 use crate::score::Status;
-use crate::table::{Column, Table};
 
 /// The rows of a `map.csv`.
 #[derive(Clone, Debug)]
