@@ -13,11 +13,11 @@ use glam::Vec3;
 use crate::base::names::Named;
 use crate::cloud::{NormalsMode, PcdData, Units};
 use crate::error::{Error, Result};
-use crate::map::pipeline::{CameraSource, Completion, RadiusSpec, ReachCone};
+use crate::gripper::Gripper;
+use crate::map::pipeline::{CameraSource, Completion, Inputs, RadiusSpec, ReachCone};
 use crate::poses::{parse_vec3, Directions};
 use crate::render::{picture, Aggregate, Colormap, PictureSpec, Projection};
-use crate::score::PoseNoise;
-use crate::{Backend, Gripper, Inputs};
+use crate::score::{Backend, PoseNoise};
 
 /// Which commands take an option.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

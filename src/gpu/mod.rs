@@ -1,88 +1,18 @@
-//! The device layer shared by the GPU scorer: adapter choice, limits, error scopes and
-//! device loss, turned into library errors.
+//! The device layer shared by the GPU scorer and the GPU renderer: adapter choice
+//! ([`list_adapters`], [`AdapterFilter`]), the device with its limits, error scopes and
+//! device loss turned into library errors ([`Gpu`]), and the bind-group helpers both use.
+
+mod adapters;
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use crate::error::{Error, Result};
+use adapters::{adapters, is_hardware, rank, summary};
+pub use adapters::{list_adapters, AdapterFilter, AdapterSummary};
 
 /// How long a submission may run before the device is reported as hung.
 const SUBMISSION_TIMEOUT: Duration = Duration::from_secs(600);
-
-/// What `graspmap devices` lists about an adapter.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct AdapterSummary {
-    /// The adapter's name, e.g. "NVIDIA H100" or "llvmpipe (LLVM 15.0.6, 256 bits)".
-    pub name: String,
-    /// Vulkan, Metal, Dx12 or Gl.
-    pub backend: String,
-    /// DiscreteGpu, IntegratedGpu, VirtualGpu, Cpu or Other.
-    pub device_type: String,
-    /// The driver and its version.
-    pub driver: String,
-}
-
-/// Which adapters an adapter search accepts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum AdapterFilter {
-    /// Only hardware GPUs (discrete, integrated, virtual): what `--backend auto` wants.
-    Hardware,
-    /// Any adapter, software ones included: what `--backend gpu` accepts.
-    Any,
-}
-
-fn summary(info: &wgpu::AdapterInfo) -> AdapterSummary {
-    AdapterSummary {
-        name: info.name.clone(),
-        backend: format!("{:?}", info.backend),
-        device_type: format!("{:?}", info.device_type),
-        driver: format!("{} {}", info.driver, info.driver_info)
-            .trim()
-            .to_string(),
-    }
-}
-
-fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
-    let device = match info.device_type {
-        wgpu::DeviceType::DiscreteGpu => 0,
-        wgpu::DeviceType::IntegratedGpu => 1,
-        wgpu::DeviceType::VirtualGpu => 2,
-        wgpu::DeviceType::Other => 3,
-        wgpu::DeviceType::Cpu => 4,
-    };
-    let backend = match info.backend {
-        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 0,
-        _ => 1,
-    };
-    (device, backend)
-}
-
-fn is_hardware(info: &wgpu::AdapterInfo) -> bool {
-    matches!(
-        info.device_type,
-        wgpu::DeviceType::DiscreteGpu
-            | wgpu::DeviceType::IntegratedGpu
-            | wgpu::DeviceType::VirtualGpu
-    )
-}
-
-/// The adapters of the primary backends (Vulkan, Metal, DX12), or of GL when those have none.
-fn adapters() -> Vec<wgpu::Adapter> {
-    let instance =
-        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-    let primary = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
-    if !primary.is_empty() {
-        return primary;
-    }
-    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::GL))
-}
-
-/// Every adapter wgpu finds on this machine, best first.
-pub fn list_adapters() -> Vec<AdapterSummary> {
-    let mut infos: Vec<wgpu::AdapterInfo> = adapters().iter().map(|a| a.get_info()).collect();
-    infos.sort_by_key(rank);
-    infos.iter().map(summary).collect()
-}
 
 /// An open device with its queue, the adapter it came from, and a record of errors the
 /// device reported outside an error scope (and of its loss).

@@ -1,10 +1,14 @@
-//! Wrist poses (SPEC §3): directions on the sphere, shells, rolls, and pose lists from CSV.
+//! Wrist poses (SPEC §3): a pose and its frame, pose sets with their grid index, the roll
+//! basis; the map's sampling (directions, shells, rolls: [`Sampling`]) and the reach cone
+//! ([`ReachCone`]).
 
-use std::f32::consts::PI;
+mod reach;
+mod sampling;
 
 use glam::{Mat3, Quat, Vec3};
 
-use crate::error::{Error, Result};
+pub use reach::ReachCone;
+pub use sampling::{Directions, Sampling};
 
 /// A wrist pose: the gripper frame's origin and its orientation (gripper → object).
 ///
@@ -55,133 +59,6 @@ impl Pose {
             a: m.z_axis,
         }
     }
-}
-
-/// The wrist positions a robot can reach: a cone about `axis` from the centre of mass.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ReachCone {
-    /// The cone's axis (unit), from the centre of mass towards the robot.
-    pub axis: Vec3,
-    /// Half the opening angle, in radians.
-    pub half_angle: f32,
-}
-
-impl ReachCone {
-    /// Parses `X,Y,Z,DEG`.
-    pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        let v: Vec<f32> = s
-            .split(',')
-            .map(|t| t.trim().parse::<f32>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| format!("'{s}' is not X,Y,Z,DEG"))?;
-        match v.as_slice() {
-            [x, y, z, deg]
-                if v.iter().all(|c| c.is_finite())
-                    && Vec3::new(*x, *y, *z).length() > 1e-6
-                    && *deg > 0.0
-                    && *deg <= 180.0 =>
-            {
-                Ok(ReachCone {
-                    axis: Vec3::new(*x, *y, *z).normalize(),
-                    half_angle: deg.to_radians(),
-                })
-            }
-            _ => Err(format!(
-                "'{s}' needs a non-zero axis X,Y,Z and an angle in (0, 180] degrees"
-            )),
-        }
-    }
-
-    /// Whether a wrist at `origin` about `com` lies inside the cone.
-    pub fn contains(&self, com: Vec3, origin: Vec3) -> bool {
-        let d = origin - com;
-        d.length() < 1e-9 || d.normalize().dot(self.axis).clamp(-1.0, 1.0).acos() <= self.half_angle
-    }
-}
-
-/// How directions are laid on the unit sphere.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Directions {
-    /// The Fibonacci sphere with this many points.
-    Fibonacci(usize),
-    /// Rows of equal latitude (north first, at cell centres) × longitudes `2π j / nlon`.
-    LatLong {
-        /// Latitude rows.
-        nlat: usize,
-        /// Longitudes per row.
-        nlon: usize,
-    },
-}
-
-impl Directions {
-    /// The number of directions.
-    pub fn count(&self) -> usize {
-        match *self {
-            Directions::Fibonacci(k) => k,
-            Directions::LatLong { nlat, nlon } => nlat * nlon,
-        }
-    }
-
-    /// Direction `k` (unit).
-    pub fn direction(&self, k: usize) -> Vec3 {
-        match *self {
-            Directions::Fibonacci(n) => {
-                let z = 1.0 - (2 * k + 1) as f64 / n as f64;
-                let r = (1.0 - z * z).max(0.0).sqrt();
-                let phi = k as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
-                Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32)
-            }
-            Directions::LatLong { nlat, nlon } => {
-                let (i, j) = (k / nlon, k % nlon);
-                let lat = PI / 2.0 - (i as f32 + 0.5) * PI / nlat as f32;
-                let lon = 2.0 * PI * j as f32 / nlon as f32;
-                Vec3::new(lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin())
-            }
-        }
-    }
-
-    /// Parses `fibonacci:K` or `latlong:NLAT,NLON`.
-    pub fn parse(s: &str) -> Result<Self> {
-        let bad = || {
-            Error::invalid(
-                "grid",
-                format!("'{s}' is neither fibonacci:K nor latlong:NLAT,NLON"),
-            )
-        };
-        let (kind, args) = s.split_once(':').ok_or_else(bad)?;
-        let nums: Vec<usize> = args
-            .split(',')
-            .map(|t| t.trim().parse().map_err(|_| bad()))
-            .collect::<Result<_>>()?;
-        let d = match (kind, nums.as_slice()) {
-            ("fibonacci", [k]) => Directions::Fibonacci(*k),
-            ("latlong", [a, b]) => Directions::LatLong { nlat: *a, nlon: *b },
-            _ => return Err(bad()),
-        };
-        if d.count() == 0 {
-            return Err(Error::invalid("grid", "needs at least one direction"));
-        }
-        Ok(d)
-    }
-
-    /// A short description for `map.json`.
-    pub fn describe(&self) -> String {
-        match *self {
-            Directions::Fibonacci(k) => format!("fibonacci:{k}"),
-            Directions::LatLong { nlat, nlon } => format!("latlong:{nlat},{nlon}"),
-        }
-    }
-}
-
-/// The sampling of a map: directions, shells and rolls.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Sampling {
-    /// Directions on the sphere.
-    pub directions: Directions,
-    /// Shell radii about `c_m` (metres).
-    pub radii: Vec<f32>,
-    /// Rolls per direction, `ψ_m = m π / M`.
-    pub rolls: usize,
 }
 
 /// Where a pose sits in a map's grid; all −1 for poses read from a file.
@@ -273,55 +150,4 @@ pub fn roll_basis(a: Vec3, peduncle: Vec3) -> (Vec3, Vec3) {
     }
     let e1 = a.cross(r).normalize();
     (e1, a.cross(e1))
-}
-
-impl Sampling {
-    /// Checks counts and radii.
-    pub fn validate(&self) -> Result<()> {
-        if self.directions.count() == 0 {
-            return Err(Error::invalid("directions", "needs at least one direction"));
-        }
-        if self.rolls == 0 {
-            return Err(Error::invalid("rolls", "needs at least one roll"));
-        }
-        if self.radii.is_empty() || self.radii.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
-            return Err(Error::invalid(
-                "radius",
-                "every radius must be a finite length > 0",
-            ));
-        }
-        Ok(())
-    }
-
-    /// The number of poses.
-    pub fn count(&self) -> usize {
-        self.radii.len() * self.directions.count() * self.rolls
-    }
-
-    /// Every pose, index `i = (s K + k) M + m`, about `com` with reference axis `peduncle`.
-    pub fn poses(&self, com: Vec3, peduncle: Vec3) -> PoseSet {
-        let (k_count, m_count) = (self.directions.count(), self.rolls);
-        let mut set = PoseSet {
-            poses: Vec::with_capacity(self.count()),
-            ..Default::default()
-        };
-        for (s, &radius) in self.radii.iter().enumerate() {
-            for k in 0..k_count {
-                let d = self.directions.direction(k);
-                let a = -d;
-                let (e1, e2) = roll_basis(a, peduncle);
-                for m in 0..m_count {
-                    let psi = m as f32 * PI / m_count as f32;
-                    let c = psi.cos() * e1 + psi.sin() * e2;
-                    set.poses.push(Pose::from_axes(com + radius * d, c, a));
-                    set.index.push(GridIndex {
-                        shell: s as i32,
-                        dir: k as i32,
-                        roll: m as i32,
-                    });
-                }
-            }
-        }
-        set
-    }
 }

@@ -385,7 +385,7 @@ fn map_object(
     settings: String,
     dir: &Path,
 ) -> Result<usize> {
-    let prepared = crate::prepare(inputs)?;
+    let prepared = crate::map::pipeline::prepare(inputs)?;
     let mut map = prepared.map_grid_with(
         scorer,
         options.directions,
