@@ -162,3 +162,21 @@ fn the_library_knows_nothing_of_clap() {
         }
     }
 }
+
+#[test]
+fn the_integration_tests_run_the_binary_through_one_helper() {
+    let tests = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests");
+    let mut files = Vec::new();
+    rust_files(&tests, &mut files);
+    for file in files {
+        if file.starts_with(tests.join("common")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert!(
+            !text.contains(concat!("CARGO_BIN_", "EXE_graspmap")),
+            "{} runs the binary itself: use common::cli",
+            file.display()
+        );
+    }
+}

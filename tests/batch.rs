@@ -6,7 +6,6 @@ mod common;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use graspmap::cloud::generate::{write_generated, Shape};
 use graspmap::map::pipeline::RadiusSpec;
@@ -160,12 +159,20 @@ fn a_truncated_ply_fails_alone_and_the_command_exits_1() {
     let broken = dir.path().join("broken.ply");
     std::fs::write(&broken, &bytes[..bytes.len() / 2]).unwrap();
     let out = dir.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(["batch", dir.path().to_str().unwrap(), "--directions", "32"])
-        .args(["--rolls", "2", "--backend", "cpu", "--quiet", "--out"])
+    let o = common::cli(["batch"])
+        .arg(dir.path())
+        .args([
+            "--directions",
+            "32",
+            "--rolls",
+            "2",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--out",
+        ])
         .arg(&out)
-        .output()
-        .unwrap();
+        .output();
     assert_eq!(o.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -232,25 +239,15 @@ fn slurm_and_kubernetes_variables_pick_the_shard() {
     let dir = common::tempdir();
     objects(dir.path(), 4);
     let out = dir.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(["batch", dir.path().to_str().unwrap(), "--shard", "auto"])
-        .args([
-            "--directions",
-            "16",
-            "--rolls",
-            "1",
-            "--backend",
-            "cpu",
-            "--quiet",
-        ])
-        .arg("--out")
+    common::cli(["batch"])
+        .arg(dir.path())
+        .args(["--shard", "auto", "--directions", "16", "--rolls", "1"])
+        .args(["--backend", "cpu", "--quiet", "--out"])
         .arg(&out)
         .env("SLURM_ARRAY_TASK_ID", "1")
         .env("SLURM_ARRAY_TASK_MIN", "0")
         .env("SLURM_ARRAY_TASK_COUNT", "2")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .succeeds();
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("batch.2-of-2.json")).unwrap())
             .unwrap();

@@ -3,35 +3,20 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn graspmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(args)
-        .output()
-        .expect("graspmap runs")
+    common::cli(args).output()
 }
 
 fn ok(args: &[&str]) -> String {
-    let out = graspmap(args);
-    assert!(
-        out.status.success(),
-        "graspmap {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    common::cli(args).ok()
 }
 
 /// Runs a command that must fail: non-zero exit, no panic, a message containing every
 /// `needle`, and no `map.csv` in `out`.
 fn fails(args: &[&str], out: &Path, needles: &[&str]) {
-    let o = graspmap(args);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "graspmap {args:?} should fail");
-    assert!(
-        !stderr.contains("panicked"),
-        "graspmap {args:?} panicked: {stderr}"
-    );
+    let stderr = common::cli(args).fails();
     for n in needles {
         assert!(
             stderr.contains(n),
@@ -948,12 +933,8 @@ fn cli_habits_negative_values_broken_pipes_quiet_drivers_and_derived_values() {
     assert_eq!(json["com"][0].as_f64().unwrap() as f32, -0.012);
     assert_eq!(json["peduncle"][0], -1.0);
     // A reader that goes away: no panic, exit 0.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(["best", &s("m"), "--top", "1000", "--out", &s("best")])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child =
+        common::cli(["best", &s("m"), "--top", "1000", "--out", &s("best")]).spawn_piped();
     {
         use std::io::BufRead;
         let mut first = String::new();
@@ -968,15 +949,13 @@ fn cli_habits_negative_values_broken_pipes_quiet_drivers_and_derived_values() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     // No window-system noise on a headless machine, however XDG_RUNTIME_DIR is set.
     for runtime in [None, Some("/nonexistent/runtime")] {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_graspmap"));
-        cmd.args(["map", &s("apple.ply"), "--directions", "16", "--rolls", "1"])
+        let cmd = common::cli(["map", &s("apple.ply"), "--directions", "16", "--rolls", "1"])
             .args(["--no-render", "--out", &s("auto")]);
-        match runtime {
+        let cmd = match runtime {
             None => cmd.env_remove("XDG_RUNTIME_DIR"),
             Some(r) => cmd.env("XDG_RUNTIME_DIR", r),
         };
-        let o = cmd.output().unwrap();
-        assert!(o.status.success());
+        let o = cmd.succeeds();
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
     }

@@ -4,7 +4,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use glam::{DQuat, DVec3, EulerRot, Vec3};
 use graspmap::cloud::generate::{generate, Shape};
@@ -14,19 +13,7 @@ use graspmap::score::cpu::{in_box, Regions};
 use graspmap::score::{score_cpu, Scene, Status};
 use graspmap::Gripper;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_graspmap"))
-}
-
-fn run(args: &[&str]) -> std::process::Output {
-    let out = bin().args(args).output().expect("graspmap runs");
-    assert!(
-        out.status.success(),
-        "graspmap {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use common::graspmap as run;
 
 /// Whether `q` (gripper coordinates) is in the box, by an independent route: the box's
 /// rotation from glam's Euler angles (yaw, pitch, roll about z, y, x), `q` taken into the
@@ -252,15 +239,8 @@ fn box_grippers_are_checked_with_the_file_and_key_named() {
         let path = write(dir.path(), name, &text);
         let e = Gripper::from_toml_file(&path).unwrap_err().to_string();
         assert!(e.contains(name) && e.contains(want), "{name}: {e}");
-        let out = bin()
-            .args(["gripper", "--show", path.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            !out.status.success() && stderr.contains(want),
-            "{name}: {stderr}"
-        );
+        let stderr = common::cli(["gripper", "--show"]).arg(&path).fails();
+        assert!(stderr.contains(want), "{name}: {stderr}");
     }
     // A finger box whose inner face is the pad's (touching, not reaching in) is fine.
     let ok = write(

@@ -2,19 +2,14 @@
 //! default that reads; the command line's scoring commands take exactly the table's options
 //! besides their own few.
 
-use std::process::Command;
+mod common;
 
 use graspmap::options::{self, Group, Settings, OPTIONS};
 use graspmap::render::PictureSpec;
 use graspmap::Inputs;
 
 fn help(command: &str) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args([command, "--help"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{command} --help");
-    String::from_utf8(o.stdout).unwrap()
+    common::cli([command, "--help"]).ok()
 }
 
 /// The long flags a command's `--help` lists.

@@ -247,16 +247,10 @@ fn the_ply_export_reads_back_with_its_colours() {
 
 #[test]
 fn map_writes_a_picture_and_figures_write_every_file_they_name() {
-    let bin = env!("CARGO_BIN_EXE_graspmap");
     let dir = common::tempdir();
     let cloud = dir.path().join("apple.ply");
     let run = |args: &[&str]| {
-        let o = std::process::Command::new(bin).args(args).output().unwrap();
-        assert!(
-            o.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        common::graspmap(args);
     };
     run(&[
         "gen",

@@ -132,13 +132,8 @@ fn the_plane_test_is_the_lowest_corner_of_every_box() {
 fn map_takes_a_plane_records_it_and_refuses_a_bad_one() {
     let dir = common::tempdir();
     let cloud = dir.path().join("apple.ply");
-    let bin = env!("CARGO_BIN_EXE_graspmap");
-    let run = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
-    assert!(
-        run(&["-q", "gen", "apple", "--out", cloud.to_str().unwrap()])
-            .status
-            .success()
-    );
+    let run = |args: &[&str]| common::cli(args).output();
+    common::graspmap(&["-q", "gen", "apple", "--out", cloud.to_str().unwrap()]);
     let map = |plane: Option<&str>, out: &str| {
         let out = dir.path().join(out);
         let mut args = vec![
@@ -158,12 +153,7 @@ fn map_takes_a_plane_records_it_and_refuses_a_bad_one() {
         if let Some(p) = plane {
             args.extend(["--plane", p]);
         }
-        let done = run(&args);
-        assert!(
-            done.status.success(),
-            "{}",
-            String::from_utf8_lossy(&done.stderr)
-        );
+        common::graspmap(&args);
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("map.json")).unwrap()).unwrap();
         (
@@ -727,38 +717,23 @@ fn plan_completes_on_the_table_itself_whatever_the_table_clearance() {
         ("--normals-out", "n.obj", ".ply, .xyz"),
     ] {
         let out = dir.path().join("refused");
-        let done = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
-            .args([
-                "plan",
-                view.to_str().unwrap(),
-                "--camera",
-                "file",
-                "--backend",
-                "cpu",
-            ])
-            .args([flag, dir.path().join(file).to_str().unwrap()])
-            .args(["--out", out.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&done.stderr);
-        assert!(
-            !done.status.success() && err.contains(said),
-            "{flag}: {err}"
-        );
+        let err = common::cli(["plan"])
+            .arg(&view)
+            .args(["--camera", "file", "--backend", "cpu", flag])
+            .arg(dir.path().join(file))
+            .arg("--out")
+            .arg(&out)
+            .fails();
+        assert!(err.contains(said), "{flag}: {err}");
         assert!(!out.exists(), "{flag}: plan wrote {}", out.display());
     }
     // `info --complete` names what `--completed-out` writes: without it, it is refused
     // rather than ignored.
-    let refused = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(["info", view.to_str().unwrap(), "--segment", "plane"])
-        .args(["--complete", "box"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&refused.stderr);
-    assert!(
-        !refused.status.success() && err.contains("--completed-out"),
-        "{err}"
-    );
+    let err = common::cli(["info"])
+        .arg(&view)
+        .args(["--segment", "plane", "--complete", "box"])
+        .fails();
+    assert!(err.contains("--completed-out"), "{err}");
     // `info` completes the view as plan's completion does and says, per object, what each
     // prediction tried came to: the method used fits, every other one says why not.
     let printed = common::graspmap(&[
@@ -928,14 +903,8 @@ fn estimated_normals_of_a_view_face_its_camera() {
         return;
     };
     let dir = common::tempdir();
-    let bin = env!("CARGO_BIN_EXE_graspmap");
     let run = |args: &[&str]| {
-        let out = std::process::Command::new(bin).args(args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        common::graspmap(args);
     };
     let view = dir.path().join("view.ply");
     run(&[
@@ -1002,14 +971,9 @@ fn estimated_normals_of_a_view_face_its_camera() {
 
 /// A scene file of the three generated meshes resting on a 60 × 50 cm table at z = `top`.
 fn scene_file(dir: &std::path::Path, top: f32) -> std::path::PathBuf {
-    let bin = env!("CARGO_BIN_EXE_graspmap");
     for s in ["apple", "box", "sphere"] {
         let out = dir.join(format!("{s}.ply"));
-        let done = std::process::Command::new(bin)
-            .args(["-q", "gen", s, "--mesh", "--out", out.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert!(done.status.success());
+        common::graspmap(&["-q", "gen", s, "--mesh", "--out", out.to_str().unwrap()]);
     }
     let lowest = |s: &str| {
         let ((v, _), _) =
@@ -1033,27 +997,18 @@ fn scanned_scenes_segment_into_their_table_and_each_labelled_object() {
     use graspmap::cloud::segment::{segment_plane, SegmentOptions};
     let dir = common::tempdir();
     let scene = scene_file(dir.path(), 0.02);
-    let bin = env!("CARGO_BIN_EXE_graspmap");
     for (k, camera) in ["0.4,0.0,0.5", "-0.2,0.35,0.45"].iter().enumerate() {
         let view = dir.path().join(format!("view{k}.ply"));
-        let done = std::process::Command::new(bin)
-            .args([
-                "-q",
-                "scan",
-                "--scene",
-                scene.to_str().unwrap(),
-                "--camera",
-                camera,
-                "--out",
-                view.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            done.status.success(),
-            "{}",
-            String::from_utf8_lossy(&done.stderr)
-        );
+        common::graspmap(&[
+            "-q",
+            "scan",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--camera",
+            camera,
+            "--out",
+            view.to_str().unwrap(),
+        ]);
         let cloud = graspmap::cloud::load(&view, &Default::default()).unwrap();
         let labels = cloud.labels.clone().expect("the view carries labels");
         assert_eq!(labels.len(), cloud.points.len());
@@ -1088,19 +1043,12 @@ fn scanned_scenes_segment_into_their_table_and_each_labelled_object() {
     // A scene file with neither a table nor an object is refused.
     let empty = dir.path().join("empty.toml");
     std::fs::write(&empty, "").unwrap();
-    let out = std::process::Command::new(bin)
-        .args([
-            "scan",
-            "--scene",
-            empty.to_str().unwrap(),
-            "--camera",
-            "0,0,1",
-            "--out",
-            dir.path().join("x.ply").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("neither"));
+    let err = common::cli(["scan", "--scene"])
+        .arg(&empty)
+        .args(["--camera", "0,0,1", "--out"])
+        .arg(dir.path().join("x.ply"))
+        .fails();
+    assert!(err.contains("neither"), "{err}");
 }
 
 #[test]
@@ -1139,20 +1087,12 @@ fn plan_takes_the_labels_of_a_scanned_scene() {
     // A file without labels: a clear error.
     let bare = dir.path().join("bare.xyz");
     std::fs::write(&bare, "0 0 0\n1 0 0\n0 1 0\n").unwrap();
-    let done = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args([
-            "plan",
-            bare.to_str().unwrap(),
-            "--segment",
-            "labels",
-            "--out",
-            dir.path().join("x").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        !done.status.success() && String::from_utf8_lossy(&done.stderr).contains("no label field")
-    );
+    let err = common::cli(["plan"])
+        .arg(&bare)
+        .args(["--segment", "labels", "--out"])
+        .arg(dir.path().join("x"))
+        .fails();
+    assert!(err.contains("no label field"), "{err}");
 }
 
 #[test]
@@ -1908,17 +1848,14 @@ fn plan_support_ranks_by_p_holds_logit_and_the_neighbours() {
         (&["--support", "0.5", "--measure", "fca"][..], "p_hold"),
     ] {
         let refused = dir.path().join("refused");
-        let done = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
-            .args(["plan", view.to_str().unwrap(), "--camera", "file"])
+        let err = common::cli(["plan"])
+            .arg(&view)
+            .args(["--camera", "file"])
             .args(args)
-            .args(["--out", refused.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&done.stderr);
-        assert!(
-            !done.status.success() && err.contains(said),
-            "{args:?}: {err}"
-        );
+            .arg("--out")
+            .arg(&refused)
+            .fails();
+        assert!(err.contains(said), "{args:?}: {err}");
         assert!(!refused.exists());
     }
 }

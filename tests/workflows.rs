@@ -4,7 +4,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use glam::Vec3;
 use graspmap::cloud::generate::{generate, Shape};
@@ -43,16 +42,7 @@ fn map_of(path: &Path, sample: Option<usize>, directions: usize, rolls: usize) -
 }
 
 fn graspmap(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    common::cli(args).ok()
 }
 
 #[test]
@@ -299,11 +289,8 @@ fn compare_a_map_with_itself_and_refuse_another_grid() {
         "{printed}"
     );
     assert!(out.join("comparison.json").exists() && out.join("comparison.png").exists());
-    let o = Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(["compare", a.to_str().unwrap(), b.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("same pose grid"));
+    let stderr = common::cli(["compare"]).args([&a, &b]).fails();
+    assert!(stderr.contains("same pose grid"), "{stderr}");
 }
 
 #[test]

@@ -4,5 +4,5 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let _ = graspmap::poses::read_poses_from(std::path::Path::new("poses.csv"), data);
+    let _ = graspmap::map::poses_csv::read_poses_from(std::path::Path::new("poses.csv"), data);
 });

@@ -10,7 +10,6 @@ object out, `graspmap.calibrate`); and what each feature adds to the model.
 import argparse
 import collections
 import glob
-import math
 import pathlib
 
 import numpy as np

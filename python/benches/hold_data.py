@@ -23,7 +23,6 @@ section: that model ranked worse, and is not shipped).
 """
 
 import argparse
-import json
 import os
 import pathlib
 import subprocess
@@ -38,7 +37,7 @@ from graspmap.sim import picks as gpick
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python" / "benches"))
-import pick as bench  # noqa: E402
+import pick as bench
 
 #: Each measure's best `ok` poses executed beside the random ones (the tops rankings reach).
 TOPS = {"q_fs": False, "mu_min": True, "fca": False, "width": False}

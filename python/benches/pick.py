@@ -38,7 +38,7 @@ from graspmap.sim import picks as gpick
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python" / "tests"))
-from shapes import tray, write_obj  # noqa: E402
+from shapes import tray, write_obj
 
 YCB = ROOT.parent / "shared" / "data" / "ycb"
 GENERATED = {
@@ -107,7 +107,7 @@ def wilson(held: int, n: int, z: float = 1.96) -> tuple:
 
 
 def row_figures(figures: dict) -> str:
-    pct = lambda v: "–" if v is None else f"{100 * v:.0f} %"  # noqa: E731
+    pct = lambda v: "–" if v is None else f"{100 * v:.0f} %"
     return (f"{pct(figures['top1_held_rate'])} | {pct(figures['held_within_top5'])} | "
             f"{pct(figures['blocked_rate'])} | {pct(figures['no_grasp_rate'])} | "
             f"{figures['plan_ms']['p50']:.0f} ms")
@@ -168,7 +168,9 @@ def failures(folder: pathlib.Path) -> dict:
     mu = info["settings"]["mu"]
     scorer = graspmap.Scorer(backend="cpu")
     counts = {"blocked": 0, "none": 0, **{f"dropped: {c}": 0 for c in CLASSES}}
-    for r in csv.DictReader(open(folder / "picks.csv")):
+    with open(folder / "picks.csv") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
         if r["rank"] != "1" or r["outcome"] == "held":
             continue
         if r["outcome"] != "dropped":
@@ -215,8 +217,8 @@ def main():
         for config in a.configs.split(","):
             folder = a.out / f"{config}-{gripper}"
             t = time.perf_counter()
-            common = dict(gripper=gripper, plan_args=a.plan_args, workers=a.workers,
-                          masses=YCB / "masses.csv", density=500.0)
+            common = {"gripper": gripper, "plan_args": a.plan_args, "workers": a.workers,
+                          "masses": YCB / "masses.csv", "density": 500.0}
             if config == "scene":
                 p = gs.pick(scene=scene_file(a.out), cameras=a.cameras, **common)
             else:

@@ -13,7 +13,6 @@ import argparse
 import os
 import pathlib
 import subprocess
-import sys
 import tempfile
 import time
 
@@ -49,7 +48,7 @@ def main():
             walls.append(time.perf_counter() - t)
             for k, v in p["timings_s"].items():
                 stages.setdefault(k, []).append(v)
-        q = lambda v, x: 1e3 * float(np.percentile(v, x))  # noqa: E731
+        q = lambda v, x: 1e3 * float(np.percentile(v, x))
         print(f"view: {len(np.asarray(cloud.points))} points, {len(p['objects'])} objects, "
               f"{sum(o['poses_scored'] for o in p['objects'])} poses scored per call")
         print(f"Scorer.plan ({a.backend}, {a.calls} warm calls): p50 {q(walls, 50):.1f} ms, p95 {q(walls, 95):.1f} ms")

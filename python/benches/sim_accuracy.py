@@ -29,7 +29,7 @@ import graspmap.sim as gs
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python" / "tests"))
-from shapes import tray, write_obj  # noqa: E402
+from shapes import tray, write_obj
 
 YCB = ROOT.parent / "shared" / "data" / "ycb"
 OBJECTS = {
@@ -121,13 +121,13 @@ def run_config(binary, mesh, view, radius, tmp, sample, seed=0):
         "object": mesh.stem,
         "view": view,
         "radius": radius,
-        "ok_poses": int(len(ok)),
+        "ok_poses": len(ok),
         "collision": t.info["object"]["collision"],
-        "sampled": int(len(random_rows)),
+        "sampled": len(random_rows),
         "executed_sampled": len(executed),
         "blocked_sampled": int(len(random_rows) - len(executed)),
         "random_ok": float(outcome.mean()) if len(outcome) else None,
-        "trials": int(len(rows)),
+        "trials": len(rows),
         "seconds": round(seconds, 1),
         "measures": {},
     }

@@ -17,7 +17,6 @@ import subprocess
 import tempfile
 import time
 
-
 import graspmap
 import graspmap.sim as gs
 
@@ -44,7 +43,7 @@ def main():
         seconds = time.perf_counter() - start
         rows[workers] = t
         print(json.dumps({
-            "mesh": a.mesh.name, "triangles": int(len(faces)), "collision": t.info["object"]["collision"],
+            "mesh": a.mesh.name, "triangles": len(faces), "collision": t.info["object"]["collision"],
             "workers": workers, "trials": t.rows, "held": t.info["counts"]["held"],
             "seconds": round(seconds, 2), "trials_per_s": round(t.rows / seconds, 1),
             "cores": len(os.sched_getaffinity(0)),

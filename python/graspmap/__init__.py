@@ -75,7 +75,7 @@ def _options_doc(groups) -> str:
     return "\n".join(lines)
 
 
-def map(cloud, normals=None, **options):  # noqa: A001  (the CLI's command name)
+def map(cloud, normals=None, **options):
     return _map(cloud, normals, **options)
 
 

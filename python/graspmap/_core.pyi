@@ -8,14 +8,15 @@ message. The GIL is released while scoring.
 
 from collections.abc import Iterator, Mapping, Sequence
 from os import PathLike
-from typing import Any, Literal, Optional, Union
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import TypeAlias
 
 __version__: str
 
-Vec3 = Union[str, Sequence[float], npt.ArrayLike]
+Vec3: TypeAlias = str | Sequence[float] | npt.ArrayLike
 """Three numbers X,Y,Z, as a sequence, an array or the text "X,Y,Z"."""
 
 class Cloud:
@@ -39,8 +40,8 @@ class Cloud:
     def __len__(self) -> int: ...
 
 def load(
-    path: Union[str, PathLike[str]],
-    sample: Optional[int] = None,
+    path: str | PathLike[str],
+    sample: int | None = None,
     seed: int = 0,
     units: Literal["m", "mm"] = "m",
 ) -> Cloud:
@@ -64,18 +65,18 @@ class Map(Mapping[str, npt.NDArray[Any]]):
     @property
     def info(self) -> dict[str, Any]:
         """``map.json``'s content: inputs, engine, timings, summary."""
-    def write(self, dir: Union[str, PathLike[str]], format: Literal["csv", "parquet"] = "csv") -> None:
+    def write(self, dir: str | PathLike[str], format: Literal["csv", "parquet"] = "csv") -> None:
         """Writes ``dir/map.csv`` and ``dir/map.json`` as the CLI does, and
         ``dir/map.parquet`` (typed columns, zstd) with ``format="parquet"``."""
     def to_html(
         self,
-        path: Union[str, PathLike[str]],
-        cloud: Union[None, Cloud, str, PathLike[str]] = None,
+        path: str | PathLike[str],
+        cloud: None | Cloud | str | PathLike[str] = None,
         *,
         measure: str = "q_fs",
         aggregate: str = "max",
         shell: int = 0,
-        view: Union[str, Sequence[float]] = "30,20",
+        view: str | Sequence[float] = "30,20",
         cut: bool = False,
         colormap: Literal["viridis", "turbo", "gray"] = "viridis",
         background: str = "white",
@@ -86,72 +87,72 @@ class Map(Mapping[str, npt.NDArray[Any]]):
         ``info["cloud"]`` names; the options are the page's first look."""
     def show(
         self,
-        cloud: Union[None, Cloud, str, PathLike[str]] = None,
+        cloud: None | Cloud | str | PathLike[str] = None,
         *,
         measure: str = "q_fs",
         aggregate: str = "max",
         shell: int = 0,
-        view: Union[str, Sequence[float]] = "30,20",
+        view: str | Sequence[float] = "30,20",
         cut: bool = False,
         colormap: Literal["viridis", "turbo", "gray"] = "viridis",
         background: str = "white",
-    ) -> Optional[str]:
+    ) -> str | None:
         """Shows the page of ``to_html``: inline in Jupyter (returns None), else written
         to a temporary file opened in the web browser (returns its path)."""
 
 def map(
-    cloud: Union[Cloud, str, PathLike[str], npt.ArrayLike],
-    normals: Union[None, npt.ArrayLike, Literal["auto", "file", "estimate"]] = None,
+    cloud: Cloud | str | PathLike[str] | npt.ArrayLike,
+    normals: None | npt.ArrayLike | Literal["auto", "file", "estimate"] = None,
     *,
-    gripper: Union[str, PathLike[str], dict[str, Any]] = "jaw-100",
+    gripper: str | PathLike[str] | dict[str, Any] = "jaw-100",
     mu: float = 0.5,
     contact_depth: float = 0.001,
-    com: Optional[Vec3] = None,
+    com: Vec3 | None = None,
     peduncle: Vec3 = (0.0, 0.0, 1.0),
-    largest_feature: Optional[float] = None,
-    mass: Optional[float] = None,
+    largest_feature: float | None = None,
+    mass: float | None = None,
     density: float = 500.0,
-    gravity: Optional[Vec3] = None,
-    hold_model: Union[None, str, PathLike[str]] = None,
+    gravity: Vec3 | None = None,
+    hold_model: None | str | PathLike[str] = None,
     backend: Literal["auto", "cpu", "gpu"] = "auto",
-    adapter: Optional[str] = None,
-    reach_cone: Union[None, str, Sequence[float]] = None,
-    obstacles: Union[None, str, PathLike[str]] = None,
-    camera: Union[None, Vec3, Literal["file"], Sequence[Union[Vec3, Literal["file"]]]] = None,
-    camera_pixel: Optional[float] = None,
+    adapter: str | None = None,
+    reach_cone: None | str | Sequence[float] = None,
+    obstacles: None | str | PathLike[str] = None,
+    camera: None | Vec3 | Literal["file"] | Sequence[Vec3 | Literal["file"]] = None,
+    camera_pixel: float | None = None,
     occlusion_margin: float = 0.002,
     occlusion: Literal["bodies", "strict"] = "bodies",
-    complete: Optional[Literal["none", "mirror", "symmetry", "box", "cylinder", "prism", "auto"]] = None,
-    pose_noise: Union[None, str, Sequence[float]] = None,
+    complete: Literal["none", "mirror", "symmetry", "box", "cylinder", "prism", "auto"] | None = None,
+    pose_noise: None | str | Sequence[float] = None,
     noise_samples: int = 32,
     seed: int = 0,
     directions: int = 4096,
-    grid: Optional[str] = None,
+    grid: str | None = None,
     rolls: int = 16,
-    radius: Union[None, float, Sequence[float], str] = None,
+    radius: None | float | Sequence[float] | str = None,
     units: Literal["m", "mm"] = "m",
-    sample: Optional[int] = None,
+    sample: int | None = None,
     knn: int = 20,
-    viewpoint: Optional[Vec3] = None,
-    normals_out: Union[None, str, PathLike[str]] = None,
-    completed_out: Union[None, str, PathLike[str]] = None,
+    viewpoint: Vec3 | None = None,
+    normals_out: None | str | PathLike[str] = None,
+    completed_out: None | str | PathLike[str] = None,
     pcd_data: Literal["ascii", "binary", "binary_compressed"] = "binary",
-    out: Union[None, str, PathLike[str]] = None,
+    out: None | str | PathLike[str] = None,
     no_render: bool = False,
     quiet: bool = False,
     measure: str = "q_fs",
     aggregate: str = "max",
     shell: int = 0,
-    view: Union[str, Sequence[float]] = "30,20",
-    views: Optional[str] = None,
+    view: str | Sequence[float] = "30,20",
+    views: str | None = None,
     cut: bool = False,
     colormap: Literal["viridis", "turbo", "gray"] = "viridis",
-    size: Union[str, Sequence[int]] = "1024,768",
+    size: str | Sequence[int] = "1024,768",
     background: str = "white",
     projection: Literal["sphere", "equirect", "mollweide"] = "sphere",
-    ply: Union[None, str, PathLike[str]] = None,
-    glb: Union[None, str, PathLike[str]] = None,
-    html: Union[None, str, PathLike[str]] = None,
+    ply: None | str | PathLike[str] = None,
+    glb: None | str | PathLike[str] = None,
+    html: None | str | PathLike[str] = None,
 ) -> Map:
     """Scores every pose on shells about the object (``graspmap map``).
 
@@ -180,10 +181,10 @@ def map(
     interactive page there (``Map.to_html``). quiet: accepted.
     """
 
-def load_map(dir: Union[str, PathLike[str]]) -> Map:
+def load_map(dir: str | PathLike[str]) -> Map:
     """Reads a map folder (``map.csv``, else ``map.parquet``, and ``map.json``)."""
 
-def best(map: Map, measure: str = "q_fs", top: int = 10, min_distance: Optional[float] = None) -> Map:
+def best(map: Map, measure: str = "q_fs", top: int = 10, min_distance: float | None = None) -> Map:
     """The ``top`` best ``ok`` poses by ``measure``, best first, as a Map of those rows; with
     ``min_distance`` (metres), a pose that close to a better one and within 15° of it is
     left out."""
@@ -195,15 +196,15 @@ def colormap(name: Literal["viridis", "turbo", "gray"]) -> npt.NDArray[np.uint8]
 class Scorer:
     """A scoring engine kept across calls (its GPU device, pipelines and buffers stay open)."""
 
-    def __init__(self, backend: Literal["auto", "cpu", "gpu"] = "auto", adapter: Optional[str] = None) -> None: ...
+    def __init__(self, backend: Literal["auto", "cpu", "gpu"] = "auto", adapter: str | None = None) -> None: ...
     @property
     def backend(self) -> tuple[str, str]:
         """("cpu" or "gpu", the adapter's name or the CPU threads)."""
     def score(
         self,
-        cloud: Union[Cloud, str, PathLike[str], npt.ArrayLike],
+        cloud: Cloud | str | PathLike[str] | npt.ArrayLike,
         poses: npt.ArrayLike,
-        normals: Optional[npt.ArrayLike] = None,
+        normals: npt.ArrayLike | None = None,
         **options: Any,
     ) -> Map:
         """Scores ``poses`` (P, 7): px, py, pz, qx, qy, qz, qw on ``cloud``; takes every option
@@ -211,12 +212,12 @@ class Scorer:
         engine."""
     def plan(
         self,
-        cloud: Union[Cloud, str, PathLike[str], npt.ArrayLike],
-        camera: Union[None, str, tuple[float, float, float], list[Any]] = None,
+        cloud: Cloud | str | PathLike[str] | npt.ArrayLike,
+        camera: None | str | tuple[float, float, float] | list[Any] = None,
         segment: Literal["plane", "labels"] = "plane",
         top: int = 5,
         measure: str = "p_hold",
-        normals: Optional[npt.ArrayLike] = None,
+        normals: npt.ArrayLike | None = None,
         coarse: tuple[int, int] = (256, 8),
         rounds: int = 2,
         keep: int = 16,
@@ -242,9 +243,9 @@ class Scorer:
         threads at once."""
 
 def calibrate(
-    trials: Union[str, PathLike[str], Sequence[Union[str, PathLike[str]]]],
-    out: Union[None, str, PathLike[str]] = None,
-    features: Optional[Sequence[str]] = None,
+    trials: str | PathLike[str] | Sequence[str | PathLike[str]],
+    out: None | str | PathLike[str] = None,
+    features: Sequence[str] | None = None,
     l2: float = 1.0,
 ) -> dict[str, Any]:
     """Fits a ``p_hold`` model (SPEC §16) from executed trials (graspmap-sim's
@@ -254,7 +255,7 @@ def calibrate(
     ``hold_model=`` reads it). Returns the model's JSON."""
 
 def load_mesh(
-    path: Union[str, PathLike[str]], units: Literal["m", "mm"] = "m"
+    path: str | PathLike[str], units: Literal["m", "mm"] = "m"
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
     """Reads a triangle mesh (PLY, OBJ, STL) as the CLI's readers do: ``(vertices, faces)``,
     (V, 3) metres and (F, 3) vertex indices. A file without faces raises ``ValueError``."""
@@ -268,12 +269,12 @@ def quiet_window_system() -> None:
     """Points an unset or invalid ``XDG_RUNTIME_DIR`` at a private empty folder, as the CLI
     does, so that Mesa's window-system probing prints nothing on a headless machine."""
 
-def gather_meshes(inputs: Sequence[Union[str, PathLike[str]]]) -> list[PathLike[str]]:
+def gather_meshes(inputs: Sequence[str | PathLike[str]]) -> list[PathLike[str]]:
     """The meshes ``inputs`` name, as ``graspmap batch`` lists its objects: files, each PLY,
     OBJ or STL file of a folder, each row of a manifest CSV; sorted, each once, stems
     distinct."""
 
-def shard(spec: str, shards: Optional[int] = None) -> tuple[int, int]:
+def shard(spec: str, shards: int | None = None) -> tuple[int, int]:
     """``"K/N"`` or ``"auto"`` (Slurm job array, Kubernetes Indexed Job of ``shards``) as a
     0-based ``(index, count)``, as ``graspmap batch --shard`` reads it."""
 
@@ -306,7 +307,7 @@ def outcomes(
     ok: Sequence[bool],
     blocked: Sequence[bool],
     held: Sequence[bool],
-    stable: Optional[Sequence[bool]],
+    stable: Sequence[bool] | None,
     columns: Sequence[tuple[str, Sequence[float]]],
 ) -> dict[str, Any]:
     """The measure ``columns`` ranked against ``held`` over the executed ``ok`` trials, as

@@ -6,7 +6,6 @@ import html as _html
 import tempfile
 import webbrowser
 from pathlib import Path
-from typing import Optional
 
 
 def _in_notebook() -> bool:
@@ -18,7 +17,7 @@ def _in_notebook() -> bool:
     return shell is not None and "IPKernelApp" in getattr(shell, "config", {})
 
 
-def show(page: str) -> Optional[str]:
+def show(page: str) -> str | None:
     """Displays ``page`` (the HTML of ``Map.to_html``) in a notebook's output, or writes it
     to a temporary ``.html`` file, opens that in the web browser and returns its path."""
     if _in_notebook():

@@ -43,7 +43,7 @@ def icosphere(radius, levels=3):
     for _ in range(levels):
         mid, nf = {}, []
 
-        def m(a, b):
+        def m(a, b, mid=mid):
             k = (min(a, b), max(a, b))
             if k not in mid:
                 p = v[a] + v[b]
@@ -60,7 +60,7 @@ def icosphere(radius, levels=3):
 
 def tray(a, b, t, height):
     """A square tray, one closed surface: outer half-size a, pocket half-size b, floor t."""
-    sq = lambda s, z: [(-s, -s, z), (s, -s, z), (s, s, z), (-s, s, z)]  # noqa: E731
+    sq = lambda s, z: [(-s, -s, z), (s, -s, z), (s, s, z), (-s, s, z)]
     v = np.array(sq(a, 0) + sq(a, height) + sq(b, height) + sq(b, t))
     ob, ot, it, ib = (lambda i: i % 4), (lambda i: 4 + i % 4), (lambda i: 8 + i % 4), (lambda i: 12 + i % 4)
     quads = [[ob(0), ob(3), ob(2), ob(1)], [ib(0), ib(1), ib(2), ib(3)]]

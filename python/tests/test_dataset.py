@@ -22,13 +22,14 @@ else:
     pytest.importorskip("mujoco")
     h5py = pytest.importorskip("h5py")
 
-import graspmap  # noqa: E402
-import graspmap.sim as gs  # noqa: E402
-from graspmap.sim import datasets  # noqa: E402
-from shapes import box, icosphere, write_obj  # noqa: E402
+from shapes import box, icosphere, write_obj
+
+import graspmap
+import graspmap.sim as gs
+from graspmap.sim import datasets
 
 #: Small runs: a coarse map and few grasps per object (the full sizes are benchmarks).
-SMALL = dict(grasps=40, directions=256, rolls=4, seed=3)
+SMALL = {"grasps": 40, "directions": 256, "rolls": 4, "seed": 3}
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +61,7 @@ def rotate(q, v):
 
 
 def test_acronym_keys_transforms_and_object(plain, meshes):
-    out, info = plain
+    out, _info = plain
     assert sorted(files(out)) == ["ball.h5", "brick.h5"]
     with h5py.File(out / "brick.h5", "r") as f:
         # ACRONYM's loader (acronym_tools.load_grasps / load_mesh) reads these keys.
@@ -133,7 +134,7 @@ def test_labels_are_the_trials_of_those_poses(plain, meshes):
 
 
 def test_same_bytes_for_workers_and_shards(plain, meshes, tmp_path):
-    out, info = plain
+    out, _info = plain
     two = tmp_path / "two"
     gs.dataset([meshes / "ball.obj", meshes / "brick.obj"], two, workers=2, **SMALL)
     assert files(two) == files(out)
@@ -170,7 +171,7 @@ def test_resume_after_a_killed_run(plain, meshes, tmp_path):
     for name in written:  # whole, or not there at all
         with h5py.File(folder / name, "r") as f:
             assert f["grasps/transforms"].shape == (40, 4, 4)
-    rerun = subprocess.run(args, capture_output=True, text=True)
+    rerun = subprocess.run(args, capture_output=True, check=False, text=True)
     assert rerun.returncode == 0, rerun.stderr
     info = json.loads((folder / "dataset.json").read_text())
     assert info["counts"]["skipped"] == len(written) and info["counts"]["done"] == 3 - len(written)
@@ -239,7 +240,7 @@ def test_bad_input_writes_nothing(meshes, tmp_path):
         gs.dataset(tmp_path / "pts.ply", out, **SMALL)
     assert not out.exists()
     r = subprocess.run([sys.executable, "-m", "graspmap.sim", "dataset", os.fspath(open_mesh), "--out", os.fspath(out)],
-                       capture_output=True, text=True)  # fmt: skip
+                       capture_output=True, check=False, text=True)  # fmt: skip
     assert r.returncode == 2 and "graspmap-sim dataset: error:" in r.stderr and "open.obj" in r.stderr
     assert not out.exists()
 

@@ -36,7 +36,7 @@ def test_the_glb_passes_the_khronos_validator(tmp_path):
         pytest.skip("no glTF validator: set GRASPMAP_GLTF_VALIDATOR to a node_modules with gltf-validator")
     glb, _ = glb_of_a_map(tmp_path)
     done = subprocess.run([shutil.which("node") or "node", HERE / "validate_glb.js", glb],
-                          env={**os.environ, "NODE_PATH": modules}, capture_output=True, text=True)
+                          env={**os.environ, "NODE_PATH": modules}, capture_output=True, check=False, text=True)
     report = json.loads(done.stdout)
     assert done.returncode == 0 and report["numErrors"] == 0, report
     assert report["numWarnings"] == 0, report

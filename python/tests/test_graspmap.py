@@ -22,7 +22,7 @@ INT = {"pose", "shell", "dir", "roll"}
 
 def cli(*args):
     """Runs the graspmap binary; its stdout."""
-    done = subprocess.run([str(BIN), *map(str, args)], capture_output=True, text=True)
+    done = subprocess.run([str(BIN), *map(str, args)], capture_output=True, check=False, text=True)
     assert done.returncode == 0, done.stderr
     return done.stdout
 
@@ -207,7 +207,7 @@ def test_the_ray_example_writes_what_batch_writes(tmp_path):
 
 
 def test_out_writes_the_cli_files_and_the_picture(apple, tmp_path):
-    m = graspmap.map(str(apple), **OPTIONS, out=tmp_path / "m", measure="q_fsp", size="320,240")
+    graspmap.map(str(apple), **OPTIONS, out=tmp_path / "m", measure="q_fsp", size="320,240")
     for name in ["map.csv", "map.json", "map.png"]:
         assert (tmp_path / "m" / name).is_file(), name
     assert (tmp_path / "m" / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

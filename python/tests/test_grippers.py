@@ -60,7 +60,7 @@ def test_a_dict_a_toml_path_and_the_cli_give_the_same_map(tmp_path):
     subprocess.run([BIN, "-q", "gen", "apple", "--out", cloud], check=True)
     toml = tmp_path / "rotated.toml"
     toml.write_text(toml_of(ROTATED))
-    kw = dict(directions=256, rolls=4, radius="0.03,0.05", backend="cpu", no_render=True)
+    kw = {"directions": 256, "rolls": 4, "radius": "0.03,0.05", "backend": "cpu", "no_render": True}
     by_dict = graspmap.map(cloud, gripper=ROTATED, **kw)
     by_path = graspmap.map(cloud, gripper=str(toml), **kw)
     subprocess.run(
@@ -80,12 +80,13 @@ def test_a_dict_a_toml_path_and_the_cli_give_the_same_map(tmp_path):
 
 
 if os.environ.get("CI"):
-    import mujoco  # noqa: F401  CI installs graspmap[sim]
+    import mujoco
 else:
     mujoco = pytest.importorskip("mujoco")
 
-from graspmap.sim import model as gmodel  # noqa: E402
-from shapes import icosphere  # noqa: E402
+from shapes import icosphere
+
+from graspmap.sim import model as gmodel
 
 
 def rotation(rpy_deg):
@@ -135,8 +136,9 @@ def test_the_simulator_builds_the_boxes_the_scorer_tests(name):
 def test_a_franka_hand_holds_a_ball_between_its_pads():
     # Pads 25.4–41.9 mm in front of the palm: a 3 cm ball centred 34 mm ahead sits between
     # them, 4 mm clear of the palm; 80 mm of opening closes on its 60 mm.
-    import graspmap.sim as gs
     from test_sim import quat_xyzw
+
+    import graspmap.sim as gs
 
     v, f = icosphere(0.03)
     poses = []

@@ -38,7 +38,7 @@ def test_the_table_is_what_map_documents_and_takes(tmp_path):
 def cli_message(flag, value, tmp_path):
     done = subprocess.run(
         [str(BIN), "map", str(tmp_path / "none.ply"), "--out", str(tmp_path / "o"), flag, value],
-        capture_output=True, text=True,
+        capture_output=True, check=False, text=True,
     )
     m = re.search(r"invalid value '.*' for '[^']*': (.*)", done.stderr)
     return done.returncode, (m.group(1).strip() if m else None)

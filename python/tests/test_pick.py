@@ -18,10 +18,11 @@ if os.environ.get("CI"):
 else:
     pytest.importorskip("mujoco")
 
-import graspmap.sim as gs  # noqa: E402
-from graspmap.sim import picks as gpick  # noqa: E402
-from shapes import box, write_obj  # noqa: E402
-from test_sim import quat_xyzw  # noqa: E402
+from shapes import box, write_obj
+from test_sim import quat_xyzw
+
+import graspmap.sim as gs
+from graspmap.sim import picks as gpick
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("GRASPMAP_BIN", ROOT / "target" / "release" / "graspmap"))
@@ -149,7 +150,7 @@ def test_a_scene_judges_each_grasp_on_its_object(tmp_path):
 
 
 def cli(*args, check=True):
-    done = subprocess.run([str(a) for a in args], capture_output=True, text=True)
+    done = subprocess.run([str(a) for a in args], capture_output=True, check=False, text=True)
     if check:
         assert done.returncode == 0, done.stderr
     return done
@@ -201,7 +202,7 @@ def test_the_command_whole_objects_and_bad_input(tmp_path):
 def test_plan_is_told_the_true_mass_and_centre_of_mass(tmp_path):
     # A box whose mass (0.3 kg) is not 500 kg/m³ of its volume (0.064 kg), seen from one side.
     mesh = write_obj(tmp_path / "box.obj", *box([-0.02, -0.02, 0.0], [0.02, 0.02, 0.08]))
-    kw = dict(camera=[(0.45, 0.1, 0.3)], top=3, mass=0.3, workers=1)
+    kw = {"camera": [(0.45, 0.1, 0.3)], "top": 3, "mass": 0.3, "workers": 1}
     guessed = gs.pick([mesh], **kw)
     told = gs.pick([mesh], tell="mass,com", **kw)
     assert told.info["settings"]["tell"] == ["mass", "com"]

@@ -41,8 +41,7 @@ def scene(tmp_path, objects=SCENE):
         f.write(f"element vertex {len(P)}\n")
         f.write("".join(f"property float {k}\n" for k in ("x", "y", "z", "nx", "ny", "nz")))
         f.write("end_header\n")
-        for a, b in zip(P, N):
-            f.write(" ".join(f"{v:.6f}" for v in (*a, *b)) + "\n")
+        f.writelines(" ".join(f"{v:.6f}" for v in (*a, *b)) + "\n" for a, b in zip(P, N))
     return out
 
 
@@ -170,7 +169,7 @@ def test_plan_refuses_bad_clearances_and_output_files_from_python_and_the_cli(tm
         assert not (tmp_path / file).exists()
     out = tmp_path / "refused"
     done = subprocess.run([BIN, "plan", path, "--camera", "file", "--backend", "cpu", "--table-clearance=-0.001",
-                           "--out", out], capture_output=True, text=True)  # fmt: skip
+                           "--out", out], capture_output=True, check=False, text=True)  # fmt: skip
     assert done.returncode != 0 and "--table-clearance" in done.stderr and "0.05" in done.stderr, done.stderr
     assert not out.exists()
 

@@ -18,10 +18,11 @@ if os.environ.get("CI"):
 else:
     pytest.importorskip("mujoco")
 
-import graspmap.sim as gs  # noqa: E402
-from shapes import box, icosphere, prism, tray, write_obj  # noqa: E402
-from graspmap.sim import mesh as gmesh  # noqa: E402
-from graspmap.sim import model as gmodel  # noqa: E402
+from shapes import box, icosphere, prism, tray, write_obj
+
+import graspmap.sim as gs
+from graspmap.sim import mesh as gmesh
+from graspmap.sim import model as gmodel
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("GRASPMAP_BIN", ROOT / "target" / "release" / "graspmap"))
@@ -176,7 +177,7 @@ def test_same_seed_same_bytes_for_any_workers(tmp_path, sphere):
 
 
 def cli(*args, check=True):
-    done = subprocess.run([str(a) for a in args], capture_output=True, text=True)
+    done = subprocess.run([str(a) for a in args], capture_output=True, check=False, text=True)
     if check:
         assert done.returncode == 0, done.stderr
     return done

@@ -366,7 +366,7 @@ pub struct SceneObject {
     pub quaternion: Option<[f32; 4]>,
     /// Its orientation in degrees about x, then y, then z.
     pub rpy: Option<[f32; 3]>,
-    /// The mesh's length unit: `m` [default] or `mm`.
+    /// The mesh's length unit: `m` (the default) or `mm`.
     pub units: Option<String>,
 }
 

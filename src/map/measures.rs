@@ -7,7 +7,7 @@ use crate::score::PoseResult;
 /// Reads one figure of a result.
 pub type Measure = fn(&PoseResult) -> f32;
 
-/// The result figures of [`COLUMNS`], after `status`, with how to read each.
+/// The result figures of [`COLUMNS`](super::COLUMNS), after `status`, with how to read each.
 pub const RESULT_COLUMNS: [(&str, Measure); 25] = [
     ("width", |r| r.width),
     ("p1x", |r| r.p1.x),
@@ -36,7 +36,7 @@ pub const RESULT_COLUMNS: [(&str, Measure); 25] = [
     ("q_fw", |r| r.q_fw),
 ];
 
-/// The columns of [`HOLD_COLUMNS`], with how to read each from a result.
+/// The columns of [`HOLD_COLUMNS`](super::HOLD_COLUMNS), with how to read each from a result.
 pub const HOLD_MEASURES: [(&str, Measure); 6] = [
     ("tau_g", |r| r.hold.tau_g),
     ("grip_ratio", |r| r.hold.grip_ratio),

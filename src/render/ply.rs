@@ -43,7 +43,7 @@ pub(super) fn sphere_mesh(
     (vertices, faces)
 }
 
-/// Writes the sphere ([`sphere_mesh`]) and the object's points (vertices without faces) as
+/// Writes the sphere (`sphere_mesh`) and the object's points (vertices without faces) as
 /// ascii PLY.
 pub fn export_ply(path: &Path, scene: &MapScene, field: &Field, lut: &[[f32; 3]]) -> Result<()> {
     let (mut vertices, faces) = sphere_mesh(scene, field, lut);

@@ -1,7 +1,11 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code, reason = "each test file uses some of the helpers")]
 
+mod cli;
+
 use std::path::PathBuf;
+
+pub(crate) use cli::cli;
 
 use glam::Vec3;
 use graspmap::score::Scene;
@@ -32,16 +36,7 @@ pub(crate) fn ycb(name: &str) -> Option<PathBuf> {
 /// Runs the graspmap binary with `args`, asserting that it succeeds (its stderr the
 /// message when not), and returns its output.
 pub(crate) fn graspmap(args: &[&str]) -> std::process::Output {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "graspmap {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+    cli(args).succeeds()
 }
 
 /// A Fibonacci sphere of `n` points with exact normals.

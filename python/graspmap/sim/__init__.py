@@ -21,7 +21,7 @@ import pathlib
 import tempfile
 import time
 from collections.abc import Mapping
-from typing import Any, Callable, Optional, Union
+from typing import Any, Callable
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from .. import _core
 from . import mesh as _mesh
 from . import model as _model
 
-__all__ = ["simulate", "pick", "dataset", "Trials", "Picks", "OUTCOME_COLUMNS", "POSE_COLUMNS"]
+__all__ = ["OUTCOME_COLUMNS", "POSE_COLUMNS", "Picks", "Trials", "dataset", "pick", "simulate"]
 
 POSE_COLUMNS = ("px", "py", "pz", "qx", "qy", "qz", "qw")
 #: The outcome columns of `trials.csv`, after `pose` and the pose columns.
@@ -48,7 +48,7 @@ class Trials(Mapping):
     that ``pandas.DataFrame(dict(t))`` is the table; ``.info`` holds `sim.json`'s content
     and ``.write(dir)`` writes both (and ``empirical/`` for a run of every map pose)."""
 
-    def __init__(self, columns: dict, info: dict, empirical: Optional[tuple] = None):
+    def __init__(self, columns: dict, info: dict, empirical: tuple | None = None):
         self._columns = columns
         self.info = info
         self._empirical = empirical
@@ -88,7 +88,7 @@ class Trials(Mapping):
             w.writerow(row)
         return out.getvalue()
 
-    def write(self, dir: Union[str, os.PathLike]) -> None:
+    def write(self, dir: str | os.PathLike) -> None:
         """Writes `dir/trials.csv` and `dir/sim.json` (and `dir/empirical/`, a map folder
         whose `map.csv` adds `held` and `stable`, when every pose of a map was executed);
         each file appears whole or not at all."""
@@ -111,7 +111,7 @@ def _texts(name: str, values: np.ndarray) -> list:
     return [str(v) for v in values]
 
 
-def _write_atomic(path: pathlib.Path, data: Union[str, bytes]) -> None:
+def _write_atomic(path: pathlib.Path, data: str | bytes) -> None:
     """Writes `data` (text or bytes) to `path` whole or not at all: a temporary file beside
     it, given an ordinary file's mode (not mkstemp's 0600), renamed into place."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
@@ -202,7 +202,7 @@ def _from_csv(p: pathlib.Path) -> _Source:
     return _Source(os.fspath(p), cols, index)
 
 
-def _count(text: str) -> Optional[int]:
+def _count(text: str) -> int | None:
     """`text` as a whole number ≥ 1, else None."""
     return int(text) if text.isdigit() and int(text) >= 1 else None
 
@@ -295,18 +295,18 @@ def simulate(
     mesh,
     poses,
     gripper=None,
-    mu: Optional[float] = None,
-    force: Optional[float] = None,
-    mass: Optional[float] = None,
+    mu: float | None = None,
+    force: float | None = None,
+    mass: float | None = None,
     density: float = 500.0,
     collision: str = "auto",
     shake: bool = True,
-    workers: Optional[int] = None,
+    workers: int | None = None,
     seed: int = 0,
     which: str = "ok",
     units: str = "m",
-    progress: Optional[Callable[[int, int], Any]] = None,
-    table: Optional[float] = None,
+    progress: Callable[[int, int], Any] | None = None,
+    table: float | None = None,
 ) -> Trials:
     """Executes poses on the object's mesh in MuJoCo (SPEC §13) and returns their `Trials`.
 
@@ -331,7 +331,7 @@ def simulate(
     """
     src = _poses_of(poses)
     if not isinstance(which, str):
-        raise ValueError(f"which must be a string (ok, all, sample:N, top:K:MEASURE), got {which!r}")
+        raise ValueError(f"which must be a string (ok, all, sample:N, top:K:MEASURE), got {which!r}")  # noqa: TRY004 (SPEC §12: bad input raises ValueError)
     rows = _select(src, which, int(seed))
     g = _gripper_of(gripper, src)
     if mu is None:
@@ -486,5 +486,5 @@ def _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, w
     }
 
 
-from .picks import Picks, pick  # noqa: E402  (pick uses the helpers above)
-from .datasets import dataset  # noqa: E402  (dataset uses simulate)
+from .datasets import dataset
+from .picks import Picks, pick

@@ -223,7 +223,7 @@ def pick_main(argv) -> int:
         return 1
     if not args.quiet:
         t = picks.info["total"]
-        pct = lambda v: "-" if v is None else f"{100 * v:.0f} %"  # noqa: E731
+        pct = lambda v: "-" if v is None else f"{100 * v:.0f} %"
         print(
             f"{t['views']} views: first grasp held {pct(t['top1_held_rate'])}, some grasp of the "
             f"top 5 {pct(t['held_within_top5'])}, blocked {pct(t['blocked_rate'])}, no grasp "

@@ -21,8 +21,9 @@ import os
 import pathlib
 import time
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any, Callable
 
 import numpy as np
 
@@ -30,7 +31,7 @@ from .. import _core
 from . import POSE_COLUMNS, _write_atomic
 from . import mesh as _mesh
 
-__all__ = ["dataset", "mount_offset", "SAMPLES", "TRIALS", "FORMATS", "MIX", "ACRONYM_TYPES"]
+__all__ = ["ACRONYM_TYPES", "FORMATS", "MIX", "SAMPLES", "TRIALS", "dataset", "mount_offset"]
 
 #: How the grasps are drawn from the map: ``mix`` (the map's best by its ranking, random
 #: ``ok`` poses, and near misses: perturbed ``ok`` poses and ``ok`` poses drawn back until
@@ -104,8 +105,8 @@ class _Job:
     trial: str
     gripper: Any  # the spec as given: a preset name, a TOML path or a dict
     mu: float
-    force: Optional[float]
-    mass: Optional[float]
+    force: float | None
+    mass: float | None
     mass_source: str
     density: float
     seed: int
@@ -169,7 +170,7 @@ def _draw(m, job: _Job, rng: np.random.Generator) -> tuple[np.ndarray, list, np.
     if job.sample == "ok":
         rows = rng.choice(ok, size=n, replace=len(ok) < n)
         return poses[rows], ["ok"] * n, index[rows]
-    counts = {k: int(round(share * n)) for k, share in MIX.items()}
+    counts = {k: round(share * n) for k, share in MIX.items()}
     counts["outside"] = n - counts["top"] - counts["ok"] - counts["perturbed"]
     rank = np.asarray(m["p_hold"] if "p_hold" in m else m["q_fs"], dtype=np.float64)[ok]
     best = ok[np.lexsort((index[ok], -rank))]
@@ -238,9 +239,9 @@ def _label(job: _Job) -> dict:
     kg = _mesh.mass_of(shape, job.mass, job.density)
     resolved = _gripper_dict(job.gripper, job.force)
     spec = json.loads(_spec_text(resolved))
-    options = dict(
-        gripper=spec, mu=job.mu, mass=kg, sample=POINTS, seed=job.seed, units=job.units,
-    )  # fmt: skip
+    options = {
+        "gripper": spec, "mu": job.mu, "mass": kg, "sample": POINTS, "seed": job.seed, "units": job.units,
+    }  # fmt: skip
     table = None
     if job.trial == "pick":
         table = float(shape.collision_vertices()[:, 2].min())
@@ -263,10 +264,10 @@ def _label(job: _Job) -> dict:
     columns = {c: np.asarray(scored[c]) for c in scored}
     labels = {k: np.asarray(trials[k]) for k in ("held", "stable", "blocked", "slip", "rotation")}
     facts = _object_facts(shape, kg, job.units)
-    content = dict(
-        job=job, poses=poses, source=source, base=base, columns=columns, labels=labels,
-        offset=offset, facts=facts, toml=_core.gripper_toml(_spec_text(resolved)),
-    )  # fmt: skip
+    content = {
+        "job": job, "poses": poses, "source": source, "base": base, "columns": columns, "labels": labels,
+        "offset": offset, "facts": facts, "toml": _core.gripper_toml(_spec_text(resolved)),
+    }  # fmt: skip
     data = _h5_bytes(content) if job.format == "h5" else _parquet_bytes(content)
     held = int(labels["held"].sum())
     return {
@@ -281,7 +282,7 @@ def _label(job: _Job) -> dict:
                 s: {"grasps": int(sum(1 for x in source if x == s)),
                     "held": int(sum(int(h) for x, h in zip(source, labels["held"]) if x == s))}
                 for s in dict.fromkeys(source)
-            },  # fmt: skip
+            },
             "mass_kg": kg,
             "collision": shape.collision,
             "map_poses": int(m.rows),
@@ -292,7 +293,7 @@ def _label(job: _Job) -> dict:
     }
 
 
-def _gripper_dict(gripper, force: Optional[float]) -> dict:
+def _gripper_dict(gripper, force: float | None) -> dict:
     """The gripper as ``graspmap.gripper`` resolves it, with `force` when given."""
     from .. import gripper as resolve
 
@@ -452,29 +453,29 @@ def _shard_of(shard, shards) -> tuple[int, int]:
 
 
 def dataset(
-    inputs: Union[str, os.PathLike, Sequence[Union[str, os.PathLike]]],
-    out: Union[str, os.PathLike],
+    inputs: str | os.PathLike | Sequence[str | os.PathLike],
+    out: str | os.PathLike,
     grasps: int = 2000,
     sample: str = "mix",
     trial: str = "floating",
     gripper="jaw-100",
     mu: float = 0.5,
-    force: Optional[float] = None,
-    mass: Optional[float] = None,
-    masses: Optional[Union[str, os.PathLike]] = None,
+    force: float | None = None,
+    mass: float | None = None,
+    masses: str | os.PathLike | None = None,
     density: float = 500.0,
     seed: int = 0,
-    workers: Optional[int] = None,
-    format: str = "h5",  # noqa: A002  (the CLI's flag)
+    workers: int | None = None,
+    format: str = "h5",
     shard=None,
-    shards: Optional[int] = None,
-    ray: Optional[str] = None,
+    shards: int | None = None,
+    ray: str | None = None,
     units: str = "m",
     collision: str = "auto",
     directions: int = 1024,
     rolls: int = 8,
     redo: bool = False,
-    progress: Optional[Callable[[int, int], Any]] = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> dict:
     """Makes a physics-labelled grasp dataset in `out`: one ``<stem>.h5`` (or ``.parquet``)
     per object and ``dataset.json`` (``dataset.K-of-N.json`` for a shard), whose content is
@@ -545,7 +546,7 @@ def dataset(
                 mu=mu, force=force, mass=kg,
                 mass_source=source, density=density, seed=int(seed), units=units,
                 collision=collision, directions=directions, rolls=rolls, format=format,
-            )  # fmt: skip
+            )
         )
     folder = pathlib.Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -606,7 +607,7 @@ def dataset(
             "density": density, "seed": int(seed), "units": units, "collision": collision,
             "directions": directions, "rolls": rolls, "radius": "auto", "points": POINTS, "format": format,
             "mix": MIX if sample == "mix" else None,
-        },  # fmt: skip
+        },
         "shard": {"index": index + 1, "count": count},
         "workers": n_workers,
         "ray": ray,

@@ -7,7 +7,6 @@ import os
 import pathlib
 import tempfile
 from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 
@@ -68,7 +67,7 @@ def signed_volume(v: np.ndarray, f: np.ndarray) -> float:
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
 
 
-def mesh_xml(name: str, v: np.ndarray, f: Optional[np.ndarray], inertia: str) -> str:
+def mesh_xml(name: str, v: np.ndarray, f: np.ndarray | None, inertia: str) -> str:
     """An MJCF `<mesh>` asset with the vertices (and faces) inline."""
     verts = " ".join(f"{x:.9g}" for x in v.ravel())
     faces = "" if f is None else ' face="' + " ".join(str(int(i)) for i in f.ravel()) + '"'
@@ -120,8 +119,8 @@ class Shape:
         """What `sim.json` records of the object."""
         return {
             "mesh": self.name,
-            "vertices": int(len(self.vertices)),
-            "faces": int(len(self.faces)),
+            "vertices": len(self.vertices),
+            "faces": len(self.faces),
             "closed": self.closed,
             "volume_m3": self.volume if self.closed else None,
             "hull_volume_m3": self.hull_volume,
@@ -179,7 +178,7 @@ COACD_THRESHOLD = 0.05
 COACD_MAX_PARTS = 32
 
 
-def cache_dir() -> Optional[pathlib.Path]:
+def cache_dir() -> pathlib.Path | None:
     """Where decompositions are kept between runs: `GRASPMAP_CACHE`, else the user's cache
     folder (`XDG_CACHE_HOME` or `~/.cache`) `/graspmap`; `GRASPMAP_CACHE=""` keeps none."""
     env = os.environ.get("GRASPMAP_CACHE")
@@ -261,7 +260,7 @@ def _store(path: pathlib.Path, parts: list) -> None:
         os.replace(tmp, path)
     except OSError:
         os.unlink(tmp)
-def mass_of(s: Shape, mass: Optional[float], density: float) -> float:
+def mass_of(s: Shape, mass: float | None, density: float) -> float:
     """The object's mass: `mass`, else `density` × volume (the hull's for an open mesh)."""
     if mass is not None:
         if not (np.isfinite(mass) and mass > 0):

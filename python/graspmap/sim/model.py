@@ -4,8 +4,8 @@ kinematic target, and one trial (close, lift, shake) with its outcome."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence, Union
 
 import numpy as np
 
@@ -54,7 +54,7 @@ class Settings:
     force: float
     mass: float
     shake: bool
-    table: Optional[float] = None
+    table: float | None = None
 
 
 def _f(x) -> str:
@@ -80,8 +80,8 @@ def _object_body(i: int, shape: Shape, mass: float, fr: str, pos=None, quat=None
         geoms = [f'<geom name="{name}" type="mesh" mesh="{name}" mass="{mass:.9g}" {col}/>']
     else:
         geoms = [
-            f'<geom name="{name}" type="mesh" mesh="{name}" mass="{mass:.9g}" '
-            'contype="0" conaffinity="0" group="3"/>'
+            (f'<geom name="{name}" type="mesh" mesh="{name}" mass="{mass:.9g}" '
+            'contype="0" conaffinity="0" group="3"/>')
         ]
         for k, (pv, pf) in enumerate(shape.parts):
             assets.append(mesh_xml(f"{name}_part{k}", pv, pf, "convex"))
@@ -98,10 +98,10 @@ def object_name(i: int) -> str:
 
 
 def build_xml(
-    shape: Union[Shape, Sequence[tuple[Shape, float]]],
+    shape: Shape | Sequence[tuple[Shape, float]],
     s: Settings,
     hand: bool = True,
-    placed: Optional[Sequence[tuple[np.ndarray, np.ndarray]]] = None,
+    placed: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> str:
     """The MJCF model: world frame = object frame (or the table's), +z up (gravity switched
     on per phase). ``shape``: the object, of mass ``s.mass``, or several objects with their
@@ -246,13 +246,13 @@ class Runner:
         self.data = mujoco.MjData(self.model)
         self.settings = settings
         m = self.model
-        bid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
-        jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
+        bid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
+        jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)
         self.objects = []
         while bid(object_name(len(self.objects))) >= 0:
             self.objects.append(bid(object_name(len(self.objects))))
         self.hand_body = bid("hand")
-        body_geoms = lambda b: [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid(b)]  # noqa: E731
+        body_geoms = lambda b: [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid(b)]
         self.plus = body_geoms("finger_plus")
         self.minus = body_geoms("finger_minus")
         self.gripper_geoms = np.array(body_geoms("hand") + self.plus + self.minus)

@@ -25,9 +25,9 @@ import shutil
 import subprocess
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any, Callable
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from .. import _core
 from . import mesh as _mesh
 from . import model as _model
 
-__all__ = ["pick", "Picks", "PICK_COLUMNS", "OUTCOMES"]
+__all__ = ["OUTCOMES", "PICK_COLUMNS", "Picks", "pick"]
 
 #: The columns of `picks.csv`, in order.
 PICK_COLUMNS = (
@@ -106,7 +106,7 @@ class Picks(Mapping):
             w.writerow(row)
         return out.getvalue()
 
-    def write(self, dir: Union[str, os.PathLike]) -> None:
+    def write(self, dir: str | os.PathLike) -> None:
         """Writes `dir/picks.csv` and `dir/pick.json`, each whole or not at all."""
         from . import _write_atomic
 
@@ -128,7 +128,7 @@ def _text(v) -> str:
     return str(v)
 
 
-def find_binary(path: Optional[str] = None) -> str:
+def find_binary(path: str | None = None) -> str:
     """The ``graspmap`` command pick runs (``scan``, ``plan``): `path`, else
     ``GRASPMAP_BIN``, else ``graspmap`` on the ``PATH``."""
     found = path or os.environ.get("GRASPMAP_BIN") or shutil.which("graspmap")
@@ -161,7 +161,7 @@ class _World:
     """A table and what stands on it: one object alone, or a scene's objects."""
 
     name: str
-    scene: Optional[str]
+    scene: str | None
     index: int
     table: float
     table_center: tuple
@@ -179,7 +179,7 @@ def _vec3(text: str, what: str) -> np.ndarray:
     return v
 
 
-def read_masses(path: Union[str, os.PathLike]) -> dict:
+def read_masses(path: str | os.PathLike) -> dict:
     """A masses table (columns ``object``: a mesh file's stem, ``mass_kg``; others ignored)
     as {stem: kilograms}; a bad row is named by its line."""
     p = pathlib.Path(path)
@@ -394,7 +394,7 @@ def _whole_cloud(world: _World, settled, sample: int, seed: int, folder: pathlib
         pts.append(np.asarray(c.points, dtype=np.float64) @ r.T + p)
         nrm.append(np.asarray(c.normals, dtype=np.float64) @ r.T)
     centre = np.mean([p for p, _ in settled], axis=0)
-    n = int(round(_TABLE_SIDE_M / _TABLE_STEP_M))
+    n = round(_TABLE_SIDE_M / _TABLE_STEP_M)
     g = (np.arange(n) - (n - 1) / 2) * _TABLE_STEP_M
     gx, gy = np.meshgrid(g + centre[0], g + centre[1])
     pts.append(np.c_[gx.ravel(), gy.ravel(), np.full(gx.size, world.table)])
@@ -412,7 +412,7 @@ def _whole_cloud(world: _World, settled, sample: int, seed: int, folder: pathlib
 
 
 def _run(binary: str, *args) -> subprocess.CompletedProcess:
-    return subprocess.run([binary, "-q", *[os.fspath(a) for a in args]], capture_output=True, text=True)
+    return subprocess.run([binary, "-q", *[os.fspath(a) for a in args]], capture_output=True, check=False, text=True)
 
 
 def _target(world: _World, settled, origin, r, pad) -> int:
@@ -568,32 +568,32 @@ def _check_plan_args(binary: str, plan_args: list, top: int) -> None:
 
 def pick(
     objects: Sequence = (),
-    scene: Optional[Union[str, os.PathLike]] = None,
+    scene: str | os.PathLike | None = None,
     cameras: int = 4,
-    camera: Optional[Sequence] = None,
+    camera: Sequence | None = None,
     camera_distance: float = 0.55,
     elevation: float = 35.0,
-    noise: Union[None, float, str] = None,
-    plan_args: Union[str, Sequence[str]] = "",
+    noise: None | float | str = None,
+    plan_args: str | Sequence[str] = "",
     gripper: str = "jaw-100",
     mu: float = 0.5,
-    force: Optional[float] = None,
+    force: float | None = None,
     top: int = 5,
-    mass: Optional[float] = None,
-    masses: Optional[Union[str, os.PathLike]] = None,
-    density: Optional[float] = None,
+    mass: float | None = None,
+    masses: str | os.PathLike | None = None,
+    density: float | None = None,
     whole: bool = False,
     sample: int = 20000,
-    tell: Union[str, Sequence[str]] = (),
+    tell: str | Sequence[str] = (),
     table: float = 0.0,
     collision: str = "auto",
     shake: bool = True,
     units: str = "m",
-    workers: Optional[int] = None,
+    workers: int | None = None,
     seed: int = 0,
-    progress: Optional[Callable[[int, int], Any]] = None,
-    binary: Optional[str] = None,
-    command: Optional[str] = None,
+    progress: Callable[[int, int], Any] | None = None,
+    binary: str | None = None,
+    command: str | None = None,
 ) -> Picks:
     """Pick trials (SPEC §13): each object on a table, seen, planned and its planned grasps
     executed in MuJoCo; returns the `Picks` (``picks.csv``'s columns, ``pick.json`` in
@@ -726,7 +726,9 @@ def _core_gripper(gripper) -> dict:
     from .. import gripper as resolve
 
     if not isinstance(gripper, (str, os.PathLike)):
-        raise ValueError("gripper must be a preset name or a gripper TOML file (graspmap plan reads it)")
+        raise ValueError(  # noqa: TRY004 (SPEC §12: bad input raises ValueError)
+            "gripper must be a preset name or a gripper TOML file (graspmap plan reads it)"
+        )
     return resolve(os.fspath(gripper))
 
 

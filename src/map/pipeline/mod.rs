@@ -1,4 +1,4 @@
-//! From files and parameters to a scored [`GraspMap`]: the library call behind `map` and `score`.
+//! From files and parameters to a scored [`GraspMap`](crate::map::GraspMap): the library call behind `map` and `score`.
 
 mod prepare;
 mod scoring;

@@ -511,7 +511,7 @@ fn outermost_leaf(
 /// extremes are nearly known), then walks the tree depth first (stackless: a skipped node
 /// sends the walk to [`Node::skip`]), skipping every node that
 /// cannot touch the gripper and every node between the fingers, in front of the palm and
-/// between the extremes less δ ([`skippable`]; so `count` is 0 exactly when the closing
+/// between the extremes less δ (`skippable`; so `count` is 0 exactly when the closing
 /// region is empty, not a count of all its points). Stops at the first collision.
 pub fn extremes(scene: &Scene, regions: &Regions<'_>, t: &Transform) -> Extremes {
     let mut ex = Extremes::new();

@@ -114,7 +114,7 @@ impl GpuHoldTerm {
     }
 }
 
-/// One dispatch's tree and range of blocks (a [`Tree`]). WGSL twin: `Chunk`.
+/// One dispatch's tree and range of blocks (a [`Tree`](crate::score::scene::Tree)). WGSL twin: `Chunk`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuChunk {
