@@ -1,5 +1,5 @@
-"""Single views completed (SPEC §10 "Completion", issue 30; ACCURACY.md "Completing the unseen
-side"): each mesh of the pick benchmark standing on the table z = its lowest point, seen by 4
+"""Single views completed (SPEC §10 "Completion", issue 30; ACCURACY.md "Single views
+completed"): each mesh of the pick benchmark standing on the table z = its lowest point, seen by 4
 cameras (0.55 m, 35°, azimuths turned by the object's index as `graspmap-sim pick` turns
 them), mapped with `--camera file --plane` and each `--complete` method (256 directions
 × 8 rolls, CPU; the default shell, and `--radius auto`), and the same poses scored on the whole mesh (sampled to

@@ -1,4 +1,4 @@
-"""How well each measure ranks pick trials that held (ACCURACY.md "Holding", SPEC §16): the
+"""How well each measure ranks pick trials that held (ACCURACY.md "How each measure ranks pick trials", SPEC §16): the
 trials of `hold_data.py` (each object on the table, whole and from one camera, jaw-100 and
 franka-hand), per object, gripper and view the ROC AUC of each measure for `held` and the
 held rate of its top 10; `p_hold` from a model fitted without that object (leave one
