@@ -1,9 +1,11 @@
-// graspmap's headless renderer: the map sphere and the object's points.
+// graspmap's headless renderer: the map sphere, the points (the object's, or a plan's
+// scene) and solid boxes (a plan's grippers).
 //
 // CPU twin: src/render/cpu.rs with src/render/view.rs (sphere_hit, depth_of, project,
 // shade_sphere, shade_point), src/render/field.rs (field_at) and src/render/colormap.rs
 // (lut_index). Pass 1 ray-casts the sphere at every pixel centre of a full-screen
-// triangle and writes its depth; pass 2 draws one disc per point, depth-tested.
+// triangle and writes its depth (a plan's pictures skip it); pass 2 draws one disc per
+// point, depth-tested; pass 3 the boxes' triangles, flat-coloured, depth-tested.
 
 const PI: f32 = 3.14159265358979;
 const FIELD_WIDTH: i32 = 720;
@@ -34,6 +36,10 @@ struct View {
 @group(0) @binding(2) var<storage, read> lut: array<vec4<f32>, 256>;
 @group(0) @binding(3) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> normals: array<vec4<f32>>;
+// Each point's base colour (the object's colour on a map, its segment's on a plan).
+@group(0) @binding(5) var<storage, read> colors: array<vec4<f32>>;
+// Four entries a triangle: its three corners (xyz), then its colour, already shaded (rgb).
+@group(0) @binding(6) var<storage, read> triangles: array<vec4<f32>>;
 
 fn lut_index(v: f32) -> u32 {
     return u32(clamp(v, 0.0, 1.0) * 255.0 + 0.5);
@@ -74,8 +80,8 @@ fn shade_sphere(base: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return base * (0.45 + 0.55 * max(dot(n, cam.light), 0.0));
 }
 
-fn shade_point(n: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(0.86, 0.78, 0.66) * (0.35 + 0.65 * abs(dot(n, cam.light)));
+fn shade_point(base: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return base * (0.35 + 0.65 * abs(dot(n, cam.light)));
 }
 
 struct Hit {
@@ -157,7 +163,7 @@ fn point_vertex(@builtin(vertex_index) v: u32, @builtin(instance_index) k: u32) 
     let r = splat_px(points[k].w);
     let pixel = s.xy + corner * (r + 1.0);
     let ndc = vec2<f32>(pixel.x / cam.width * 2.0 - 1.0, 1.0 - pixel.y / cam.height * 2.0);
-    return PointOut(vec4<f32>(ndc, s.z, 1.0), s.xy, shade_point(normals[k].xyz), r);
+    return PointOut(vec4<f32>(ndc, s.z, 1.0), s.xy, shade_point(colors[k].xyz, normals[k].xyz), r);
 }
 
 @fragment
@@ -166,5 +172,24 @@ fn point_fragment(in: PointOut) -> @location(0) vec4<f32> {
     if (dot(d, d) > in.radius * in.radius) {
         discard;
     }
+    return vec4<f32>(in.color, 1.0);
+}
+
+struct BoxOut {
+    @builtin(position) pos: vec4<f32>,
+    @location(0) @interpolate(flat) color: vec3<f32>,
+}
+
+// Corner `v % 3` of triangle `v / 3`, projected like the points.
+@vertex
+fn box_vertex(@builtin(vertex_index) v: u32) -> BoxOut {
+    let t = v / 3u;
+    let s = project(triangles[4u * t + v % 3u].xyz);
+    let ndc = vec2<f32>(s.x / cam.width * 2.0 - 1.0, 1.0 - s.y / cam.height * 2.0);
+    return BoxOut(vec4<f32>(ndc, s.z, 1.0), triangles[4u * t + 3u].xyz);
+}
+
+@fragment
+fn box_fragment(in: BoxOut) -> @location(0) vec4<f32> {
     return vec4<f32>(in.color, 1.0);
 }

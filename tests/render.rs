@@ -476,38 +476,8 @@ fn the_glb_holds_the_sphere_the_points_and_the_gripper_at_the_best_pose() {
     ] {
         common::graspmap(&args);
     }
-    // The container: "glTF", version 2, its length; a JSON chunk, then a BIN chunk.
-    let bytes = std::fs::read(&glb).unwrap();
-    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
-    assert_eq!(&bytes[..4], b"glTF");
-    assert_eq!((word(4), word(8)), (2, bytes.len()));
-    let json_len = word(12);
-    assert_eq!(&bytes[16..20], b"JSON");
-    let doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
-    let bin_at = 20 + json_len;
-    assert_eq!(&bytes[bin_at + 4..bin_at + 8], b"BIN\0");
-    let data = &bytes[bin_at + 8..bin_at + 8 + word(bin_at)];
-    assert_eq!(
-        doc["buffers"][0]["byteLength"].as_u64().unwrap() as usize,
-        data.len()
-    );
-    // Each mesh's positions, read back through its accessor and buffer view.
-    let positions = |mesh: &str| -> Vec<Vec3> {
-        let m = doc["meshes"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|x| x["name"] == mesh)
-            .unwrap();
-        let a = &doc["accessors"][m["primitives"][0]["attributes"]["POSITION"]
-            .as_u64()
-            .unwrap() as usize];
-        let v = &doc["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
-        let at = v["byteOffset"].as_u64().unwrap() as usize;
-        let n = a["count"].as_u64().unwrap() as usize;
-        let floats: &[f32] = bytemuck::cast_slice(&data[at..at + 12 * n]);
-        floats.chunks(3).map(Vec3::from_slice).collect()
-    };
+    let (doc, data) = common::read_glb(&glb);
+    let positions = |mesh: &str| common::glb_positions(&doc, &data, mesh);
     assert_eq!(positions("sphere").len(), 65 * 128);
     let loaded = graspmap::cloud::load(&cloud, &Default::default()).unwrap();
     assert_eq!(positions("points"), loaded.points);
@@ -559,4 +529,187 @@ fn a_map_folder_offers_theta_max_as_the_map_in_memory_does() {
         std::fs::read(&redrawn).unwrap(),
         "the folder's theta_max is the map's"
     );
+}
+
+/// The demo's kind of table scene (an apple, a box and a sphere) seen from (0.4, 0, 0.5),
+/// and `plan VIEW --camera file` of it into `dir/NAME` with `extra` flags.
+fn planned_scene(dir: &std::path::Path) -> std::path::PathBuf {
+    let scene = common::scene_file(dir, 0.0);
+    common::scan_view(&scene, "0.4,0.0,0.5")
+}
+
+fn plan_into(view: &std::path::Path, out: &std::path::Path, extra: &[&str]) {
+    common::cli(["-q", "plan"])
+        .arg(view)
+        .args(["--camera", "file", "--backend", "cpu", "--out"])
+        .arg(out)
+        .args(extra)
+        .succeeds();
+}
+
+/// The share of pixels two equally sized pictures differ in.
+fn differing(a: &std::path::Path, b: &std::path::Path) -> f64 {
+    let (a, b) = (
+        image::open(a).unwrap().to_rgb8(),
+        image::open(b).unwrap().to_rgb8(),
+    );
+    assert_eq!(a.dimensions(), b.dimensions());
+    let differ = a.pixels().zip(b.pixels()).filter(|(x, y)| x != y).count();
+    differ as f64 / (a.width() * a.height()) as f64
+}
+
+#[test]
+fn plan_draws_the_view_and_its_side_and_a_second_grasp_changes_a_few_pixels() {
+    let dir = common::tempdir();
+    let view = planned_scene(dir.path());
+    let (one, two, none) = (
+        dir.path().join("one"),
+        dir.path().join("two"),
+        dir.path().join("none"),
+    );
+    plan_into(&view, &one, &["--top", "1"]);
+    plan_into(&view, &two, &["--top", "2"]);
+    plan_into(&view, &none, &["--no-render"]);
+    for name in ["plan.png", "plan_side.png"] {
+        let (w, h) = image::image_dimensions(one.join(name)).unwrap();
+        assert!(w >= 640 && h >= 480, "{name}: {w}×{h}");
+        let share = differing(&one.join(name), &two.join(name));
+        assert!(
+            share > 0.0 && share < 0.1,
+            "{name}: the second grasp changes {share}"
+        );
+        assert!(!none.join(name).exists(), "--no-render wrote {name}");
+    }
+    assert!(none.join("plan.csv").exists());
+    // The front view is the camera's: the picture shows the table (grey) and each object in
+    // its own colour; the grasps' boxes are coloured by p_hold (viridis, not grey).
+    let front = image::open(one.join("plan.png")).unwrap().to_rgb8();
+    let grey = front
+        .pixels()
+        .filter(|p| p[0] == p[1] && p[1] == p[2] && p[0] < 200)
+        .count();
+    assert!(grey > 10_000, "the table: {grey} grey pixels");
+    // plan.json says where the view came from and how it was segmented.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(json["view"]["cloud"], view.display().to_string());
+    assert_eq!(json["segment"]["method"], "plane");
+    assert!(json["camera"][2].as_f64().unwrap() > 0.49);
+}
+
+#[test]
+fn the_plan_glb_holds_the_points_and_each_grasp_at_its_pose() {
+    let dir = common::tempdir();
+    let view = planned_scene(dir.path());
+    let out = dir.path().join("p");
+    let glb = dir.path().join("plan.glb");
+    plan_into(
+        &view,
+        &out,
+        &["--no-render", "--glb", glb.to_str().unwrap()],
+    );
+    let (doc, data) = common::read_glb(&glb);
+    let rows = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+    let mut lines = rows.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let grasps: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    assert_eq!(grasps.len(), 5);
+    let names: Vec<&str> = doc["nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["points", "grasp_0", "grasp_1", "grasp_2", "grasp_3", "grasp_4"]
+    );
+    let loaded = graspmap::cloud::load(&view, &Default::default()).unwrap();
+    assert_eq!(common::glb_positions(&doc, &data, "points"), loaded.points);
+    let gripper = graspmap::Gripper::default();
+    for (k, row) in grasps.iter().enumerate() {
+        let node = &doc["nodes"][k + 1];
+        let t: Vec<f64> = node["translation"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let q: Vec<f64> = node["rotation"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        for (a, name) in t.iter().zip(["px", "py", "pz"]) {
+            assert!((a - row[col(name)]).abs() < 1e-6, "grasp {k} {name}");
+        }
+        for (a, name) in q.iter().zip(["qx", "qy", "qz", "qw"]) {
+            assert!((a - row[col(name)]).abs() < 1e-6, "grasp {k} {name}");
+        }
+        // Its mesh: the gripper's boxes in the gripper's frame, the fingers at its width.
+        let want: Vec<Vec3> =
+            graspmap::render::plan::hand_local(&gripper, row[col("width")] as f32)
+                .into_iter()
+                .flatten()
+                .collect();
+        let got = common::glb_positions(&doc, &data, &format!("grasp_{k}"));
+        assert_eq!(got.len(), want.len());
+        assert!(
+            got.iter().zip(&want).all(|(a, b)| a.distance(*b) < 1e-6),
+            "grasp {k}"
+        );
+        // The pads' inner faces lie the grasp's width apart.
+        let inner = got[8..16].iter().map(|p| p.x).fold(f32::INFINITY, f32::min);
+        assert!(
+            (2.0 * inner - row[col("width")] as f32).abs() < 1e-5,
+            "grasp {k}: {inner}"
+        );
+    }
+    // A .glb into a folder that does not exist: refused before planning, nothing written.
+    let missing = dir.path().join("missing").join("plan.glb");
+    let refused = dir.path().join("refused");
+    let err = common::cli(["plan"])
+        .arg(&view)
+        .args(["--camera", "file", "--backend", "cpu", "--glb"])
+        .arg(&missing)
+        .arg("--out")
+        .arg(&refused)
+        .fails();
+    assert!(
+        err.contains("--glb") && err.contains("does not exist"),
+        "{err}"
+    );
+    assert!(!refused.exists() && !missing.exists());
+}
+
+#[test]
+fn gpu_and_cpu_plan_pictures_agree() {
+    if !common::gpu_or_skip("the GPU plan picture test") {
+        return;
+    }
+    let dir = common::tempdir();
+    let view = planned_scene(dir.path());
+    let (cpu, gpu) = (dir.path().join("cpu"), dir.path().join("gpu"));
+    plan_into(&view, &cpu, &[]);
+    common::cli(["-q", "plan"])
+        .arg(&view)
+        .args(["--camera", "file", "--backend", "gpu", "--out"])
+        .arg(&gpu)
+        .succeeds();
+    for name in ["plan.png", "plan_side.png"] {
+        let share = differing(&cpu.join(name), &gpu.join(name));
+        assert!(
+            share < 0.005,
+            "{name}: {:.3} % of pixels differ",
+            100.0 * share
+        );
+    }
 }

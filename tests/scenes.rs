@@ -349,22 +349,6 @@ fn write_scene(path: &std::path::Path, camera: Vec3) -> Vec<(Vec<Vec3>, Vec<Vec3
     objects
 }
 
-/// `graspmap scan --scene SCENE --camera CAMERA`: the labelled view, beside the scene file.
-fn scan_view(scene: &std::path::Path, camera: &str) -> std::path::PathBuf {
-    let view = scene.with_file_name("view.ply");
-    common::graspmap(&[
-        "-q",
-        "scan",
-        "--scene",
-        scene.to_str().unwrap(),
-        "--camera",
-        camera,
-        "--out",
-        view.to_str().unwrap(),
-    ]);
-    view
-}
-
 #[test]
 fn plan_returns_the_best_grasps_none_of_which_hits_the_table_or_another_object() {
     let dir = common::tempdir();
@@ -646,8 +630,8 @@ fn plan_takes_a_given_centre_of_mass_for_the_object_it_lies_in() {
 #[test]
 fn plan_completes_on_the_table_itself_whatever_the_table_clearance() {
     let dir = common::tempdir();
-    let scene = scene_file(dir.path(), 0.0);
-    let view = scan_view(&scene, "0.4,0.0,0.5");
+    let scene = common::scene_file(dir.path(), 0.0);
+    let view = common::scan_view(&scene, "0.4,0.0,0.5");
     let run = |clearance: &str| {
         let out = dir.path().join(format!("plan-{clearance}"));
         let completed = dir.path().join(format!("completed-{clearance}.ply"));
@@ -969,34 +953,11 @@ fn estimated_normals_of_a_view_face_its_camera() {
     );
 }
 
-/// A scene file of the three generated meshes resting on a 60 × 50 cm table at z = `top`.
-fn scene_file(dir: &std::path::Path, top: f32) -> std::path::PathBuf {
-    for s in ["apple", "box", "sphere"] {
-        let out = dir.join(format!("{s}.ply"));
-        common::graspmap(&["-q", "gen", s, "--mesh", "--out", out.to_str().unwrap()]);
-    }
-    let lowest = |s: &str| {
-        let ((v, _), _) =
-            graspmap::cloud::load_mesh(&dir.join(format!("{s}.ply")), graspmap::cloud::Units::M)
-                .unwrap();
-        v.iter().map(|p| p.z).fold(f32::INFINITY, f32::min)
-    };
-    let text = format!(
-        "[table]\nheight = {top}\nsize = [0.6, 0.5]\n\n[[object]]\nmesh = \"apple.ply\"\nposition = [-0.1, -0.05, {}]\n\n[[object]]\nmesh = \"box.ply\"\nposition = [0.08, 0.07, {}]\nrpy = [0.0, 0.0, 30.0]\n\n[[object]]\nmesh = \"sphere.ply\"\nposition = [0.03, -0.12, {}]\nquaternion = [0.0, 0.0, 0.0, 1.0]\n",
-        top - lowest("apple") + 0.001,
-        top - lowest("box") + 0.001,
-        top - lowest("sphere") + 0.001
-    );
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
 #[test]
 fn scanned_scenes_segment_into_their_table_and_each_labelled_object() {
     use graspmap::cloud::segment::{segment_plane, SegmentOptions};
     let dir = common::tempdir();
-    let scene = scene_file(dir.path(), 0.02);
+    let scene = common::scene_file(dir.path(), 0.02);
     for (k, camera) in ["0.4,0.0,0.5", "-0.2,0.35,0.45"].iter().enumerate() {
         let view = dir.path().join(format!("view{k}.ply"));
         common::graspmap(&[
@@ -1054,8 +1015,8 @@ fn scanned_scenes_segment_into_their_table_and_each_labelled_object() {
 #[test]
 fn plan_takes_the_labels_of_a_scanned_scene() {
     let dir = common::tempdir();
-    let scene = scene_file(dir.path(), 0.0);
-    let view = scan_view(&scene, "0.4,0.0,0.5");
+    let scene = common::scene_file(dir.path(), 0.0);
+    let view = common::scan_view(&scene, "0.4,0.0,0.5");
     let out = dir.path().join("plan");
     common::graspmap(&[
         "-q",
@@ -1154,8 +1115,8 @@ fn whole_objects(scene: &std::path::Path, n: usize) -> Vec<(Vec<Vec3>, Vec<Vec3>
 #[test]
 fn no_grasp_planned_in_a_view_collides_with_the_whole_scene() {
     let dir = common::tempdir();
-    let scene = scene_file(dir.path(), 0.0);
-    let view = scan_view(&scene, "0.4,0.0,0.5");
+    let scene = common::scene_file(dir.path(), 0.0);
+    let view = common::scan_view(&scene, "0.4,0.0,0.5");
     let out = dir.path().join("plan");
     common::graspmap(&[
         "-q",
@@ -1348,7 +1309,7 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
     let scene = dir.path().join("scene.toml");
     std::fs::write(&scene, text).unwrap();
     let camera = "0.45,0.0,0.5";
-    let view = scan_view(&scene, camera);
+    let view = common::scan_view(&scene, camera);
     let out = dir.path().join("plan");
     common::graspmap(&[
         "-q",
@@ -1513,7 +1474,7 @@ fn a_die_and_a_plate_on_the_table_get_fingertip_grasps_that_clear_it() {
             ),
         )
         .unwrap();
-        let view = scan_view(&scene, "0.35,0.1,0.35");
+        let view = common::scan_view(&scene, "0.35,0.1,0.35");
         let table = Plane::new(Vec3::Z, 0.0).unwrap();
         let params = common::params(0.1, 0.001);
         // The plan's grasps and how far above the table each keeps the gripper.
@@ -1747,8 +1708,8 @@ fn support_counts_are_the_brute_force_counts() {
 fn plan_support_ranks_by_p_holds_logit_and_the_neighbours() {
     use graspmap::workflows::plan::{SUPPORT_COS, SUPPORT_RADIUS};
     let dir = common::tempdir();
-    let scene = scene_file(dir.path(), 0.0);
-    let view = scan_view(&scene, "0.4,0.0,0.5");
+    let scene = common::scene_file(dir.path(), 0.0);
+    let view = common::scan_view(&scene, "0.4,0.0,0.5");
     let run = |name: &str, extra: &[&str]| {
         let out = dir.path().join(name);
         let mut args = vec![

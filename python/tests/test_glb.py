@@ -74,3 +74,54 @@ def test_trimesh_reads_the_sphere_points_and_gripper(tmp_path):
     glb0, _ = glb_of_a_map(tmp_path / "at0", "--gripper-at", "0")
     at0 = trimesh.load(glb0, process=False).geometry["gripper"].vertices
     assert not np.allclose(at0, parts["gripper"].vertices)
+
+
+def glb_of_a_plan(tmp_path):
+    """`plan --glb` of a table scene with three generated objects (test_plan's scene)."""
+    from test_plan import scene
+
+    view = scene(tmp_path)
+    glb = tmp_path / "plan.glb"
+    subprocess.run([BIN, "-q", "plan", view, "--camera", "file", "--backend", "cpu", "--no-render", "--glb", glb,
+                    "--out", tmp_path / "p"], check=True)  # fmt: skip
+    return glb, tmp_path / "p"
+
+
+def test_the_plan_glb_passes_the_khronos_validator(tmp_path):
+    modules = os.environ.get("GRASPMAP_GLTF_VALIDATOR")
+    if not modules:
+        if os.environ.get("GRASPMAP_REQUIRE_GLTF_VALIDATOR") == "1":
+            pytest.fail("GRASPMAP_GLTF_VALIDATOR (a node_modules folder with gltf-validator) is not set")
+        pytest.skip("no glTF validator: set GRASPMAP_GLTF_VALIDATOR to a node_modules with gltf-validator")
+    glb, _ = glb_of_a_plan(tmp_path)
+    done = subprocess.run([shutil.which("node") or "node", HERE / "validate_glb.js", glb],
+                          env={**os.environ, "NODE_PATH": modules}, capture_output=True, check=False, text=True)
+    report = json.loads(done.stdout)
+    assert done.returncode == 0 and report["numErrors"] == 0, report
+    assert report["numWarnings"] == 0, report
+
+
+def test_trimesh_reads_each_grasp_at_its_plan_csv_pose(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    import csv
+
+    glb, p = glb_of_a_plan(tmp_path)
+    scene = trimesh.load(glb, process=False)
+    with open(p / "plan.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 5
+    assert set(scene.geometry) == {"points", *(f"grasp_{k}" for k in range(5))}
+    for k, r in enumerate(rows):
+        world, _ = scene.graph.get(f"grasp_{k}")
+        q = [float(r[c]) for c in ("qx", "qy", "qz", "qw")]
+        x, y, z, w = q
+        rotation = np.array([
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ])  # fmt: skip
+        assert np.allclose(world[:3, :3], rotation, atol=1e-4), k
+        assert np.allclose(world[:3, 3], [float(r[c]) for c in ("px", "py", "pz")], atol=1e-4), k
+        # The jaw's palm and two fingers, 8 corners and 12 triangles each.
+        mesh = scene.geometry[f"grasp_{k}"]
+        assert len(mesh.vertices) == 24 and len(mesh.faces) == 36

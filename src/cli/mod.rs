@@ -245,6 +245,31 @@ pub(crate) fn check_measure(measure: &str, inputs: &Inputs) -> anyhow::Result<()
     Ok(())
 }
 
+/// Checks an output file before any work: it ends in `.ext` and its folder exists (nothing
+/// creates folders a file flag names, so that a mistyped path fails at once).
+pub(crate) fn check_output_file(
+    path: &std::path::Path,
+    ext: &str,
+    flag: &str,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        path.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case(ext)),
+        "invalid {flag}: {} must end in .{ext}",
+        path.display()
+    );
+    let folder = path.parent().filter(|d| !d.as_os_str().is_empty());
+    if let Some(folder) = folder {
+        anyhow::ensure!(
+            folder.is_dir(),
+            "invalid {flag}: {}: the folder {} does not exist",
+            path.display(),
+            folder.display()
+        );
+    }
+    Ok(())
+}
+
 /// Pose evaluations per pose: 1, plus the noise samples with --pose-noise.
 pub(crate) fn evaluations_per_pose(inputs: &Inputs) -> f64 {
     1.0 + inputs.pose_noise.as_ref().map_or(0.0, |n| n.samples as f64)

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use graspmap::cloud::segment::SegmentOptions;
-use graspmap::workflows::plan::{plan, write_plan, PlanOptions, Segmentation};
+use graspmap::workflows::plan::{
+    drawn_grasps, plan, plan_picture, write_plan, write_plan_pictures, PlanOptions, Segmentation,
+};
 
 use super::{CloudArgs, ScoringArgs};
 
@@ -51,9 +53,15 @@ pub(crate) struct PlanArgs {
     /// Rank by logit(p_hold) + W · ln(1 + n), n the object's ok poses whose contacts lie within 5 mm of the grasp's and whose approach is within 46° of its own: grasps a few millimetres of error leave ok first (0: by p_hold alone).
     #[arg(long, value_name = "W", default_value_t = 0.0)]
     pub support: f32,
-    /// Output folder for plan.csv, plan.json, plan_graspnet.npy and plan_poses.npy.
+    /// Output folder for plan.csv, plan.json, plan_graspnet.npy, plan_poses.npy and the pictures plan.png (the view from its camera) and plan_side.png (from the side).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Write no plan.png or plan_side.png.
+    #[arg(long)]
+    pub no_render: bool,
+    /// Also write the view's points and the top grasps as glTF 2.0 binary: nodes points, grasp_0, grasp_1, … in rank order, each grasp's transform its wrist pose.
+    #[arg(long, value_name = "FILE.glb")]
+    pub glb: Option<PathBuf>,
 }
 
 /// The segmentation's tolerances (SPEC §15), for `plan` and `info --segment`; the defaults
@@ -103,6 +111,9 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
     if let Some(path) = &settings.normals_out {
         graspmap::cloud::CloudFormat::from_path(path).with_context(|| "--normals-out")?;
     }
+    if let Some(path) = &args.glb {
+        super::check_output_file(path, "glb", "--glb")?;
+    }
     let start = std::time::Instant::now();
     let cloud = graspmap::cloud::load(
         &inputs.cloud,
@@ -130,6 +141,36 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
     p.timings.insert(0, ("load", load_s));
     let t = std::time::Instant::now();
     write_plan(&p, &options, &inputs.gripper, &args.out)?;
+    if !args.no_render || args.glb.is_some() {
+        let grasps = drawn_grasps(&p, &options.measure)?;
+        let title = format!(
+            "plan of {}: {} grasps on {} objects, by {}",
+            graspmap::render::picture::object_name(&inputs.cloud),
+            p.grasps.len(),
+            p.objects.len(),
+            options.measure
+        );
+        let picture = plan_picture(
+            &p,
+            &cloud,
+            &inputs.gripper,
+            &grasps,
+            &options.measure,
+            &title,
+        );
+        if !args.no_render {
+            write_plan_pictures(
+                &picture,
+                &args.out,
+                inputs.backend,
+                inputs.adapter.as_deref(),
+            )?;
+        }
+        if let Some(path) = &args.glb {
+            graspmap::render::plan::export_plan_glb(path, &picture)
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
     if let (Some(path), Some(c)) = (&settings.completed_out, &p.completed) {
         c.write(path).with_context(|| "writing --completed-out")?;
     }

@@ -1,9 +1,11 @@
 //! Points come in (SPEC §1, §6, §15): [`Cloud`], the scored object, and everything that
 //! makes one — the file formats ([`formats`]: read and written), loading with units and
-//! normals, surface sampling of meshes, k-NN normals, the centre of mass, the convex hull
-//! (a cloud's volume and mass), the generated test objects, the simulated depth camera
-//! ([`scan`]), and a scene's support plane and objects ([`segment`], [`plane`]).
+//! normals, surface sampling of meshes, k-NN normals, neighbours by cells ([`cells`]), the
+//! centre of mass, the convex hull (a cloud's volume and mass), the generated test objects,
+//! the simulated depth camera ([`scan`]), and a scene's support plane and objects
+//! ([`segment`], [`plane`]).
 
+pub mod cells;
 mod centroid;
 pub mod formats;
 pub mod generate;

@@ -162,6 +162,13 @@ pub fn direction(lon: f32, lat: f32) -> Vec3 {
 }
 
 impl Field {
+    /// A field of one empty cell: what the GPU is handed for a view without a sphere.
+    pub fn empty() -> Self {
+        Field {
+            cells: vec![[0.0; 2]],
+        }
+    }
+
     /// A Gaussian blend of the nearest directions at every grid cell, its width the mean
     /// spacing of the directions.
     pub fn new(values: &[DirectionValue]) -> Self {

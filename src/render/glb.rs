@@ -1,6 +1,6 @@
 //! The map as glTF 2.0 binary (`.glb`) for Blender, three.js and trimesh: the sphere
 //! coloured by the drawn measure (the PLY's mesh and colours), the object's points, and the
-//! gripper's boxes at a pose.
+//! gripper's boxes at a pose; and the layout a plan's `.glb` shares ([`Part`]).
 
 use std::path::Path;
 
@@ -33,14 +33,16 @@ pub(super) const BOX_TRIANGLES: [[u32; 3]; 12] = [
     [3, 7, 5],
 ];
 
-/// One mesh's data before it is laid out: positions, optional RGBA colours, optional
-/// triangle indices (none: points), optional material colour.
-struct Part {
-    name: &'static str,
-    positions: Vec<Vec3>,
-    colors: Option<Vec<[u8; 4]>>,
-    triangles: Option<Vec<[u32; 3]>>,
-    material: Option<[f32; 4]>,
+/// One mesh's data before it is laid out: its node's name, positions, optional RGBA
+/// colours, optional triangle indices (none: points), optional material colour, and its
+/// node's transform (translation, then rotation as `x, y, z, w`) when it is not the identity.
+pub(super) struct Part {
+    pub(super) name: String,
+    pub(super) positions: Vec<Vec3>,
+    pub(super) colors: Option<Vec<[u8; 4]>>,
+    pub(super) triangles: Option<Vec<[u32; 3]>>,
+    pub(super) material: Option<[f32; 4]>,
+    pub(super) transform: Option<([f32; 3], [f32; 4])>,
 }
 
 /// Pads `bytes` with `with` to a multiple of 4 bytes (glTF's alignment).
@@ -51,7 +53,7 @@ fn pad(bytes: &mut Vec<u8>, with: u8) {
 }
 
 /// The glTF document and its binary chunk for `parts`.
-fn layout(parts: &[Part]) -> (Value, Vec<u8>) {
+pub(super) fn layout(parts: &[Part]) -> (Value, Vec<u8>) {
     let mut bin: Vec<u8> = Vec::new();
     let (mut views, mut accessors, mut meshes, mut nodes, mut materials) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -98,7 +100,12 @@ fn layout(parts: &[Part]) -> (Value, Vec<u8>) {
             primitive["material"] = json!(materials.len() - 1);
         }
         meshes.push(json!({ "name": part.name, "primitives": [primitive] }));
-        nodes.push(json!({ "name": part.name, "mesh": meshes.len() - 1 }));
+        let mut node = json!({ "name": part.name, "mesh": meshes.len() - 1 });
+        if let Some((translation, rotation)) = part.transform {
+            node["translation"] = json!(translation);
+            node["rotation"] = json!(rotation);
+        }
+        nodes.push(node);
     }
     pad(&mut bin, 0);
     let mut doc = json!({
@@ -119,7 +126,7 @@ fn layout(parts: &[Part]) -> (Value, Vec<u8>) {
 
 /// The bytes of a `.glb`: the 12-byte header, the JSON chunk (space-padded) and the binary
 /// chunk (zero-padded), each a multiple of 4 bytes.
-fn container(doc: &Value, bin: &[u8]) -> Vec<u8> {
+pub(super) fn container(doc: &Value, bin: &[u8]) -> Vec<u8> {
     let mut text = serde_json::to_vec(doc).expect("json serialises");
     pad(&mut text, b' ');
     let total = 12 + 8 + text.len() + 8 + bin.len();
@@ -150,21 +157,23 @@ pub fn export_glb(path: &Path, scene: &MapScene, field: &Field, lut: &[[f32; 3]]
     };
     let parts = [
         Part {
-            name: "sphere",
+            name: "sphere".into(),
             positions: sphere.iter().map(|(p, _)| *p).collect(),
             colors: Some(sphere.iter().map(|(_, c)| opaque(*c)).collect()),
             triangles: Some(faces),
             material: None,
+            transform: None,
         },
         Part {
-            name: "points",
+            name: "points".into(),
             positions: scene.points.clone(),
             colors: Some(vec![object; scene.points.len()]),
             triangles: None,
             material: None,
+            transform: None,
         },
         Part {
-            name: "gripper",
+            name: "gripper".into(),
             positions: hand.iter().flatten().copied().collect(),
             colors: None,
             triangles: Some(
@@ -173,6 +182,7 @@ pub fn export_glb(path: &Path, scene: &MapScene, field: &Field, lut: &[[f32; 3]]
                     .collect(),
             ),
             material: Some(GRIPPER_COLOR),
+            transform: None,
         },
     ];
     let (doc, bin) = layout(&parts);

@@ -1,10 +1,7 @@
 //! The GPU renderer: `shaders/render.wgsl` drawn by wgpu's render pipeline into an
 //! offscreen texture (no window, no surface) and read back. Its CPU twin is `cpu.rs`.
 
-use glam::Vec3;
-
-use super::field::Field;
-use super::view::GpuView;
+use super::view::{GpuView, Layers};
 use crate::error::Result;
 use crate::gpu::{AdapterFilter, AdapterSummary, Gpu};
 
@@ -20,6 +17,7 @@ pub struct GpuRenderer {
     layout: wgpu::BindGroupLayout,
     sphere: wgpu::RenderPipeline,
     points: wgpu::RenderPipeline,
+    boxes: wgpu::RenderPipeline,
 }
 
 fn storage(binding: u32) -> wgpu::BindGroupLayoutEntry {
@@ -31,89 +29,95 @@ fn storage(binding: u32) -> wgpu::BindGroupLayoutEntry {
 }
 
 impl GpuRenderer {
-    /// Opens an adapter (see [`Gpu::open`]) and builds the two pipelines.
+    /// Opens an adapter (see [`Gpu::open`]) and builds the three pipelines.
     pub fn new(filter: AdapterFilter, adapter: Option<&str>) -> Result<Self> {
         let gpu = Gpu::open(filter, adapter)?;
         let device = &gpu.device;
-        let (layout, sphere, points) = gpu.checked("building the render pipelines", || {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("render.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-            });
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("render"),
-                entries: &[
-                    crate::gpu::buffer_entry(
-                        0,
-                        wgpu::ShaderStages::VERTEX_FRAGMENT,
-                        wgpu::BufferBindingType::Uniform,
+        let (layout, sphere, points, boxes) =
+            gpu.checked("building the render pipelines", || {
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("render.wgsl"),
+                    source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+                });
+                let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("render"),
+                    entries: &[
+                        crate::gpu::buffer_entry(
+                            0,
+                            wgpu::ShaderStages::VERTEX_FRAGMENT,
+                            wgpu::BufferBindingType::Uniform,
+                        ),
+                        storage(1),
+                        storage(2),
+                        storage(3),
+                        storage(4),
+                        storage(5),
+                        storage(6),
+                    ],
+                });
+                let pipeline_layout =
+                    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some("render"),
+                        bind_group_layouts: &[Some(&layout)],
+                        immediate_size: 0,
+                    });
+                let pipeline = |vs: &str, fs: &str, compare: wgpu::CompareFunction| {
+                    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                        label: Some(vs),
+                        layout: Some(&pipeline_layout),
+                        vertex: wgpu::VertexState {
+                            module: &module,
+                            entry_point: Some(vs),
+                            compilation_options: Default::default(),
+                            buffers: &[],
+                        },
+                        primitive: wgpu::PrimitiveState {
+                            cull_mode: None,
+                            ..Default::default()
+                        },
+                        depth_stencil: Some(wgpu::DepthStencilState {
+                            format: DEPTH_FORMAT,
+                            depth_write_enabled: Some(true),
+                            depth_compare: Some(compare),
+                            stencil: Default::default(),
+                            bias: Default::default(),
+                        }),
+                        multisample: Default::default(),
+                        fragment: Some(wgpu::FragmentState {
+                            module: &module,
+                            entry_point: Some(fs),
+                            compilation_options: Default::default(),
+                            targets: &[Some(wgpu::ColorTargetState {
+                                format: COLOR_FORMAT,
+                                blend: None,
+                                write_mask: wgpu::ColorWrites::ALL,
+                            })],
+                        }),
+                        multiview_mask: None,
+                        cache: None,
+                    })
+                };
+                (
+                    layout.clone(),
+                    pipeline(
+                        "sphere_vertex",
+                        "sphere_fragment",
+                        wgpu::CompareFunction::Always,
                     ),
-                    storage(1),
-                    storage(2),
-                    storage(3),
-                    storage(4),
-                ],
-            });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("render"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let pipeline = |vs: &str, fs: &str, compare: wgpu::CompareFunction| {
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(vs),
-                    layout: Some(&pipeline_layout),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(vs),
-                        compilation_options: Default::default(),
-                        buffers: &[],
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        cull_mode: None,
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(wgpu::DepthStencilState {
-                        format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(true),
-                        depth_compare: Some(compare),
-                        stencil: Default::default(),
-                        bias: Default::default(),
-                    }),
-                    multisample: Default::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some(fs),
-                        compilation_options: Default::default(),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: COLOR_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-            (
-                layout.clone(),
-                pipeline(
-                    "sphere_vertex",
-                    "sphere_fragment",
-                    wgpu::CompareFunction::Always,
-                ),
-                pipeline(
-                    "point_vertex",
-                    "point_fragment",
-                    wgpu::CompareFunction::Less,
-                ),
-            )
-        })?;
+                    pipeline(
+                        "point_vertex",
+                        "point_fragment",
+                        wgpu::CompareFunction::Less,
+                    ),
+                    pipeline("box_vertex", "box_fragment", wgpu::CompareFunction::Less),
+                )
+            })?;
         Ok(GpuRenderer {
             gpu,
             layout,
             sphere,
             points,
+            boxes,
         })
     }
 
@@ -122,16 +126,11 @@ impl GpuRenderer {
         &self.gpu.adapter
     }
 
-    /// One view as RGBA bytes, `width × height`, the picture `cpu::draw` draws.
-    pub fn draw(
-        &self,
-        view: &GpuView,
-        field: &Field,
-        lut: &[[f32; 3]],
-        points: &[Vec3],
-        normals: &[Vec3],
-        radii: &[f32],
-    ) -> Result<Vec<u8>> {
+    /// One view of `layers` as RGBA bytes, `width × height`, the picture `cpu::draw` draws.
+    pub fn draw(&self, view: &GpuView, layers: &Layers<'_>) -> Result<Vec<u8>> {
+        let (lut, points) = (layers.lut, layers.points);
+        let empty = super::field::Field::empty();
+        let field = layers.field.unwrap_or(&empty);
         let (w, h) = (view.width as u32, view.height as u32);
         let device = &self.gpu.device;
         let padded = (w * 4).div_ceil(256) * 256;
@@ -141,13 +140,27 @@ impl GpuRenderer {
             let lut4: Vec<[f32; 4]> = lut.iter().map(|c| [c[0], c[1], c[2], 1.0]).collect();
             let mut p4: Vec<[f32; 4]> = points
                 .iter()
-                .zip(radii)
+                .zip(layers.radii)
                 .map(|(p, r)| p.extend(*r).to_array())
                 .collect();
-            let mut n4: Vec<[f32; 4]> = normals.iter().map(|n| n.extend(0.0).to_array()).collect();
+            let mut n4: Vec<[f32; 4]> = layers
+                .normals
+                .iter()
+                .map(|n| n.extend(0.0).to_array())
+                .collect();
+            let mut c4: Vec<[f32; 4]> = layers
+                .colors
+                .iter()
+                .map(|c| [c[0], c[1], c[2], 1.0])
+                .collect();
             if p4.is_empty() {
                 p4.push([0.0; 4]);
                 n4.push([0.0; 4]);
+                c4.push([0.0; 4]);
+            }
+            let mut t4: Vec<[f32; 4]> = layers.triangles.iter().flat_map(|t| t.to_gpu()).collect();
+            if t4.is_empty() {
+                t4.extend([[0.0; 4]; 4]);
             }
             let uniform = init(
                 "view",
@@ -174,6 +187,16 @@ impl GpuRenderer {
                 bytemuck::cast_slice(&n4),
                 wgpu::BufferUsages::STORAGE,
             );
+            let color_buffer = init(
+                "colors",
+                bytemuck::cast_slice(&c4),
+                wgpu::BufferUsages::STORAGE,
+            );
+            let triangle_buffer = init(
+                "triangles",
+                bytemuck::cast_slice(&t4),
+                wgpu::BufferUsages::STORAGE,
+            );
             let group = self.gpu.bind_buffers(
                 "render",
                 &self.layout,
@@ -183,6 +206,8 @@ impl GpuRenderer {
                     &lut_buffer,
                     &point_buffer,
                     &normal_buffer,
+                    &color_buffer,
+                    &triangle_buffer,
                 ],
             );
             let size = wgpu::Extent3d {
@@ -251,11 +276,17 @@ impl GpuRenderer {
                     multiview_mask: None,
                 });
                 pass.set_bind_group(0, &group, &[]);
-                pass.set_pipeline(&self.sphere);
-                pass.draw(0..3, 0..1);
+                if layers.field.is_some() {
+                    pass.set_pipeline(&self.sphere);
+                    pass.draw(0..3, 0..1);
+                }
                 if !points.is_empty() {
                     pass.set_pipeline(&self.points);
                     pass.draw(0..6, 0..points.len() as u32);
+                }
+                if !layers.triangles.is_empty() {
+                    pass.set_pipeline(&self.boxes);
+                    pass.draw(0..3 * layers.triangles.len() as u32, 0..1);
                 }
             }
             encoder.copy_texture_to_buffer(

@@ -10,6 +10,7 @@ mod glb;
 pub mod gpu;
 pub mod page;
 pub mod picture;
+pub mod plan;
 mod ply;
 pub mod scene;
 pub mod text;
@@ -228,6 +229,7 @@ pub fn render(
     match options.projection {
         Projection::Sphere => {
             let eng = engine(backend, adapter)?;
+            let colors = vec![view::OBJECT_COLOR; scene.points.len()];
             if let Engine::Gpu(r) = &eng {
                 engine_name = r.adapter().name.clone();
             }
@@ -242,23 +244,18 @@ pub fn render(
                     options.cut,
                     options.background,
                 );
+                let layers = view::Layers {
+                    field: Some(&field),
+                    lut: &lut,
+                    points: &scene.points,
+                    normals: &scene.normals,
+                    radii: &scene.radii,
+                    colors: &colors,
+                    triangles: &[],
+                };
                 let pixels = match &eng {
-                    Engine::Cpu => cpu::draw(
-                        &cam,
-                        &field,
-                        &lut,
-                        &scene.points,
-                        &scene.normals,
-                        &scene.radii,
-                    ),
-                    Engine::Gpu(r) => r.draw(
-                        &cam,
-                        &field,
-                        &lut,
-                        &scene.points,
-                        &scene.normals,
-                        &scene.radii,
-                    )?,
+                    Engine::Cpu => cpu::draw(&cam, &layers),
+                    Engine::Gpu(r) => r.draw(&cam, &layers)?,
                 };
                 blit(&mut rgba, w, rect, &pixels);
                 draw_hand(&mut rgba, w, rect, &cam, &scene.hand);

@@ -1,4 +1,5 @@
-//! The camera and the shading both renderers share; [`GpuView`] carries them to the GPU.
+//! The camera and the shading both renderers share; [`GpuView`] carries them to the GPU;
+//! [`Layers`] is what one view draws.
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -147,14 +148,103 @@ impl GpuView {
         base.map(|c| c * s)
     }
 
-    /// Lit colour of an object point with normal `n` (two-sided). WGSL twin: `shade_point`.
-    pub fn shade_point(&self, n: Vec3) -> [f32; 3] {
+    /// Lit colour of a point of colour `base` with normal `n` (two-sided). WGSL twin:
+    /// `shade_point`.
+    pub fn shade_point(&self, base: [f32; 3], n: Vec3) -> [f32; 3] {
         let s = 0.35 + 0.65 * n.dot(Vec3::from(self.light)).abs();
-        OBJECT_COLOR.map(|c| c * s)
+        base.map(|c| c * s)
+    }
+
+    /// An orthographic camera looking along `-eye` (a unit vector from the target towards the
+    /// camera) at `center`, `up` as near the picture's up as it can be, framing a disc of
+    /// `frame` metres radius in a `width × height` view, its depth range spanning `depth`
+    /// metres either side of `center`: a plan's pictures, which draw no sphere.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "a view is its camera, target, up, framing, depth and image size"
+    )]
+    pub fn looking(
+        center: Vec3,
+        eye: Vec3,
+        up: Vec3,
+        frame: f32,
+        depth: f32,
+        width: u32,
+        height: u32,
+        background: [f32; 3],
+    ) -> Self {
+        let view = -eye.normalize();
+        let right = view
+            .cross(up)
+            .try_normalize()
+            .unwrap_or_else(|| view.any_orthonormal_vector());
+        let up = right.cross(view);
+        let half_width = frame * width as f32 / height as f32;
+        let light = (-view * 0.8 + up * 0.5 - right * 0.35).normalize();
+        GpuView {
+            center: center.to_array(),
+            radius: depth,
+            right: right.to_array(),
+            half_width,
+            up: up.to_array(),
+            half_height: frame,
+            view: view.to_array(),
+            pixels_per_m: height as f32 / (2.0 * frame),
+            light: light.to_array(),
+            cut: 0,
+            background,
+            width: width as f32,
+            grey: super::colormap::NO_DATA,
+            height: height as f32,
+        }
     }
 }
 
 /// A colour channel in [0, 1] as a byte, rounded as a unorm render target rounds.
 pub fn to_byte(c: f32) -> u8 {
     (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
+/// A solid triangle: its corners in world coordinates and its colour, already shaded.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Triangle {
+    /// The three corners.
+    pub corners: [Vec3; 3],
+    /// Its colour, channels in [0, 1].
+    pub color: [f32; 3],
+}
+
+impl Triangle {
+    /// The four `vec4`s of the shader's `triangles` array: the corners, then the colour.
+    pub fn to_gpu(&self) -> [[f32; 4]; 4] {
+        let [a, b, c] = self.corners;
+        let [r, g, bl] = self.color;
+        [
+            a.extend(0.0).to_array(),
+            b.extend(0.0).to_array(),
+            c.extend(0.0).to_array(),
+            [r, g, bl, 1.0],
+        ]
+    }
+}
+
+/// What one view draws, in this order: the map's sphere coloured by `field` (none on a plan's
+/// pictures), the points as discs (each of radius `radii[k]` metres and base colour
+/// `colors[k]`), and solid triangles; each later layer depth-tested against the earlier.
+#[derive(Clone, Copy, Debug)]
+pub struct Layers<'a> {
+    /// The map's field on the sphere, or `None` for no sphere.
+    pub field: Option<&'a super::field::Field>,
+    /// The colormap of the field.
+    pub lut: &'a [[f32; 3]],
+    /// Point positions.
+    pub points: &'a [Vec3],
+    /// Point normals (for the shading).
+    pub normals: &'a [Vec3],
+    /// Point disc radii, metres.
+    pub radii: &'a [f32],
+    /// Point base colours.
+    pub colors: &'a [[f32; 3]],
+    /// Solid triangles.
+    pub triangles: &'a [Triangle],
 }

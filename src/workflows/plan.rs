@@ -177,6 +177,14 @@ pub struct Plan {
     /// Every object's points and the points its completion predicted, as scored, when
     /// [`PlanOptions::keep_completed`] asks.
     pub completed: Option<CompletedObjects>,
+    /// Each point of the view's segment: [`TABLE`](crate::render::plan::TABLE), the object
+    /// labelled `k ≥ 1`, or [`UNSEGMENTED`](crate::render::plan::UNSEGMENTED).
+    pub segments: Vec<u32>,
+    /// Where the camera that saw the view stood, when it is known.
+    pub camera: Option<Vec3>,
+    /// The view's file, and how it was read (`plan.json` records them, so that
+    /// `graspmap view` can draw the plan's page from the folder).
+    pub view: (std::path::PathBuf, crate::cloud::LoadOptions),
 }
 
 /// The object of `idx` as a cloud of its own: its points and normals; its centre of mass
@@ -771,6 +779,15 @@ pub fn plan(
         methods: objects.iter().map(|o| o.complete.clone()).collect(),
         camera: camera.unwrap_or(Vec3::ZERO),
     });
+    let mut labels = vec![crate::render::plan::UNSEGMENTED; cloud.points.len()];
+    for &i in &segments.plane_points {
+        labels[i] = crate::render::plan::TABLE;
+    }
+    for (k, idx) in segments.objects.iter().enumerate() {
+        for &i in idx {
+            labels[i] = k as u32 + 1;
+        }
+    }
     Ok(Plan {
         grasps,
         objects,
@@ -779,6 +796,9 @@ pub fn plan(
         timings,
         note,
         completed,
+        segments: labels,
+        camera: toward,
+        view: (inputs.cloud.clone(), inputs.load.clone()),
     })
 }
 
@@ -855,6 +875,21 @@ pub fn write_plan(
         "poses_scored": plan.objects.iter().map(|o| o.poses_scored).sum::<usize>(),
         "plane": plan.plane.map(|p| p.to_array()),
         "plane_points": plan.plane_points,
+        "view": {
+            "cloud": plan.view.0.display().to_string(),
+            "units": crate::base::names::Named::name(plan.view.1.units),
+            "sample": plan.view.1.sample,
+            "seed": plan.view.1.seed,
+        },
+        "camera": plan.camera.map(|c| c.to_array()),
+        "segment": {
+            "method": crate::base::names::Named::name(options.segmentation),
+            "plane_tolerance": options.segment.plane_tolerance,
+            "cluster_tolerance": options.segment.cluster_tolerance,
+            "min_cluster": options.segment.min_cluster,
+            "seed": options.segment.seed,
+        },
+        "gripper": gripper,
         "objects": plan.objects,
         "note": plan.note,
         "grasps": g.iter().enumerate().map(|(rank, x)| serde_json::json!({
@@ -867,4 +902,58 @@ pub fn write_plan(
         &out.join("plan.json"),
         serde_json::to_string_pretty(&doc).expect("json").as_bytes(),
     )
+}
+
+/// The grasps of `plan` as its pictures draw them: pose, width and `measure`'s value
+/// (clamped to [0, 1], `mu_min` and `tau_g` as they are).
+pub fn drawn_grasps(plan: &Plan, measure: &str) -> Result<Vec<crate::render::plan::DrawnGrasp>> {
+    let reader = crate::map::measure_reader(measure)?;
+    Ok(plan
+        .grasps
+        .iter()
+        .map(|g| crate::render::plan::DrawnGrasp {
+            pose: g.pose,
+            width: g.result.width,
+            value: reader(&g.result).clamp(0.0, 1.0),
+        })
+        .collect())
+}
+
+/// What `plan`'s pictures and `.glb` show of the view `cloud` it planned: its points by
+/// segment and `grasps` ([`drawn_grasps`]) as `gripper`'s boxes.
+pub fn plan_picture<'a>(
+    plan: &'a Plan,
+    cloud: &'a Cloud,
+    gripper: &'a crate::Gripper,
+    grasps: &'a [crate::render::plan::DrawnGrasp],
+    measure: &'a str,
+    title: &'a str,
+) -> crate::render::plan::PlanPicture<'a> {
+    crate::render::plan::PlanPicture {
+        points: &cloud.points,
+        normals: &cloud.normals,
+        segments: &plan.segments,
+        grasps,
+        gripper,
+        camera: plan.camera,
+        up: plan.plane.map_or(Vec3::Z, |p| p.normal),
+        measure,
+        title,
+    }
+}
+
+/// The size of `plan.png` and `plan_side.png`.
+pub const PICTURE_SIZE: (u32, u32) = (1024, 768);
+
+/// Writes `out/plan.png` (the view from its camera) and `out/plan_side.png` (from the side)
+/// of `picture`, each drawn by `backend` (the GPU render pipeline or its CPU twin).
+pub fn write_plan_pictures(
+    picture: &crate::render::plan::PlanPicture<'_>,
+    out: &Path,
+    backend: crate::score::Backend,
+    adapter: Option<&str>,
+) -> Result<()> {
+    let [front, side] = crate::render::plan::draw_plan(picture, PICTURE_SIZE, backend, adapter)?;
+    front.save_png(&out.join("plan.png"))?;
+    side.save_png(&out.join("plan_side.png"))
 }

@@ -119,3 +119,85 @@ pub(crate) fn gpu_or_skip(what: &str) -> bool {
 pub(crate) fn gpu_required() -> bool {
     std::env::var("GRASPMAP_REQUIRE_GPU").is_ok_and(|v| v == "1")
 }
+
+/// A scene file of the three generated meshes resting on a 60 × 50 cm table at z = `top`.
+pub(crate) fn scene_file(dir: &std::path::Path, top: f32) -> std::path::PathBuf {
+    for s in ["apple", "box", "sphere"] {
+        let out = dir.join(format!("{s}.ply"));
+        graspmap(&["-q", "gen", s, "--mesh", "--out", out.to_str().unwrap()]);
+    }
+    let lowest = |s: &str| {
+        let ((v, _), _) =
+            graspmap::cloud::load_mesh(&dir.join(format!("{s}.ply")), graspmap::cloud::Units::M)
+                .unwrap();
+        v.iter().map(|p| p.z).fold(f32::INFINITY, f32::min)
+    };
+    let text = format!(
+        "[table]\nheight = {top}\nsize = [0.6, 0.5]\n\n[[object]]\nmesh = \"apple.ply\"\nposition = [-0.1, -0.05, {}]\n\n[[object]]\nmesh = \"box.ply\"\nposition = [0.08, 0.07, {}]\nrpy = [0.0, 0.0, 30.0]\n\n[[object]]\nmesh = \"sphere.ply\"\nposition = [0.03, -0.12, {}]\nquaternion = [0.0, 0.0, 0.0, 1.0]\n",
+        top - lowest("apple") + 0.001,
+        top - lowest("box") + 0.001,
+        top - lowest("sphere") + 0.001
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `graspmap scan --scene SCENE --camera CAMERA`: the labelled view, beside the scene file.
+pub(crate) fn scan_view(scene: &std::path::Path, camera: &str) -> std::path::PathBuf {
+    let view = scene.with_file_name("view.ply");
+    graspmap(&[
+        "-q",
+        "scan",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--camera",
+        camera,
+        "--out",
+        view.to_str().unwrap(),
+    ]);
+    view
+}
+
+/// A `.glb` read back: its JSON document and its binary chunk, the container checked
+/// ("glTF", version 2, its length; a JSON chunk, then a BIN chunk of the buffer's length).
+pub(crate) fn read_glb(path: &std::path::Path) -> (serde_json::Value, Vec<u8>) {
+    let bytes = std::fs::read(path).unwrap();
+    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    assert_eq!(&bytes[..4], b"glTF");
+    assert_eq!((word(4), word(8)), (2, bytes.len()));
+    let json_len = word(12);
+    assert_eq!(&bytes[16..20], b"JSON");
+    let doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let bin_at = 20 + json_len;
+    assert_eq!(&bytes[bin_at + 4..bin_at + 8], b"BIN\0");
+    let data = bytes[bin_at + 8..bin_at + 8 + word(bin_at)].to_vec();
+    assert_eq!(
+        doc["buffers"][0]["byteLength"].as_u64().unwrap() as usize,
+        data.len()
+    );
+    (doc, data)
+}
+
+/// The positions of the `.glb` mesh named `mesh`, read through its accessor and buffer view.
+pub(crate) fn glb_positions(doc: &serde_json::Value, data: &[u8], mesh: &str) -> Vec<Vec3> {
+    let m = doc["meshes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["name"] == mesh)
+        .unwrap_or_else(|| panic!("no mesh {mesh}"));
+    let a = &doc["accessors"][m["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap() as usize];
+    let v = &doc["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+    let at = v["byteOffset"].as_u64().unwrap() as usize;
+    let n = a["count"].as_u64().unwrap() as usize;
+    data[at..at + 12 * n]
+        .chunks(12)
+        .map(|c| {
+            let f = |k: usize| f32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap());
+            Vec3::new(f(0), f(1), f(2))
+        })
+        .collect()
+}

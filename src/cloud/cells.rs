@@ -1,0 +1,184 @@
+//! Points bucketed in cubic cells, for nearest-neighbour queries that look only at the few
+//! cells about a point: on a scanned view (points a few millimetres apart over a table a
+//! metre across) a k-th neighbour distance costs a handful of cells, where a k-d tree walks
+//! many nodes.
+
+use glam::Vec3;
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
+
+/// The points of a cloud sorted by the cell they fall in.
+pub struct Cells<'a> {
+    points: &'a [Vec3],
+    lo: Vec3,
+    side: f32,
+    /// Point indices, cell by cell.
+    order: Vec<u32>,
+    /// Each occupied cell's range in `order`.
+    ranges: FxHashMap<[i32; 3], (u32, u32)>,
+}
+
+impl<'a> Cells<'a> {
+    /// `points` in cells of `side` metres (> 0).
+    pub fn new(points: &'a [Vec3], side: f32) -> Self {
+        let (lo, _) = super::bounds(points);
+        let cell = |p: Vec3| ((p - lo) / side).floor().as_ivec3().to_array();
+        let mut keyed: Vec<([i32; 3], u32)> = points
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (cell(*p), i as u32))
+            .collect();
+        keyed.par_sort_unstable();
+        let mut ranges = FxHashMap::default();
+        let mut start = 0;
+        for i in 1..=keyed.len() {
+            if i == keyed.len() || keyed[i].0 != keyed[start].0 {
+                ranges.insert(keyed[start].0, (start as u32, i as u32));
+                start = i;
+            }
+        }
+        Cells {
+            points,
+            lo,
+            side,
+            order: keyed.into_iter().map(|(_, i)| i).collect(),
+            ranges,
+        }
+    }
+
+    /// A cell side for `points` that holds a few of a surface's points: three times the spacing
+    /// of `n` points spread over the bounding box's largest face.
+    pub fn side_for(points: &[Vec3]) -> f32 {
+        let (lo, hi) = super::bounds(points);
+        let e = (hi - lo).max(Vec3::splat(1e-6));
+        let face = (e.x * e.y).max(e.y * e.z).max(e.x * e.z);
+        3.0 * (face / points.len().max(1) as f32).sqrt().max(1e-6)
+    }
+
+    /// The distance from point `i` to its `k`-th nearest other point (the farthest there is
+    /// when the cloud has fewer than `k` others; 0 with none): the cells in growing cubes
+    /// about its own, until the cube holds the ball of that distance.
+    pub fn kth_distance(&self, i: usize, k: usize) -> f32 {
+        let p = self.points[i];
+        let c = ((p - self.lo) / self.side).floor().as_ivec3();
+        let mut best: Vec<f32> = Vec::with_capacity(k + 1);
+        let consider = |j: u32, best: &mut Vec<f32>| {
+            if j as usize == i {
+                return;
+            }
+            let d = self.points[j as usize].distance_squared(p);
+            if best.len() < k {
+                best.push(d);
+                best.sort_unstable_by(f32::total_cmp);
+            } else if d < best[k - 1] {
+                best[k - 1] = d;
+                best.sort_unstable_by(f32::total_cmp);
+            }
+        };
+        let mut reach: i32 = 1;
+        loop {
+            best.clear();
+            let cube = (2 * reach as i64 + 1).pow(3);
+            if cube >= self.ranges.len() as i64 {
+                // The cube holds more cells than are occupied: every point, once.
+                for &j in &self.order {
+                    consider(j, &mut best);
+                }
+                return best.last().map_or(0.0, |d| d.sqrt());
+            }
+            for dz in -reach..=reach {
+                for dy in -reach..=reach {
+                    for dx in -reach..=reach {
+                        if let Some(&(a, b)) = self.ranges.get(&[c.x + dx, c.y + dy, c.z + dz]) {
+                            for &j in &self.order[a as usize..b as usize] {
+                                consider(j, &mut best);
+                            }
+                        }
+                    }
+                }
+            }
+            let covered = reach as f32 * self.side;
+            if best.len() == k && best[k - 1] <= covered * covered {
+                return best[k - 1].sqrt();
+            }
+            reach *= 2;
+        }
+    }
+
+    /// Per point, [`Cells::kth_distance`] of the first point of its cell (the cell's point of
+    /// lowest index): the local spacing at a cell's resolution, a query per cell instead of
+    /// per point.
+    pub fn cell_kth_distances(&self, k: usize) -> Vec<f32> {
+        let cells: Vec<(u32, u32)> = self.ranges.values().copied().collect();
+        let per_cell: Vec<f32> = cells
+            .par_iter()
+            .map(|&(a, b)| {
+                let first = self.order[a as usize..b as usize]
+                    .iter()
+                    .min()
+                    .expect("a cell holds a point");
+                self.kth_distance(*first as usize, k)
+            })
+            .collect();
+        let mut out = vec![0.0; self.points.len()];
+        for (&(a, b), d) in cells.iter().zip(per_cell) {
+            for &j in &self.order[a as usize..b as usize] {
+                out[j as usize] = d;
+            }
+        }
+        out
+    }
+
+    /// [`Cells::kth_distance`] of every point, in parallel.
+    pub fn kth_distances(&self, k: usize) -> Vec<f32> {
+        (0..self.points.len())
+            .into_par_iter()
+            .map(|i| self.kth_distance(i, k))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kth_distances_are_the_brute_force_ones() {
+        let mut s = 7u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        // A patch of a plane, a few points off it and a far one: dense and sparse places.
+        let mut points: Vec<Vec3> = (0..600)
+            .map(|_| Vec3::new(next() * 0.3, next() * 0.2, 0.0))
+            .collect();
+        points.extend((0..40).map(|_| Vec3::new(next(), next(), next() * 0.1)));
+        points.push(Vec3::new(3.0, 0.0, 0.0));
+        for side in [Cells::side_for(&points), 0.001, 0.5] {
+            let cells = Cells::new(&points, side);
+            for k in [1, 4, 9] {
+                for (i, p) in points.iter().enumerate() {
+                    let mut d: Vec<f32> = points
+                        .iter()
+                        .enumerate()
+                        .filter(|(j, _)| *j != i)
+                        .map(|(_, q)| q.distance_squared(*p))
+                        .collect();
+                    d.sort_unstable_by(f32::total_cmp);
+                    assert_eq!(
+                        cells.kth_distance(i, k),
+                        d[k - 1].sqrt(),
+                        "side {side}, k {k}, point {i}"
+                    );
+                }
+            }
+        }
+        let lone = [Vec3::ZERO];
+        assert_eq!(Cells::new(&lone, 0.01).kth_distance(0, 4), 0.0);
+        let two = [Vec3::ZERO, Vec3::X];
+        assert_eq!(Cells::new(&two, 0.01).kth_distance(0, 4), 1.0);
+    }
+}
