@@ -713,3 +713,90 @@ fn gpu_and_cpu_plan_pictures_agree() {
         );
     }
 }
+
+#[test]
+fn view_draws_a_plan_folder_and_refuses_a_folder_that_is_neither() {
+    let dir = common::tempdir();
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let page = dir.path().join("page.html");
+    let err = common::cli(["view"])
+        .arg(&empty)
+        .arg("--out")
+        .arg(&page)
+        .fails();
+    assert!(
+        err.contains("neither a map folder") && err.contains("plan folder"),
+        "{err}"
+    );
+    assert!(!page.exists());
+    let view = planned_scene(dir.path());
+    let out = dir.path().join("p");
+    plan_into(&view, &out, &["--no-render"]);
+    common::cli(["-q", "view"])
+        .arg(&out)
+        .arg("--out")
+        .arg(&page)
+        .succeeds();
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        html.contains("plan of view: 5 grasps on 3 objects"),
+        "the page's title"
+    );
+    assert!(!html.contains("{{"), "every placeholder filled");
+}
+
+/// A colour's hue in degrees, and whether it has one (saturation above a tenth).
+fn hue(c: [u8; 3]) -> Option<f32> {
+    let [r, g, b] = c.map(|v| v as f32 / 255.0);
+    let (max, min) = (r.max(g).max(b), r.min(g).min(b));
+    if max <= 0.0 || (max - min) / max < 0.1 {
+        return None;
+    }
+    let d = max - min;
+    let h = if max == r {
+        ((g - b) / d).rem_euclid(6.0)
+    } else if max == g {
+        (b - r) / d + 2.0
+    } else {
+        (r - g) / d + 4.0
+    };
+    Some(60.0 * h)
+}
+
+#[test]
+fn the_demos_apple_picture_shows_its_map_over_the_whole_disc() {
+    let dir = common::tempdir();
+    let demo = dir.path().join("demo");
+    common::cli([
+        "-q",
+        "demo",
+        "--points",
+        "5000",
+        "--directions",
+        "1024",
+        "--rolls",
+        "8",
+    ])
+    .args(["--backend", "cpu", "--out"])
+    .arg(&demo)
+    .succeeds();
+    let png = image::open(demo.join("apple/map.png")).unwrap().to_rgb8();
+    // The view (left of the colour bar, below the title): its non-white pixels are the disc.
+    let (w, h) = png.dimensions();
+    let disc: Vec<[u8; 3]> = (30..h)
+        .flat_map(|y| (0..w - 120).map(move |x| (x, y)))
+        .map(|(x, y)| png.get_pixel(x, y).0)
+        .filter(|c| c.iter().map(|&v| v as u32).sum::<u32>() < 3 * 250)
+        .collect();
+    let mut hues: Vec<f32> = disc.iter().filter_map(|c| hue(*c)).collect();
+    assert!(
+        hues.len() * 2 >= disc.len(),
+        "the map's colours cover {} of the disc's {} pixels",
+        hues.len(),
+        disc.len()
+    );
+    hues.sort_unstable_by(f32::total_cmp);
+    let (lo, hi) = (hues[hues.len() / 20], hues[hues.len() * 19 / 20]);
+    assert!(hi - lo >= 30.0, "the hues span {lo:.0}°–{hi:.0}°");
+}

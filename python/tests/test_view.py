@@ -299,3 +299,37 @@ def test_show_in_a_notebook_displays_the_page_inline(tmp_path, monkeypatch):
     assert kind == "HTML" and frame.startswith('<iframe ') and frame.endswith("></iframe>")
     srcdoc = frame[frame.index('srcdoc="') + len('srcdoc="'): frame.rindex('"')]
     assert '"' not in srcdoc and html.unescape(srcdoc) == (tmp_path / "page.html").read_text()
+
+
+def test_the_plan_page_loads_offline_and_a_clicked_grasp_shows_its_plan_csv_row(browser, tmp_path):
+    from test_plan import scene
+
+    view = scene(tmp_path)
+    run("plan", view, "--camera", "file", "--backend", "cpu", "--no-render", "--out", tmp_path / "p")
+    page = tmp_path / "plan.html"
+    run("view", tmp_path / "p", "--out", page)
+    with open(tmp_path / "p" / "plan.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    o = Opened(browser, page)
+    assert o.errors == []
+    assert o.requests == [page.resolve().as_uri()]
+    shot = o.screenshot()
+    # Flat colours: the table's grey, the objects', the grasps' and their outlines.
+    assert len(np.unique(shot[:, : VIEWPORT["width"] - 340].reshape(-1, 3), axis=0)) > 8, "the canvas is blank"
+    # One list entry per grasp, best first; clicking the third shows its row.
+    items = o.page.locator("#grasps li")
+    assert items.count() == len(rows) == 5
+    items.nth(2).click()
+    assert o.page.evaluate("window.viewer.selected()") == 2
+    shown = {e.get_attribute("data-column"): e.inner_text() for e in o.page.locator("#row td[data-column]").all()}
+    assert shown["rank"] == rows[2]["rank"] and shown["pose"] == rows[2]["pose"]
+    assert float(shown["px"]) == pytest.approx(float(rows[2]["px"]), abs=1e-6)
+    # A click on a grasp's palm in the scene selects that grasp.
+    for g in range(5):
+        x, y = o.page.evaluate(f"window.viewer.graspPixel({g})")
+        o.page.mouse.click(x, y)
+        if o.page.evaluate("window.viewer.selected()") == g:
+            break
+    else:
+        pytest.fail("no grasp was selected by clicking its palm")
+    o.close()

@@ -37,13 +37,20 @@ pub(super) fn run(args: DemoArgs, quiet: bool) -> anyhow::Result<()> {
         inputs.backend = args.backend;
         let prepared = graspmap::prepare(&inputs)?;
         let dir = args.out.join(name);
+        // The apple's picture is the paper's Fig. 4d: Q_FSP, a belt about the peduncle (its
+        // Q_FS is near 1 wherever an apple can be grasped); the cube's, Q_FS.
+        let measure = if name == "apple" { "q_fsp" } else { "q_fs" };
         let map = map_and_draw(
             &prepared,
             &args,
             name,
             &dir,
-            format!("generated {name} - Q_FS"),
-            name == "apple",
+            format!(
+                "generated {name} - {} (max over {} rolls)",
+                measure.to_uppercase(),
+                args.rolls
+            ),
+            measure,
             quiet,
         )?;
         if name == "apple" {
@@ -176,7 +183,7 @@ fn single_view(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
             name,
             &dir,
             "apple single view - Q_FS".into(),
-            false,
+            "q_fs",
             quiet,
         )?;
         let ok: Vec<graspmap::Pose> = map
@@ -229,13 +236,13 @@ fn holding(
         &c.points,
         &c.normals,
         "p_hold",
-        graspmap::render::Aggregate::Max,
+        graspmap::render::Aggregate::Mean,
         0,
     )?;
     let options = graspmap::render::RenderOptions {
-        cut: true,
         title: format!(
-            "generated apple - p_hold ({:.0} g, 20 N a finger)",
+            "generated apple - p_hold, mean over {} rolls ({:.0} g, 20 N a finger)",
+            args.rolls,
             prepared.params.hold.mass * 1000.0
         ),
         measure: "p_hold".into(),
@@ -267,15 +274,15 @@ fn holding(
     Ok(())
 }
 
-/// The default map of `prepared` written to `dir`, with its picture (Q_FS, the occluded poses
-/// counted in the title).
+/// The default map of `prepared` written to `dir`, with its picture (`measure`, the best
+/// roll's, the whole sphere; the occluded poses counted in the title).
 fn map_and_draw(
     prepared: &graspmap::Prepared,
     args: &DemoArgs,
     name: &str,
     dir: &std::path::Path,
     title: String,
-    cut: bool,
+    measure: &str,
     quiet: bool,
 ) -> anyhow::Result<graspmap::GraspMap> {
     let sampling = Sampling {
@@ -292,15 +299,15 @@ fn map_and_draw(
         &map,
         &c.points,
         &c.normals,
-        "q_fs",
+        measure,
         graspmap::render::Aggregate::Max,
         0,
     )?;
     let occluded = map.counts()[&graspmap::Status::Occluded];
     let title = super::picture::with_occluded(title, occluded as u64);
     let options = graspmap::render::RenderOptions {
-        cut,
         title,
+        measure: measure.into(),
         ..Default::default()
     };
     graspmap::render::render(&scene, &options, args.backend, None)?

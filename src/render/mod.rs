@@ -11,6 +11,7 @@ pub mod gpu;
 pub mod page;
 pub mod picture;
 pub mod plan;
+pub mod plan_page;
 mod ply;
 pub mod scene;
 pub mod text;

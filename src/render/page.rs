@@ -46,6 +46,7 @@ pub const TOP: usize = 10;
 
 const TEMPLATE: &str = include_str!("../../viewer/page.html");
 const F32TEXT: &str = include_str!("../../viewer/f32text.js");
+const COMMON: &str = include_str!("../../viewer/common.js");
 const APP: &str = include_str!("../../viewer/viewer.js");
 const THREE_CORE: &str = include_str!("../../viewer/three/three.core.js");
 const THREE_MODULE: &str = include_str!("../../viewer/three/three.module.js");
@@ -61,16 +62,16 @@ fn measure_names() -> impl Iterator<Item = &'static str> {
 
 /// The page's binary arrays, laid out one after another, and their manifest entries.
 #[derive(Default)]
-struct Blob {
-    bytes: Vec<u8>,
-    arrays: serde_json::Map<String, Value>,
+pub(super) struct Blob {
+    pub(super) bytes: Vec<u8>,
+    pub(super) arrays: serde_json::Map<String, Value>,
 }
 
 impl Blob {
     /// Appends an array of `kind` (`u8`, `i8`, `u32`, `f32`, `f64`) whose elements are
     /// `size` bytes, stored byte-plane by byte-plane (all first bytes, then all second
     /// bytes, …), which compresses numbers far better than element order.
-    fn push(&mut self, name: &str, kind: &str, size: usize, raw: &[u8]) {
+    pub(super) fn push(&mut self, name: &str, kind: &str, size: usize, raw: &[u8]) {
         let n = raw.len() / size;
         let offset = self.bytes.len();
         for b in 0..size {
@@ -82,15 +83,15 @@ impl Blob {
         );
     }
 
-    fn f32(&mut self, name: &str, v: &[f32]) {
+    pub(super) fn f32(&mut self, name: &str, v: &[f32]) {
         self.push(name, "f32", 4, bytemuck::cast_slice(v));
     }
 
-    fn u32(&mut self, name: &str, v: &[u32]) {
+    pub(super) fn u32(&mut self, name: &str, v: &[u32]) {
         self.push(name, "u32", 4, bytemuck::cast_slice(v));
     }
 
-    fn u8(&mut self, name: &str, v: &[u8]) {
+    pub(super) fn u8(&mut self, name: &str, v: &[u8]) {
         self.push(name, "u8", 1, v);
     }
 }
@@ -282,7 +283,7 @@ pub fn page_html(input: &PageInput<'_>) -> Result<String> {
         "arrays": blob.arrays,
         "generator": concat!("graspmap ", env!("CARGO_PKG_VERSION")),
     });
-    Ok(fill_template(&meta, &blob.bytes))
+    Ok(fill_template(TEMPLATE, APP, &meta, &blob.bytes))
 }
 
 /// Writes the page of `input` to `path` (through a temporary file renamed into place).
@@ -345,13 +346,13 @@ pub fn write_dir_page(
     )
 }
 
-/// `viewer/page.html` with its placeholders filled: the manifest, the data and three.js
-/// packed, the page's script.
-fn fill_template(meta: &Value, bytes: &[u8]) -> String {
+/// A page template (`viewer/page.html`, `viewer/plan.html`) with its placeholders filled:
+/// the manifest, the data and three.js packed, the page's script `app`.
+pub(super) fn fill_template(template: &str, app: &str, meta: &Value, bytes: &[u8]) -> String {
     let [core, module, orbit] = three_packed();
     let data = packed(bytes);
-    let mut out = String::with_capacity(TEMPLATE.len() + data.len() + 2_000_000);
-    let mut rest = TEMPLATE;
+    let mut out = String::with_capacity(template.len() + data.len() + 2_000_000);
+    let mut rest = template;
     while let Some(start) = rest.find("{{") {
         let end = start
             + rest[start..]
@@ -365,7 +366,7 @@ fn fill_template(meta: &Value, bytes: &[u8]) -> String {
                 "THREE_CORE" => core.clone(),
                 "THREE_MODULE" => module.clone(),
                 "ORBIT_CONTROLS" => orbit.clone(),
-                "APP" => format!("{F32TEXT}\n{APP}"),
+                "APP" => format!("{F32TEXT}\n{COMMON}\n{app}"),
                 other => unreachable!("unknown placeholder {other}"),
             }
             .as_str(),
@@ -379,7 +380,7 @@ fn fill_template(meta: &Value, bytes: &[u8]) -> String {
 /// Stores every column of `table` for the `rows` the page can list (f32 figures as f32,
 /// whole numbers as f64, text as indices into the column's texts) and returns the
 /// manifest's column entries.
-fn carry_rows(blob: &mut Blob, table: &Table, rows: &[usize]) -> Vec<Value> {
+pub(super) fn carry_rows(blob: &mut Blob, table: &Table, rows: &[usize]) -> Vec<Value> {
     let mut columns = Vec::new();
     for (name, c) in table.names.iter().zip(&table.columns) {
         let key = format!("col:{name}");
@@ -464,7 +465,7 @@ fn carry_object(blob: &mut Blob, input: &PageInput<'_>) -> (usize, f32, usize) {
 }
 
 /// `m` evenly strided indices of `0..n` (all of them when `n ≤ m`).
-fn strided(n: usize, m: usize) -> Vec<usize> {
+pub(super) fn strided(n: usize, m: usize) -> Vec<usize> {
     if n <= m {
         (0..n).collect()
     } else {

@@ -2,7 +2,8 @@
 //! map each object coarsely (approach until contact), refine about its best poses, and
 //! return the best grasps across all objects.
 
-use std::path::Path;
+mod files;
+
 use std::time::Instant;
 
 use glam::{Quat, Vec3};
@@ -18,6 +19,9 @@ use crate::poses::{Directions, Pose};
 use crate::score::cpu::certainly_not_ok;
 use crate::score::{PoseResult, Scorer, Status};
 use crate::views::Views;
+pub use files::{
+    drawn_grasps, plan_picture, write_plan, write_plan_page, write_plan_pictures, PICTURE_SIZE,
+};
 
 /// How a scene is split into a plane and objects (SPEC §15).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -514,21 +518,7 @@ pub fn plan(
         crate::map::pipeline::CameraSource::File => cloud.viewpoint,
     });
     let toward = camera.or(cloud.viewpoint);
-    let segments: Segments = match options.segmentation {
-        Segmentation::Plane => segment_plane(&cloud.points, toward, &options.segment)?,
-        Segmentation::Labels => {
-            let labels = cloud.labels.as_ref().ok_or_else(|| {
-                Error::invalid(
-                    "segment",
-                    format!(
-                        "labels: {} has no label field (a PLY vertex property or PCD field named label, as scan --scene writes)",
-                        inputs.cloud.display()
-                    ),
-                )
-            })?;
-            segment_labels(&cloud.points, labels, toward, options.segment.min_cluster)?
-        }
-    };
+    let segments = segment_view(cloud, toward, options, &inputs.cloud)?;
     // A given centre of mass is one object's: the one whose points come nearest to it (a
     // scan can split one object, a pitcher's handle from its body; in a scene, the object
     // the user names by it).
@@ -779,15 +769,7 @@ pub fn plan(
         methods: objects.iter().map(|o| o.complete.clone()).collect(),
         camera: camera.unwrap_or(Vec3::ZERO),
     });
-    let mut labels = vec![crate::render::plan::UNSEGMENTED; cloud.points.len()];
-    for &i in &segments.plane_points {
-        labels[i] = crate::render::plan::TABLE;
-    }
-    for (k, idx) in segments.objects.iter().enumerate() {
-        for &i in idx {
-            labels[i] = k as u32 + 1;
-        }
-    }
+    let labels = point_segments(&segments, cloud.points.len());
     Ok(Plan {
         grasps,
         objects,
@@ -802,158 +784,44 @@ pub fn plan(
     })
 }
 
-/// Writes `plan.csv` (`best.csv`'s columns and `object`), `plan.json` (timings per stage,
-/// objects, plane, the grasps) and `plan_graspnet.npy`/`plan_poses.npy` into `out`.
-pub fn write_plan(
-    plan: &Plan,
+/// The view's table and objects as `plan` finds them (SPEC §15): the plane and Euclidean
+/// clusters, or the file's labels (`name` names the file in messages); `toward` is where the
+/// camera stood.
+pub fn segment_view(
+    cloud: &Cloud,
+    toward: Option<Vec3>,
     options: &PlanOptions,
-    gripper: &crate::Gripper,
-    out: &Path,
-) -> Result<()> {
-    use crate::map::table::{Column, Table};
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let g = &plan.grasps;
-    let frames: Vec<crate::poses::Frame> = g.iter().map(|x| x.pose.frame()).collect();
-    let mut csv = Table::default();
-    csv.push("rank", Column::Int((0..g.len() as i64).collect()));
-    csv.push(
-        "object",
-        Column::Int(g.iter().map(|x| x.object as i64).collect()),
-    );
-    csv.push(
-        "pose",
-        Column::Int(g.iter().map(|x| x.index as i64).collect()),
-    );
-    let poses: Vec<Pose> = g.iter().map(|x| x.pose).collect();
-    super::best::push_pose_columns(&mut csv, &poses);
-    let figure = |get: &dyn Fn(usize) -> f32| Column::Float((0..g.len()).map(get).collect());
-    let reader = crate::map::measure_reader(&options.measure)?;
-    csv.push("score", figure(&|i| reader(&g[i].result)));
-    for m in PLAN_FIGURES {
-        let r = crate::map::figure_reader(m)?;
-        csv.push(m, figure(&|i| r(&g[i].result)));
-    }
-    csv.push(
-        "predicted",
-        Column::Int(g.iter().map(|x| x.predicted as i64).collect()),
-    );
-    crate::base::files::write_atomic(&out.join("plan.csv"), csv.to_csv().as_bytes())?;
-    let pad = gripper.pad();
-    let mut graspnet = Vec::new();
-    let mut matrices = Vec::new();
-    for (x, f) in g.iter().zip(&frames) {
-        let (row17, row16) = super::best::exported(
-            &x.pose,
-            f,
-            reader(&x.result),
-            x.result.width,
-            pad.z0 + pad.length,
-            pad.width,
-            x.object as f32,
-        );
-        graspnet.extend_from_slice(&row17);
-        matrices.extend_from_slice(&row16);
-    }
-    super::npy::write_f32(&out.join("plan_graspnet.npy"), &[g.len(), 17], &graspnet)?;
-    super::npy::write_f32(&out.join("plan_poses.npy"), &[g.len(), 4, 4], &matrices)?;
-    let timings: serde_json::Map<String, serde_json::Value> = plan
-        .timings
-        .iter()
-        .map(|(k, v)| (k.to_string(), serde_json::json!(v)))
-        .collect();
-    let doc = serde_json::json!({
-        "measure": options.measure,
-        "top": options.top,
-        "min_distance": options.min_distance,
-        "clearance": options.clearance,
-        "table_clearance": options.table_clearance,
-        "support": options.support,
-        "coarse": [options.coarse.0, options.coarse.1],
-        "rounds": options.rounds,
-        "keep": options.keep,
-        "timings_s": timings,
-        "poses_scored": plan.objects.iter().map(|o| o.poses_scored).sum::<usize>(),
-        "plane": plan.plane.map(|p| p.to_array()),
-        "plane_points": plan.plane_points,
-        "view": {
-            "cloud": plan.view.0.display().to_string(),
-            "units": crate::base::names::Named::name(plan.view.1.units),
-            "sample": plan.view.1.sample,
-            "seed": plan.view.1.seed,
-        },
-        "camera": plan.camera.map(|c| c.to_array()),
-        "segment": {
-            "method": crate::base::names::Named::name(options.segmentation),
-            "plane_tolerance": options.segment.plane_tolerance,
-            "cluster_tolerance": options.segment.cluster_tolerance,
-            "min_cluster": options.segment.min_cluster,
-            "seed": options.segment.seed,
-        },
-        "gripper": gripper,
-        "objects": plan.objects,
-        "note": plan.note,
-        "grasps": g.iter().enumerate().map(|(rank, x)| serde_json::json!({
-            "rank": rank, "object": x.object, "pose": x.index, "score": reader(&x.result),
-            "position": x.pose.origin.to_array(),
-            "quaternion_xyzw": [x.pose.rotation.x, x.pose.rotation.y, x.pose.rotation.z, x.pose.rotation.w],
-        })).collect::<Vec<_>>(),
-    });
-    crate::base::files::write_atomic(
-        &out.join("plan.json"),
-        serde_json::to_string_pretty(&doc).expect("json").as_bytes(),
-    )
-}
-
-/// The grasps of `plan` as its pictures draw them: pose, width and `measure`'s value
-/// (clamped to [0, 1], `mu_min` and `tau_g` as they are).
-pub fn drawn_grasps(plan: &Plan, measure: &str) -> Result<Vec<crate::render::plan::DrawnGrasp>> {
-    let reader = crate::map::measure_reader(measure)?;
-    Ok(plan
-        .grasps
-        .iter()
-        .map(|g| crate::render::plan::DrawnGrasp {
-            pose: g.pose,
-            width: g.result.width,
-            value: reader(&g.result).clamp(0.0, 1.0),
-        })
-        .collect())
-}
-
-/// What `plan`'s pictures and `.glb` show of the view `cloud` it planned: its points by
-/// segment and `grasps` ([`drawn_grasps`]) as `gripper`'s boxes.
-pub fn plan_picture<'a>(
-    plan: &'a Plan,
-    cloud: &'a Cloud,
-    gripper: &'a crate::Gripper,
-    grasps: &'a [crate::render::plan::DrawnGrasp],
-    measure: &'a str,
-    title: &'a str,
-) -> crate::render::plan::PlanPicture<'a> {
-    crate::render::plan::PlanPicture {
-        points: &cloud.points,
-        normals: &cloud.normals,
-        segments: &plan.segments,
-        grasps,
-        gripper,
-        camera: plan.camera,
-        up: plan.plane.map_or(Vec3::Z, |p| p.normal),
-        measure,
-        title,
+    name: &std::path::Path,
+) -> Result<Segments> {
+    match options.segmentation {
+        Segmentation::Plane => segment_plane(&cloud.points, toward, &options.segment),
+        Segmentation::Labels => {
+            let labels = cloud.labels.as_ref().ok_or_else(|| {
+                Error::invalid(
+                    "segment",
+                    format!(
+                        "labels: {} has no label field (a PLY vertex property or PCD field named label, as scan --scene writes)",
+                        name.display()
+                    ),
+                )
+            })?;
+            segment_labels(&cloud.points, labels, toward, options.segment.min_cluster)
+        }
     }
 }
 
-/// The size of `plan.png` and `plan_side.png`.
-pub const PICTURE_SIZE: (u32, u32) = (1024, 768);
-
-/// Writes `out/plan.png` (the view from its camera) and `out/plan_side.png` (from the side)
-/// of `picture`, each drawn by `backend` (the GPU render pipeline or its CPU twin).
-pub fn write_plan_pictures(
-    picture: &crate::render::plan::PlanPicture<'_>,
-    out: &Path,
-    backend: crate::score::Backend,
-    adapter: Option<&str>,
-) -> Result<()> {
-    let [front, side] = crate::render::plan::draw_plan(picture, PICTURE_SIZE, backend, adapter)?;
-    front.save_png(&out.join("plan.png"))?;
-    side.save_png(&out.join("plan_side.png"))
+/// Each of `n` points' segment in `segments`: [`TABLE`](crate::render::plan::TABLE), the
+/// object labelled `k ≥ 1` (object `k − 1` of the list), or
+/// [`UNSEGMENTED`](crate::render::plan::UNSEGMENTED).
+pub fn point_segments(segments: &Segments, n: usize) -> Vec<u32> {
+    let mut labels = vec![crate::render::plan::UNSEGMENTED; n];
+    for &i in &segments.plane_points {
+        labels[i] = crate::render::plan::TABLE;
+    }
+    for (k, idx) in segments.objects.iter().enumerate() {
+        for &i in idx {
+            labels[i] = k as u32 + 1;
+        }
+    }
+    labels
 }
