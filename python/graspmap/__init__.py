@@ -18,12 +18,14 @@ from ._core import (
     best,
     calibrate,
     colormap,
+    draw_grasps,
     gripper_json,
     load,
     load_map,
     load_mesh,
     options_table,
     ranking,
+    write_png,
 )
 from ._core import map as _map
 
@@ -36,6 +38,7 @@ __all__ = [
     "best",
     "calibrate",
     "colormap",
+    "draw_grasps",
     "gripper",
     "load",
     "load_map",
@@ -43,6 +46,7 @@ __all__ = [
     "map",
     "options_table",
     "ranking",
+    "write_png",
 ]
 
 

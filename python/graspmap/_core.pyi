@@ -193,6 +193,32 @@ def colormap(name: Literal["viridis", "turbo", "gray"]) -> npt.NDArray[np.uint8]
     """The colormap as ``render`` and the page draw it: (256, 3) uint8, row k the colour of
     the value k / 255."""
 
+def draw_grasps(
+    points: npt.ArrayLike,
+    grasps: npt.ArrayLike | None = None,
+    widths: Sequence[float] | None = None,
+    values: Sequence[float] | None = None,
+    segments: Sequence[int] | None = None,
+    normals: npt.ArrayLike | None = None,
+    gripper: str = "jaw-100",
+    camera: tuple[float, float, float] | None = None,
+    up: tuple[float, float, float] | None = None,
+    title: str = "",
+    measure: str = "p_hold",
+    size: tuple[int, int] = (1024, 768),
+    backend: Literal["auto", "cpu", "gpu"] = "auto",
+    out: str | PathLike[str] | None = None,
+    side_out: str | PathLike[str] | None = None,
+) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]:
+    """The pictures ``graspmap plan`` draws, for any ``points`` and ``grasps`` ((K, 7) wrist
+    poses px,py,pz,qx,qy,qz,qw, best first): the points by ``segments`` (0 the table, k ≥ 1
+    object k, −1 none), each grasp as the gripper's boxes with the fingers at its width,
+    coloured by its value in [0, 1] and numbered; from ``camera`` and from the side, as
+    (H, W, 4) uint8 arrays, written to ``out`` and ``side_out`` as PNG when given."""
+
+def write_png(image: npt.ArrayLike, path: str | PathLike[str]) -> None:
+    """Writes an (H, W, 4) or (H, W, 3) uint8 array as a PNG file (whole or not at all)."""
+
 class Scorer:
     """A scoring engine kept across calls (its GPU device, pipelines and buffers stay open)."""
 

@@ -7,7 +7,8 @@
 //! (keyword options), `cloud` (`Cloud`, `load`), `map` (`map`, `Map`, `load_map`, `best`),
 //! `scorer` (`Scorer`), `sim` (what the pure-Python simulator takes from the library),
 //! `calibrate` (`calibrate`: a `p_hold` model from trials), `dataset` (what the dataset
-//! writer takes: input lists, shards, a gripper's TOML, Parquet bytes), and
+//! writer takes: input lists, shards, a gripper's TOML, Parquet bytes), `picture`
+//! (`draw_grasps`, `write_png`: plan pictures of any points and grasps), and
 //! this module (errors, the module's contents).
 
 use graspmap::Error;
@@ -20,6 +21,7 @@ mod convert;
 mod dataset;
 mod map;
 mod options;
+mod picture;
 mod scorer;
 mod sim;
 
@@ -58,6 +60,8 @@ fn graspmap_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(map::load_map, m)?)?;
     m.add_function(wrap_pyfunction!(map::best, m)?)?;
     m.add_function(wrap_pyfunction!(map::colormap, m)?)?;
+    m.add_function(wrap_pyfunction!(picture::draw_grasps, m)?)?;
+    m.add_function(wrap_pyfunction!(picture::write_png, m)?)?;
     m.add_class::<cloud::Cloud>()?;
     m.add_class::<map::Map>()?;
     m.add_class::<scorer::Scorer>()?;

@@ -231,3 +231,21 @@ def test_plan_is_told_the_true_mass_and_centre_of_mass(tmp_path):
     (tmp_path / "scene.toml").write_text('[table]\nheight = 0.0\n\n[[object]]\nmesh = "box.obj"\nposition = [0, 0, 0]\n')
     with pytest.raises(ValueError, match="only for objects alone"):
         gs.pick(scene=tmp_path / "scene.toml", tell="com", camera=[(0.45, 0.1, 0.3)], workers=1)
+
+
+def test_pictures_of_every_row_that_did_not_hold(tmp_path):
+    # A heavy block (3 kg for 20 N a finger: its grasps drop) and a light one (held), from
+    # one camera: a picture for each row that did not hold, named by its row, none else.
+    heavy = write_obj(tmp_path / "heavy.obj", *box([-0.02, -0.02, 0.0], [0.02, 0.02, 0.08]))
+    out = tmp_path / "out"
+    cli(sys.executable, "-m", "graspmap.sim", "pick", heavy, "--camera", "0.4,0,0.3", "--top", "3",
+        "--mass", "3", "--plan-args", "--coarse 64,4 --rounds 1", "--pictures", "--quiet", "--out", out)  # fmt: skip
+    rows = list(csv.DictReader((out / "picks.csv").open()))
+    failed = {f"{i}.png" for i, r in enumerate(rows) if r["outcome"] != "held"}
+    assert failed, [r["outcome"] for r in rows]
+    assert {p.name for p in (out / "pictures").iterdir()} == failed
+    png = (out / "pictures" / sorted(failed)[0]).read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    # Two pictures side by side: the planned grasp on the view, and the scene after.
+    width, height = int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
+    assert (width, height) == (2048, 768)

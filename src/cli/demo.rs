@@ -130,14 +130,30 @@ fn scene(args: &DemoArgs, quiet: bool) -> anyhow::Result<()> {
     let plan = graspmap::workflows::plan::plan(&inputs, &cloud, &options, &mut scorer)?;
     let out = dir.join("plan");
     graspmap::workflows::plan::write_plan(&plan, &options, &inputs.gripper, &out)?;
+    let grasps = graspmap::workflows::plan::drawn_grasps(&plan, &options.measure)?;
+    let title = format!(
+        "demo table scene: {} grasps on {} objects, by p_hold",
+        plan.grasps.len(),
+        plan.objects.len()
+    );
+    let picture = graspmap::workflows::plan::plan_picture(
+        &plan,
+        &cloud,
+        &inputs.gripper,
+        &grasps,
+        &options.measure,
+        &title,
+    );
+    graspmap::workflows::plan::write_plan_pictures(&picture, &out, args.backend, None)?;
     if !quiet {
         println!(
-            "scene: {} points seen from {camera}, {} objects, {} grasps; wrote {} and {}",
+            "scene: {} points seen from {camera}, {} objects, {} grasps; wrote {}, {} and {}",
             points.len(),
             plan.objects.len(),
             plan.grasps.len(),
             scene_path.display(),
-            out.join("plan.csv").display()
+            out.join("plan.csv").display(),
+            out.join("plan.png").display()
         );
     }
     Ok(())

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import sys
 import time
@@ -160,6 +161,7 @@ def pick_parser() -> argparse.ArgumentParser:
     p.add_argument("--shake", choices=["on", "off"], default="on", help="shake after the lift [on]")
     p.add_argument("--workers", type=int, help="worker processes [all cores]; any number gives the same picks")
     p.add_argument("--seed", type=int, default=0, help="seed of the depth noise and the decompositions [0]")
+    p.add_argument("--pictures", action="store_true", help="a picture of each row of picks.csv that did not hold, DIR/pictures/<row>.png: the grasp as planned on the view, and the scene after the attempt")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     return p
 
@@ -213,6 +215,7 @@ def pick_main(argv) -> int:
             seed=args.seed,
             progress=None if args.quiet else Progress("views"),
             command=shlex.join(["graspmap-sim", "pick", *argv]),
+            pictures=os.path.join(args.out, "pictures") if args.pictures else None,
         )
         picks.write(args.out)
     except (ValueError, ImportError, OSError) as e:

@@ -290,6 +290,17 @@ class Runner:
         com = d.xipos[body]
         return rh.T @ (com - ph), rh.T @ ro
 
+    def state(self) -> dict:
+        """Where everything is now (after a trial: where it left them): each object's
+        position and quaternion (w, x, y, z) of its mesh frame, the hand's (the gripper
+        frame's), and the distance between the pads' inner faces."""
+        d = self.data
+        return {
+            "objects": [(d.xpos[b].copy(), d.xquat[b].copy()) for b in self.objects],
+            "hand": (d.xpos[self.hand_body].copy(), d.xquat[self.hand_body].copy()),
+            "gap": self.opening - 2.0 * float(d.qpos[self.finger_qpos]),
+        }
+
     def run(self, origin: np.ndarray, q_xyzw: np.ndarray, target: int = 0) -> dict:
         """One trial of the pose `(origin, q)` on object `target`: SPEC §13's motion and
         outcome (a floating object, or a pick from the table when the world has one)."""

@@ -441,13 +441,70 @@ def _runner(xml: str, settings: _model.Settings) -> _model.Runner:
     return _RUNNERS[key]
 
 
+def _surface(obj: _Object, pose, count: int = 10000) -> tuple:
+    """`count` points sampled on an object's mesh (and their normals), moved to `pose`
+    (position, quaternion w, x, y, z)."""
+    import graspmap
+
+    c = graspmap.load(obj.mesh_file, sample=count, units=obj.units)
+    r = _rotation(pose[1])
+    return np.asarray(c.points) @ r.T + pose[0], np.asarray(c.normals) @ r.T
+
+
+def _attempt_picture(world: _World, camera, view, grasp, state, row, opts, path) -> None:
+    """`path`: the grasp of a row that did not hold as planned on the view (left) and the
+    scene after the attempt (right: the objects where the trial left them, the hand at its
+    last pose with its fingers as far apart as they came to rest), both from the camera."""
+    import graspmap
+
+    gripper, measure = opts["gripper_arg"], row["measure"]
+    value = [float(row["value"])] if grasp is not None else None
+    grasps = None if grasp is None else np.array([grasp])
+    if view is not None:
+        c = graspmap.load(view)
+        points, normals = np.asarray(c.points), np.asarray(c.normals)
+        segments = np.where(points[:, 2] <= world.table + 0.004, 0, 1)
+    else:
+        parts = [_surface(o, p) for o, p in zip(world.objects, state["settled"])]
+        points, normals = np.vstack([p for p, _ in parts]), np.vstack([n for _, n in parts])
+        segments = np.concatenate([np.full(len(p), k + 1) for k, (p, _) in enumerate(parts)])
+    width = [float(row["width"])] if grasp is not None and row.get("width") is not None else None
+    title = f"{os.path.basename(world.name)}, rank {row['rank']}: as planned"
+    planned, _ = graspmap.draw_grasps(
+        points, grasps=grasps, widths=width, values=value, segments=segments.tolist(), normals=normals,
+        gripper=gripper, camera=None if camera is None else tuple(camera), title=title, measure=measure,
+    )  # fmt: skip
+    # After: every object where it came to rest, the table about them, the hand.
+    parts = [_surface(o, p) for o, p in zip(world.objects, state["objects"])]
+    centre = np.mean([p for p, _ in state["objects"]], axis=0)
+    g = np.arange(-0.3, 0.3, 0.005)
+    xy = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2) + centre[:2]
+    table = np.c_[xy, np.full(len(xy), world.table)]
+    points = np.vstack([table, *[p for p, _ in parts]])
+    normals = np.vstack([np.tile([0.0, 0.0, 1.0], (len(table), 1)), *[n for _, n in parts]])
+    segments = np.concatenate([np.zeros(len(table), int), *[np.full(len(p), k + 1) for k, (p, _) in enumerate(parts)]])
+    hand = None
+    if grasp is not None:
+        p, q = state["hand"]
+        hand = np.array([[*p, *_xyzw(q)]])
+    after, _ = graspmap.draw_grasps(
+        points, grasps=hand, widths=None if hand is None else [state["gap"]], values=value,
+        segments=segments.tolist(), normals=normals, gripper=gripper,
+        camera=None if camera is None else tuple(camera), title=f"after the attempt: {row['outcome']}", measure=measure,
+    )  # fmt: skip
+    graspmap.write_png(np.concatenate([planned, after], axis=1), path)
+
+
 def _view(job) -> dict:
-    """One view: scan (or the whole objects), plan, execute the planned grasps."""
+    """One view: scan (or the whole objects), plan, execute the planned grasps; with
+    ``opts["pictures"]``, a picture of each that did not hold."""
     (world, prepared, camera, cam_index, opts) = job
     settled = prepared["settled"]
     with tempfile.TemporaryDirectory(prefix="graspmap-pick-") as tmp:
         folder = pathlib.Path(tmp)
         top = ["--top", str(opts["top"])]
+        if opts["draws"] and "--no-render" not in opts["plan_args"]:
+            top.append("--no-render")
         common = ["--gripper", opts["gripper_arg"], "--mu", repr(opts["mu"]), *top]
         if camera is None:
             cloud = _whole_cloud(world, settled, opts["sample"], opts["seed"], folder)
@@ -471,28 +528,36 @@ def _view(job) -> dict:
         with open(folder / "plan" / "plan.csv", newline="") as f:
             grasps = list(csv.DictReader(f))
         plan = json.loads((folder / "plan" / "plan.json").read_text())
-    t = plan["timings_s"]
-    plan_ms = 1000.0 * sum(t.get(k, 0.0) for k in ("segment", "coarse", "refine"))
-    settings = _settings(world, opts["gripper"], opts["mu"], opts["force"], opts["shake"])
-    runner = _runner(prepared["xml"], settings)
-    pad = opts["gripper"]["pad"]
-    rows = []
-    for rank in range(1, opts["top"] + 1):
-        row = {"rank": rank, "measure": plan["measure"], "plan_ms": plan_ms}
-        if rank <= len(grasps):
-            g = grasps[rank - 1]
-            pose = np.array([float(g[c]) for c in ("px", "py", "pz", "qx", "qy", "qz", "qw")])
-            target = _target(world, settled, pose[:3], _rotation(_model.quat_wxyz(pose[3:])), pad)
-            r = runner.run(pose[:3], pose[3:], target)
-            row.update({c: g[c] for c in ("px", "py", "pz", "qx", "qy", "qz", "qw")})
-            row.update({c: float(g[c]) for c in PLAN_COLUMNS if c in g})
-            row["value"] = g["score"]
-            row["outcome"] = "blocked" if r["blocked"] else ("held" if r["held"] else "dropped")
-            row["slip"], row["rotation"] = r["slip"], r["rotation"]
-            row["target"] = target
-        else:
-            row.update({"outcome": "none", "target": None})
-        rows.append(row)
+        t = plan["timings_s"]
+        plan_ms = 1000.0 * sum(t.get(k, 0.0) for k in ("segment", "coarse", "refine"))
+        settings = _settings(world, opts["gripper"], opts["mu"], opts["force"], opts["shake"])
+        runner = _runner(prepared["xml"], settings)
+        pad = opts["gripper"]["pad"]
+        rows = []
+        for rank in range(1, opts["top"] + 1):
+            row = {"rank": rank, "measure": plan["measure"], "plan_ms": plan_ms}
+            pose = None
+            if rank <= len(grasps):
+                g = grasps[rank - 1]
+                pose = np.array([float(g[c]) for c in ("px", "py", "pz", "qx", "qy", "qz", "qw")])
+                target = _target(world, settled, pose[:3], _rotation(_model.quat_wxyz(pose[3:])), pad)
+                r = runner.run(pose[:3], pose[3:], target)
+                row.update({c: g[c] for c in ("px", "py", "pz", "qx", "qy", "qz", "qw")})
+                row.update({c: float(g[c]) for c in PLAN_COLUMNS if c in g})
+                row["value"] = g["score"]
+                row["outcome"] = "blocked" if r["blocked"] else ("held" if r["held"] else "dropped")
+                row["slip"], row["rotation"] = r["slip"], r["rotation"]
+                row["target"] = target
+            else:
+                row.update({"outcome": "none", "target": None})
+            if opts["pictures"] and row["outcome"] != "held":
+                state = runner.state() if pose is not None else {"objects": settled, "hand": None, "gap": 0.0}
+                state["settled"] = settled
+                path = pathlib.Path(opts["pictures"]) / f"{world.index}-{cam_index}-{rank}.png"
+                view_file = None if camera is None else view
+                _attempt_picture(world, camera, view_file, pose, state, row, opts, path)
+                row["picture"] = os.fspath(path)
+            rows.append(row)
     return {"rows": rows, "plan_ms": plan_ms}
 
 
@@ -566,6 +631,12 @@ def _check_plan_args(binary: str, plan_args: list, top: int) -> None:
         raise ValueError(f"plan_args (--plan-args): graspmap plan says: {done.stderr.strip()}")
 
 
+def _draws(binary: str) -> bool:
+    """Whether this ``graspmap plan`` draws pictures unless told ``--no-render`` (an older
+    binary, run to compare with, draws none)."""
+    return "--no-render" in _run(binary, "plan", "--help").stdout
+
+
 def pick(
     objects: Sequence = (),
     scene: str | os.PathLike | None = None,
@@ -594,6 +665,7 @@ def pick(
     progress: Callable[[int, int], Any] | None = None,
     binary: str | None = None,
     command: str | None = None,
+    pictures: str | os.PathLike | None = None,
 ) -> Picks:
     """Pick trials (SPEC §13): each object on a table, seen, planned and its planned grasps
     executed in MuJoCo; returns the `Picks` (``picks.csv``'s columns, ``pick.json`` in
@@ -616,6 +688,9 @@ def pick(
     mass, masses, density: one mass for every object (kg), else a table (columns object =
         the mesh file's stem, mass_kg), else density (kg/m³) × volume [500 without masses].
     table: the table top's height; collision, shake, units, workers, seed: as ``simulate``.
+    pictures: a folder for a picture of each row that did not hold, ``<row>.png`` (``<row>``
+        its index among ``picks.csv``'s rows, from 0): the grasp as planned on the view, and
+        the scene after the attempt, from the view's camera.
     """
     from . import _workers
 
@@ -664,7 +739,13 @@ def pick(
             if c[2] <= w.table:
                 raise ValueError(f"camera {_fmt(c)}: below the table (its top is at z = {w.table:g})")
     t0 = time.perf_counter()
+    if pictures is not None:
+        os.makedirs(pictures, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="graspmap-pick-meshes-") as tmp:
+        pictures_tmp = None
+        if pictures is not None:
+            pictures_tmp = os.path.join(tmp, "pictures")
+            os.makedirs(pictures_tmp)
         for w in worlds:
             for k, o in enumerate(w.objects):
                 if not o.mesh_file:
@@ -689,11 +770,18 @@ def pick(
         opts = {
             "binary": bin_, "top": top, "gripper": g, "gripper_arg": os.fspath(gripper), "mu": mu,
             "force": force, "shake": shake, "plan_args": plan_list, "noise": noise_text,
-            "sample": sample, "seed": int(seed), "tell": told,
+            "sample": sample, "seed": int(seed), "tell": told, "draws": _draws(bin_),
+            "pictures": pictures_tmp,
         }  # fmt: skip
         t1 = time.perf_counter()
         results = _map(_view, [(w, pr, c, j, opts) for (w, pr, c, j) in views], n_workers, progress)
         t_views = time.perf_counter() - t1
+        if pictures is not None:
+            # Each row's picture under its index among picks.csv's rows.
+            rows = [row for res in results for row in res["rows"]]
+            for i, row in enumerate(rows):
+                if "picture" in row:
+                    shutil.move(row["picture"], pathlib.Path(pictures) / f"{i}.png")
     columns = _columns(views, results)
     settings = {
         "cameras": cameras, "camera": None if given is None else [c.tolist() for c in given],
