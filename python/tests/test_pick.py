@@ -244,7 +244,7 @@ def test_pictures_of_every_row_that_did_not_hold(tmp_path):
     failed = {f"{i}.png" for i, r in enumerate(rows) if r["outcome"] != "held"}
     assert failed, [r["outcome"] for r in rows]
     assert {p.name for p in (out / "pictures").iterdir()} == failed
-    png = (out / "pictures" / sorted(failed)[0]).read_bytes()
+    png = (out / "pictures" / min(failed)).read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     # Two pictures side by side: the planned grasp on the view, and the scene after.
     width, height = int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
