@@ -14,7 +14,7 @@ pub(crate) struct ScanArgs {
     /// The object: a mesh (.ply with faces, .obj, .stl) is rendered by its triangles, a cloud by its points as small discs.
     #[arg(required_unless_present = "scene")]
     pub input: Option<PathBuf>,
-    /// A scene instead (SPEC §15): a TOML of [[object]] meshes (mesh, position, quaternion or rpy, units) on a [table] (height, size, center); the view's points carry a label (0 table, k object k): a PLY property, a PCD field.
+    /// A scene instead (SPEC §15): a TOML of [[object]] meshes (mesh, position, quaternion or rpy, units, scale) on a [table] (height, size, center); the view's points carry a label (0 table, k object k): a PLY property, a PCD field.
     #[arg(long, value_name = "SCENE.toml", conflicts_with = "input")]
     pub scene: Option<PathBuf>,
     /// The input's length unit (the output is in metres).
@@ -32,15 +32,35 @@ pub(crate) struct ScanArgs {
     /// Horizontal field of view in degrees (58: a RealSense D435).
     #[arg(long, value_name = "DEG", default_value_t = 58.0)]
     pub fov: f32,
-    /// Depth noise along each ray: a standard deviation in metres, or kinect (σ(z) = 0.0012 + 0.0019 (z − 0.4)², Nguyen et al. 2012).
-    #[arg(long, value_name = "SIGMA|kinect", default_value = "0", value_parser = DepthNoise::parse)]
+    /// Depth noise: a standard deviation in metres along each ray, kinect (σ(z) = 0.0012 + 0.0019 (z − 0.4)², Nguyen et al. 2012), or dex (DexNet's as GIGA applies it: the depth image times one Gamma(1000, 1/1000) factor, then with probability ½ a smooth field of σ 5 mm drawn on a quarter-resolution grid).
+    #[arg(long, value_name = "SIGMA|kinect|dex", default_value = "0", value_parser = DepthNoise::parse)]
     pub noise: DepthNoise,
+    /// Keep only the pixels whose depth along the optical axis lies from NEAR to FAR metres (a camera's clipping planes) [all].
+    #[arg(long, value_name = "NEAR,FAR", value_parser = parse_range)]
+    pub range: Option<(f32, f32)>,
     /// Seed of the noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Write the points and the camera only, as a depth camera gives them: no normals, no labels (plan then estimates the normals and segments the scene itself).
+    #[arg(long)]
+    pub points_only: bool,
     /// The single view to write: .ply (camera in a comment line) or .pcd (camera in VIEWPOINT).
     #[arg(long, value_name = "FILE.ply|FILE.pcd")]
     pub out: PathBuf,
+}
+
+fn parse_range(s: &str) -> Result<(f32, f32), String> {
+    match s
+        .split_once(',')
+        .map(|(a, b)| (a.trim().parse::<f32>(), b.trim().parse::<f32>()))
+    {
+        Some((Ok(near), Ok(far)))
+            if near.is_finite() && far.is_finite() && 0.0 <= near && near < far =>
+        {
+            Ok((near, far))
+        }
+        _ => Err(format!("'{s}' is not NEAR,FAR (metres, 0 ≤ NEAR < FAR)")),
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -78,6 +98,7 @@ pub(super) fn run(args: ScanArgs, quiet: bool) -> anyhow::Result<()> {
     camera.size = args.size;
     camera.fov_deg = args.fov;
     camera.noise = args.noise;
+    camera.range = args.range;
     camera.seed = args.seed;
     let raw = graspmap::cloud::read_raw(&input)?;
     let scale = if args.units == Units::Mm { 0.001 } else { 1.0 };
@@ -98,7 +119,8 @@ pub(super) fn run(args: ScanArgs, quiet: bool) -> anyhow::Result<()> {
         args.camera,
         input.display()
     );
-    let bytes = graspmap::cloud::encode_view(&points, Some(&normals), format, Some(args.camera));
+    let normals = (!args.points_only).then_some(&normals[..]);
+    let bytes = graspmap::cloud::encode_view(&points, normals, format, Some(args.camera));
     graspmap::base::files::write_atomic(&args.out, &bytes)
         .with_context(|| format!("writing {}", args.out.display()))?;
     if !quiet {
@@ -125,6 +147,7 @@ fn scan_scene(
     camera.size = args.size;
     camera.fov_deg = args.fov;
     camera.noise = args.noise;
+    camera.range = args.range;
     camera.seed = args.seed;
     let (points, normals, point_labels) =
         graspmap::cloud::scan::scan_mesh_labelled(&vertices, &faces, &labels, &camera)?;
@@ -134,8 +157,11 @@ fn scan_scene(
         args.camera,
         scene.display()
     );
-    let bytes =
-        graspmap::cloud::encode_labelled(&points, &normals, &point_labels, format, args.camera);
+    let bytes = if args.points_only {
+        graspmap::cloud::encode_view(&points, None, format, Some(args.camera))
+    } else {
+        graspmap::cloud::encode_labelled(&points, &normals, &point_labels, format, args.camera)
+    };
     graspmap::base::files::write_atomic(&args.out, &bytes)
         .with_context(|| format!("writing {}", args.out.display()))?;
     if !quiet {

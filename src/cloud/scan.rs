@@ -18,31 +18,98 @@ pub enum DepthNoise {
     Sigma(f32),
     /// The Kinect's axial model of Nguyen et al. (2012): `σ(z) = 0.0012 + 0.0019 (z − 0.4)²` m.
     Kinect,
+    /// DexNet's, as GIGA applies it (SPEC §18): the whole depth image times one
+    /// Gamma(1000, 1/1000) factor, then with probability ½ a Gaussian field of σ 5 mm drawn on
+    /// a quarter-resolution grid and resized bilinearly.
+    Dex,
 }
 
+/// [`DepthNoise::Dex`]'s gamma shape (its scale is the inverse: mean 1).
+pub const DEX_GAMMA_SHAPE: f64 = 1000.0;
+/// [`DepthNoise::Dex`]'s field: its standard deviation (metres), the grid's coarseness
+/// (pixels per grid cell each way), and the chance it is added.
+pub const DEX_FIELD: (f64, u32, f64) = (0.005, 4, 0.5);
+
 impl DepthNoise {
-    /// Parses `SIGMA` (metres) or `kinect`.
+    /// Parses `SIGMA` (metres), `kinect` or `dex`.
     pub fn parse(s: &str) -> std::result::Result<Self, String> {
         if s.eq_ignore_ascii_case("kinect") {
             return Ok(DepthNoise::Kinect);
+        }
+        if s.eq_ignore_ascii_case("dex") {
+            return Ok(DepthNoise::Dex);
         }
         match s.trim().parse::<f32>() {
             Ok(v) if v.is_finite() && v == 0.0 => Ok(DepthNoise::None),
             Ok(v) if v.is_finite() && v > 0.0 => Ok(DepthNoise::Sigma(v)),
             _ => Err(format!(
-                "'{s}' is neither a standard deviation ≥ 0 in metres nor 'kinect'"
+                "'{s}' is neither a standard deviation ≥ 0 in metres nor 'kinect' nor 'dex'"
             )),
         }
     }
 
-    /// The standard deviation at axial depth `z`.
+    /// The standard deviation along the ray at axial depth `z` (0 for `dex`, which is no
+    /// pixel's own noise).
     pub fn sigma(self, z: f32) -> f32 {
         match self {
-            DepthNoise::None => 0.0,
+            DepthNoise::None | DepthNoise::Dex => 0.0,
             DepthNoise::Sigma(s) => s,
             DepthNoise::Kinect => 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4),
         }
     }
+}
+
+/// A Gamma(`shape`, 1/`shape`) number (mean 1): Marsaglia and Tsang's method (2000).
+fn gamma_unit(rng: &mut SplitMix64, shape: f64) -> f64 {
+    let d = shape - 1.0 / 3.0;
+    let c = 1.0 / (9.0 * d).sqrt();
+    loop {
+        let x = rng.next_gaussian();
+        let v = (1.0 + c * x).powi(3);
+        if v <= 0.0 {
+            continue;
+        }
+        let u = 1.0 - rng.next_f64();
+        if u.ln() < 0.5 * x * x + d - d * v + d * v.ln() {
+            return d * v / shape;
+        }
+    }
+}
+
+/// DexNet's depth noise for a `width × height` image: the factor every depth is multiplied
+/// by, and the field added after (metres per pixel, row by row; empty when the coin said
+/// none). The field is Gaussian on a grid `DEX_FIELD.1` times coarser, resized to the image
+/// bilinearly with zeros outside it (as skimage's `resize(order=1, mode="constant")`).
+pub fn dex_noise(width: u32, height: u32, seed: u64) -> (f32, Vec<f32>) {
+    let mut rng = SplitMix64::new(seed);
+    let factor = gamma_unit(&mut rng, DEX_GAMMA_SHAPE) as f32;
+    let (sigma, coarse, rate) = DEX_FIELD;
+    if rng.next_f64() >= rate {
+        return (factor, Vec::new());
+    }
+    let (gw, gh) = ((width / coarse).max(1), (height / coarse).max(1));
+    let grid: Vec<f64> = (0..gw * gh).map(|_| rng.next_gaussian() * sigma).collect();
+    let at = |x: i64, y: i64| -> f64 {
+        if x < 0 || y < 0 || x >= gw as i64 || y >= gh as i64 {
+            0.0
+        } else {
+            grid[(y as u32 * gw + x as u32) as usize]
+        }
+    };
+    let mut field = Vec::with_capacity((width * height) as usize);
+    for j in 0..height {
+        let fy = (j as f64 + 0.5) * gh as f64 / height as f64 - 0.5;
+        let (y0, ty) = (fy.floor(), fy - fy.floor());
+        for i in 0..width {
+            let fx = (i as f64 + 0.5) * gw as f64 / width as f64 - 0.5;
+            let (x0, tx) = (fx.floor(), fx - fx.floor());
+            let (x, y) = (x0 as i64, y0 as i64);
+            let top = at(x, y) * (1.0 - tx) + at(x + 1, y) * tx;
+            let bottom = at(x, y + 1) * (1.0 - tx) + at(x + 1, y + 1) * tx;
+            field.push((top * (1.0 - ty) + bottom * ty) as f32);
+        }
+    }
+    (factor, field)
 }
 
 /// The camera of a scan.
@@ -60,6 +127,8 @@ pub struct ScanCamera {
     pub noise: DepthNoise,
     /// Seed of the noise.
     pub seed: u64,
+    /// The axial depths a pixel sees, near and far clipping planes (metres); `None`: all.
+    pub range: Option<(f32, f32)>,
 }
 
 impl ScanCamera {
@@ -73,6 +142,7 @@ impl ScanCamera {
             fov_deg: 58.0,
             noise: DepthNoise::None,
             seed: 0,
+            range: None,
         }
     }
 }
@@ -170,18 +240,30 @@ impl Pinhole {
     fn finish_pixels(&self, depth: &[f32], normal: &[Vec3]) -> (Vec<Vec3>, Vec<Vec3>, Vec<usize>) {
         let mut rng = SplitMix64::new(self.camera.seed);
         let (mut points, mut normals, mut pixels) = (Vec::new(), Vec::new(), Vec::new());
-        let width = self.camera.size.0;
+        let (width, height) = self.camera.size;
+        let (factor, field) = match self.camera.noise {
+            DepthNoise::Dex => dex_noise(width, height, self.camera.seed),
+            _ => (1.0, Vec::new()),
+        };
         for (k, (&t, &n)) in depth.iter().zip(normal).enumerate() {
             if !t.is_finite() {
                 continue;
             }
             let ray = self.ray(k as u32 % width, k as u32 / width);
-            let sigma = self.camera.noise.sigma(t * ray.dot(self.w));
+            let axial = ray.dot(self.w);
+            if let Some((near, far)) = self.camera.range {
+                if !(near..=far).contains(&(t * axial)) {
+                    continue;
+                }
+            }
+            let sigma = self.camera.noise.sigma(t * axial);
             let t = if sigma > 0.0 {
                 t + sigma * rng.next_gaussian() as f32
             } else {
                 t
             };
+            // Dex: the axial depth scaled, then the field added to it.
+            let t = t * factor + field.get(k).map_or(0.0, |d| d / axial);
             points.push(self.camera.position + t * ray);
             normals.push(if n.dot(ray) > 0.0 { -n } else { n });
             pixels.push(k);
@@ -368,6 +450,8 @@ pub struct SceneObject {
     pub rpy: Option<[f32; 3]>,
     /// The mesh's length unit: `m` (the default) or `mm`.
     pub units: Option<String>,
+    /// A factor the mesh is scaled by about its origin, before it is placed [1].
+    pub scale: Option<f32>,
 }
 
 /// A scene's triangles: vertices, faces and each face's label (0 the table, k object k).
@@ -464,13 +548,110 @@ pub fn load_scene(path: &std::path::Path) -> Result<LabelledMesh> {
                 ))
             }
         };
+        let scale = o.scale.unwrap_or(1.0);
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(Error::parse(path, key("scale"), "must be a number > 0"));
+        }
         let file = dir.join(&o.mesh);
         let ((v, f), _) = super::load_mesh(&file, units)?;
         let base = vertices.len() as u32;
         let at = Vec3::from(o.position);
-        vertices.extend(v.iter().map(|p| at + rotation * *p));
+        vertices.extend(v.iter().map(|p| at + rotation * (*p * scale)));
         faces.extend(f.iter().map(|t| t.map(|i| i + base)));
         labels.extend(std::iter::repeat_n(k as u32 + 1, f.len()));
     }
     Ok((vertices, faces, labels))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dex_noise_scales_by_a_unit_gamma_and_adds_a_smooth_field_half_of_the_time() {
+        // Gamma(1000, 1/1000): mean 1, standard deviation 1/√1000 ≈ 0.0316.
+        let n = 4000;
+        let (mut sum, mut sum2, mut fields) = (0.0f64, 0.0f64, 0);
+        for seed in 0..n {
+            let (k, field) = dex_noise(64, 48, seed);
+            sum += k as f64;
+            sum2 += (k as f64) * (k as f64);
+            fields += !field.is_empty() as usize;
+        }
+        let mean = sum / n as f64;
+        let sd = (sum2 / n as f64 - mean * mean).sqrt();
+        assert!((mean - 1.0).abs() < 0.002, "mean {mean}");
+        assert!((sd - 1000f64.sqrt().recip()).abs() < 0.002, "sd {sd}");
+        let share = fields as f64 / n as f64;
+        assert!(
+            (share - 0.5).abs() < 0.03,
+            "a field in {share} of the images"
+        );
+        // The field: σ 5 mm on the coarse grid's nodes (pixels 4k + 1.5 sit between four),
+        // smooth between them (neighbouring pixels differ by far less than σ).
+        let (_, field) = (0..)
+            .map(|s| dex_noise(640, 480, s))
+            .find(|(_, f)| !f.is_empty())
+            .unwrap();
+        assert_eq!(field.len(), 640 * 480);
+        let inner: Vec<f32> = (40..440)
+            .flat_map(|j| (40..600).map(move |i| (i, j)))
+            .map(|(i, j)| field[j * 640 + i])
+            .collect();
+        let rms = (inner.iter().map(|v| v * v).sum::<f32>() / inner.len() as f32).sqrt();
+        assert!(rms > 0.002 && rms < 0.005, "rms {rms}");
+        let f = &field;
+        let step = (40..440)
+            .flat_map(|j| (40..599).map(move |i| (f[j * 640 + i + 1] - f[j * 640 + i]).abs()))
+            .fold(0.0f32, f32::max);
+        assert!(step < 0.01, "largest step between neighbours {step}");
+        // The same seed, the same noise.
+        assert_eq!(dex_noise(640, 480, 7), dex_noise(640, 480, 7));
+    }
+
+    #[test]
+    fn a_dex_view_of_a_plane_is_the_noiseless_one_scaled_and_shifted_smoothly() {
+        // A table 1 m below a camera looking straight down: every depth times the factor,
+        // plus the field.
+        let (vertices, faces) = (
+            vec![
+                Vec3::new(-2.0, -2.0, 0.0),
+                Vec3::new(2.0, -2.0, 0.0),
+                Vec3::new(2.0, 2.0, 0.0),
+                Vec3::new(-2.0, 2.0, 0.0),
+            ],
+            vec![[0, 1, 2], [0, 2, 3]],
+        );
+        let mut camera = ScanCamera::new(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO);
+        camera.size = (64, 48);
+        let (exact, _) = scan_mesh(&vertices, &faces, &camera).unwrap();
+        camera.noise = DepthNoise::Dex;
+        for seed in 0..6 {
+            camera.seed = seed;
+            let (noisy, _) = scan_mesh(&vertices, &faces, &camera).unwrap();
+            let (k, field) = dex_noise(64, 48, seed);
+            assert_eq!(noisy.len(), exact.len());
+            for (p, (q, d)) in noisy.iter().zip(
+                exact
+                    .iter()
+                    .zip(field.iter().copied().chain(std::iter::repeat(0.0))),
+            ) {
+                // Axial depth (camera at z = 1 looking down): 1 − z.
+                let want = (1.0 - q.z) * k + d;
+                assert!(
+                    (1.0 - p.z - want).abs() < 1e-5,
+                    "seed {seed}: {p} vs {want}"
+                );
+            }
+        }
+        // The clipping planes keep the depths between them.
+        camera.noise = DepthNoise::None;
+        camera.range = Some((0.1, 0.5));
+        assert!(scan_mesh(&vertices, &faces, &camera).unwrap().0.is_empty());
+        camera.range = Some((0.1, 2.0));
+        assert_eq!(
+            scan_mesh(&vertices, &faces, &camera).unwrap().0.len(),
+            exact.len()
+        );
+    }
 }

@@ -29,7 +29,7 @@ from .. import _core
 from . import mesh as _mesh
 from . import model as _model
 
-__all__ = ["OUTCOME_COLUMNS", "POSE_COLUMNS", "Picks", "Trials", "dataset", "pick", "simulate"]
+__all__ = ["OUTCOME_COLUMNS", "POSE_COLUMNS", "Clutter", "Picks", "Trials", "clutter", "dataset", "pick", "simulate"]
 
 POSE_COLUMNS = ("px", "py", "pz", "qx", "qy", "qz", "qw")
 #: The outcome columns of `trials.csv`, after `pose` and the pose columns.
@@ -486,5 +486,6 @@ def _info(src, which, shape, settings, density, seed, cols, t_model, t_trials, w
     }
 
 
+from .clutters import Clutter, clutter
 from .datasets import dataset
 from .picks import Picks, pick

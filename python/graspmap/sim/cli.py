@@ -85,6 +85,8 @@ def main(argv=None) -> int:
         return pick_main(argv[1:])
     if argv[:1] == ["dataset"]:
         return dataset_main(argv[1:])
+    if argv[:1] == ["clutter"]:
+        return clutter_main(argv[1:])
     args = parser().parse_args(argv)
     try:
         trials = simulate(
@@ -122,6 +124,81 @@ def main(argv=None) -> int:
             auc = "-" if r["auc"] is None else f"{r['auc']:.3f}"
             print(f"  {name:<10} {tops}  AUC {auc}")
         print(f"wrote {args.out}/trials.csv and sim.json")
+    return 0
+
+
+def clutter_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="graspmap-sim clutter",
+        description="Clutter removal (SPEC §18; VGN's benchmark): rounds of objects dropped in a pile or "
+        "packed upright on the table, cleared one grasp at a time, each planned by graspmap plan from "
+        "one depth view (points only, as a camera gives them) and executed as VGN executes it. Writes "
+        "DIR/attempts.csv (one row per attempt) and DIR/clutter.json (gsr, dr, outcome counts, per "
+        "object, per round, settings). graspmap comes from GRASPMAP_BIN or the PATH.",
+    )
+    p.add_argument("objects", metavar="FOLDER", help="objects in VGN's layout: NAME.urdf (mass, lateral_friction), NAME_collision.obj (convex pieces), NAME_visual.obj")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--scene", choices=["pile", "packed"], default="pile", help="dropped in a pile, or packed upright [pile]")
+    p.add_argument("--rounds", type=int, default=40, metavar="N", help="rounds [40]")
+    p.add_argument("--objects", type=int, default=5, metavar="N", dest="count", help="objects per round [5]")
+    p.add_argument("--noise", default="none", metavar="none|SIGMA|dex", help="depth noise: none, a standard deviation in metres along each ray, or dex (GIGA's) [none]")
+    p.add_argument("--phi", type=float, default=-90.0, metavar="DEG", help="the camera's azimuth on its sphere, degrees [-90: GIGA's side view]")
+    p.add_argument("--random-view", action="store_true", help="a random azimuth for every view instead")
+    p.add_argument("--gripper", default="franka-hand", metavar="PRESET|FILE.toml", help="the gripper, for plan and the trials [franka-hand]")
+    p.add_argument("--force", type=float, help="closing force of each finger, newtons [the gripper's force]")
+    p.add_argument("--plan-args", default="", metavar='"FLAGS"', help="more graspmap plan flags, in one string (--camera file and --gripper are always given)")
+    p.add_argument("--workers", type=int, help="worker processes [all cores]; any number gives the same rounds")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scenes, the views and the noise [0]")
+    p.add_argument("--views", action="store_true", help="keep each attempt's view: DIR/views/r<round>_a<attempt>.pcd (attempts.csv names it)")
+    p.add_argument("--pictures", action="store_true", help="a picture of each attempt that failed, DIR/pictures/r<round>_a<attempt>.png: the grasp as planned on the view, and the scene after the attempt")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    return p
+
+
+def clutter_main(argv) -> int:
+    import shlex
+
+    from .clutters import clutter
+
+    args = clutter_parser().parse_args(_joined(list(argv)))
+    try:
+        result = clutter(
+            args.objects,
+            scene=args.scene,
+            rounds=args.rounds,
+            count=args.count,
+            noise=args.noise,
+            phi=args.phi,
+            random_view=args.random_view,
+            gripper=args.gripper,
+            force=args.force,
+            plan_args=args.plan_args,
+            workers=args.workers,
+            seed=args.seed,
+            views=os.path.join(args.out, "views") if args.views else None,
+            pictures=os.path.join(args.out, "pictures") if args.pictures else None,
+            progress=None if args.quiet else Progress("rounds"),
+            command=shlex.join(["graspmap-sim", "clutter", *argv]),
+        )
+        result.write(args.out)
+    except (ValueError, ImportError, OSError) as e:
+        print(f"graspmap-sim clutter: error: {e}", file=sys.stderr)
+        return 2 if isinstance(e, ValueError) else 1
+    except RuntimeError as e:
+        print(f"graspmap-sim clutter: error: {e}", file=sys.stderr)
+        return 1
+    if not args.quiet:
+        i = result.info
+        pct = lambda v: "-" if v is None else f"{100 * v:.1f} %"
+        c = i["counts"]
+        print(
+            f"{i['rounds']} rounds, {i['attempts']} attempts: GSR {pct(i['gsr'])}, DR {pct(i['dr'])} "
+            f"({c['success']} success, {c['dropped']} dropped, {c['empty']} empty, {c['blocked']} blocked); "
+            f"plan p50 {i['plan_ms']['p50']:.0f} ms, p95 {i['plan_ms']['p95']:.0f} ms"
+        )
+        for s in i["skipped"]:
+            print(f"skipped {s['file']}: {s['error']}", file=sys.stderr)
+        print(f"wrote {args.out}/attempts.csv and clutter.json")
     return 0
 
 
