@@ -1820,3 +1820,65 @@ fn plan_support_ranks_by_p_holds_logit_and_the_neighbours() {
         assert!(!refused.exists());
     }
 }
+
+#[test]
+fn a_noisy_tables_band_follows_its_noise_so_no_piece_of_it_is_an_object() {
+    use graspmap::cloud::scan::{load_scene, scan_mesh_labelled, DepthNoise, ScanCamera};
+    use graspmap::cloud::segment::{segment_plane, SegmentOptions, FLAT_BANDS, NOISE_SIGMAS};
+    let dir = common::tempdir();
+    let scene = common::scene_file(dir.path(), 0.0);
+    let (vertices, faces, labels) = load_scene(&scene).unwrap();
+    let mut camera = ScanCamera::new(Vec3::new(0.4, 0.0, 0.5), Vec3::new(0.0, 0.0, 0.03));
+    // Noiseless: the band is the tolerance, and the table shows no noise.
+    let (points, _, _) = scan_mesh_labelled(&vertices, &faces, &labels, &camera).unwrap();
+    let o = SegmentOptions::default();
+    let s = segment_plane(&points, Some(camera.position), &o).unwrap();
+    assert_eq!(s.objects.len(), 3);
+    assert!(
+        s.table_noise < 1e-4 && s.plane_band == o.plane_tolerance,
+        "{} {}",
+        s.table_noise,
+        s.plane_band
+    );
+    // DexNet's noise, in views with its smooth field: the band widens to 3σ of the table's
+    // noise, and each object found is mostly an object's points, the three of them found.
+    camera.noise = DepthNoise::Dex;
+    let mut checked = 0;
+    for seed in 0..12 {
+        if graspmap::cloud::scan::dex_noise(640, 480, seed)
+            .1
+            .is_empty()
+        {
+            continue;
+        }
+        camera.seed = seed;
+        let (points, _, point_labels) =
+            scan_mesh_labelled(&vertices, &faces, &labels, &camera).unwrap();
+        let s = segment_plane(&points, Some(camera.position), &o).unwrap();
+        assert!(
+            s.table_noise > 0.002 && s.table_noise < 0.006,
+            "seed {seed}: {}",
+            s.table_noise
+        );
+        assert!((s.plane_band - (NOISE_SIGMAS as f32 * s.table_noise).min(0.025)).abs() < 1e-6);
+        for idx in &s.objects {
+            let on_objects = idx.iter().filter(|&&i| point_labels[i] > 0).count();
+            assert!(
+                2 * on_objects > idx.len(),
+                "seed {seed}: an object of table points"
+            );
+        }
+        assert_eq!(s.objects.len(), 3, "seed {seed}");
+        // The band applied: every object rises above FLAT_BANDS bands.
+        let p = s.plane.unwrap();
+        for idx in &s.objects {
+            let top = idx
+                .iter()
+                .map(|&i| p.normal.dot(points[i]) + p.offset)
+                .fold(0.0, f32::max);
+            assert!(top > FLAT_BANDS as f32 * s.plane_band);
+        }
+        checked += 1;
+    }
+    assert!(checked >= 3, "{checked} views with a field");
+}

@@ -193,6 +193,10 @@ def colormap(name: Literal["viridis", "turbo", "gray"]) -> npt.NDArray[np.uint8]
     """The colormap as ``render`` and the page draw it: (256, 3) uint8, row k the colour of
     the value k / 255."""
 
+def command_line(argv: Sequence[str]) -> int:
+    """The ``graspmap`` command line run in this process (``argv`` as ``sys.argv``, the
+    program's name first): its exit code. A usage error prints clap's message and exits."""
+
 def draw_grasps(
     points: npt.ArrayLike,
     grasps: npt.ArrayLike | None = None,

@@ -16,6 +16,13 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 mod calibrate;
+#[path = "../../src/cli/mod.rs"]
+#[allow(
+    dead_code,
+    unreachable_pub,
+    reason = "the binary's command line, of which Python calls run_cli"
+)]
+mod cli;
 mod cloud;
 mod convert;
 mod dataset;
@@ -38,10 +45,18 @@ fn value_error(message: impl Into<String>) -> PyErr {
     PyValueError::new_err(message.into())
 }
 
+/// The `graspmap` command line run in this process (`argv` as `sys.argv`: the program's
+/// name first): its exit code. The package's `graspmap` command is this call.
+#[pyfunction]
+fn command_line(py: Python<'_>, argv: Vec<String>) -> u8 {
+    py.detach(|| cli::run_cli(argv))
+}
+
 /// graspmap: graspability maps of two-finger parallel-jaw grasps from 3D point clouds.
 #[pymodule]
 #[pyo3(name = "_core")]
 fn graspmap_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(command_line, m)?)?;
     m.add_function(wrap_pyfunction!(options::options_table, m)?)?;
     m.add_function(wrap_pyfunction!(sim::load_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(sim::gripper_json, m)?)?;

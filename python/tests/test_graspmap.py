@@ -217,3 +217,23 @@ def test_out_writes_the_cli_files_and_the_picture(apple, tmp_path):
     assert not (tmp_path / "n" / "map.png").exists()
     with pytest.raises(ValueError, match="invalid size"):
         graspmap.map(str(apple), **OPTIONS, out=tmp_path / "bad", size="big")
+
+
+def test_the_package_gives_the_graspmap_command(tmp_path):
+    # `graspmap` as pip installs it (python -m graspmap runs the same entry point): the
+    # binary's command line, the same files, exit codes and messages.
+    mine, theirs = tmp_path / "py.ply", tmp_path / "bin.ply"
+    run = lambda *a: subprocess.run([sys.executable, "-m", "graspmap", *map(str, a)], capture_output=True,
+                                    check=False, text=True)  # fmt: skip
+    done = run("gen", "apple", "--points", "1000", "--out", mine)
+    assert done.returncode == 0, done.stderr
+    cli("gen", "apple", "--points", "1000", "--out", theirs, "--quiet")
+    assert mine.read_bytes() == theirs.read_bytes()
+    assert run("--version").stdout.strip() == cli("--version").strip()
+    bad = run("map", tmp_path / "missing.ply", "--out", tmp_path / "m")
+    assert bad.returncode == 1 and "missing.ply" in bad.stderr
+    assert run("map").returncode == 2
+    # The console script itself, beside this Python.
+    script = pathlib.Path(sys.executable).with_name("graspmap")
+    if script.exists():
+        assert subprocess.run([script, "--version"], capture_output=True, check=False, text=True).returncode == 0

@@ -393,3 +393,62 @@ pub(crate) fn summary_line(map: &graspmap::GraspMap) -> String {
         counts.join(", ")
     )
 }
+
+/// The command line `args` (the program's name first) run as the `graspmap` binary runs it:
+/// its exit code (0 success, 1 failure; a usage error prints clap's message and exits the
+/// process with 2). The binary's `main` and Python's `graspmap` command both call it.
+pub(crate) fn run_cli<I, T>(args: I) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    quiet_broken_pipes();
+    graspmap::gpu::quiet_window_system();
+    match run(args) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {}", describe(&e));
+            1
+        }
+    }
+}
+
+/// The error chain as one line, with the library's option names shown as the flags the
+/// user typed (`invalid mu` → `invalid --mu`).
+fn describe(e: &anyhow::Error) -> String {
+    let mut text = format!("{e:#}");
+    for cause in e.chain() {
+        if let Some(graspmap::Error::Invalid { name, message }) = cause.downcast_ref() {
+            let flagged = format!("invalid {}: {message}", graspmap::error::flag_name(name));
+            text = text.replace(&cause.to_string(), &flagged);
+        }
+    }
+    with_flags(&text)
+}
+
+fn run<I, T>(args: I) -> anyhow::Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    dispatch(Cli::parse_from(args))
+}
+
+/// `graspmap best DIR | head -1`: when the reader goes away, printing fails with a broken
+/// pipe, and the standard library's print macros panic. That is no failure of ours: end
+/// quietly with exit code 0, as `cat` and `ripgrep` do; every other panic keeps its message.
+fn quiet_broken_pipes() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.contains("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default(info);
+    }));
+}

@@ -46,8 +46,45 @@ pub struct Segments {
     pub plane_points: Vec<usize>,
     /// Each object's point indices, largest first; object `k` has label `k + 1`.
     pub objects: Vec<Vec<usize>>,
-    /// Points in clusters too small to keep.
+    /// Points in clusters too small to keep, or lying flat on a noisy table.
     pub dropped: usize,
+    /// The table's depth noise as its points show it: the robust spread (1.4826 × the median
+    /// absolute deviation) of their distances to the plane (metres; 0 without a plane).
+    pub table_noise: f32,
+    /// The plane's band as used: the tolerance, or [`NOISE_SIGMAS`] × `table_noise` when
+    /// that is wider (at most [`MAX_BAND`]).
+    pub plane_band: f32,
+}
+
+/// Points within this distance of the plane show the table's noise (metres).
+pub const NOISE_REACH: f64 = 0.02;
+/// The plane's band widens to this many times the table's noise when that is wider than
+/// the tolerance: a depth camera's noisy table is then the table, not a scatter of objects.
+pub const NOISE_SIGMAS: f64 = 3.0;
+/// The widest band the noise may ask for (metres).
+pub const MAX_BAND: f64 = 0.025;
+/// With a widened band, a cluster all of whose points lie within this many bands of the
+/// plane is a piece of the table, not an object.
+pub const FLAT_BANDS: f64 = 2.0;
+
+/// The robust spread (1.4826 × median absolute deviation) of the distances to the plane
+/// `(normal, d)` of the points within [`NOISE_REACH`] of it (a strided sample of at most
+/// 20 000): a depth camera's noise on the table.
+fn table_noise(points: &[Vec3], normal: DVec3, d: f64) -> f64 {
+    let step = (points.len() / 20_000).max(1);
+    let mut r: Vec<f64> = points
+        .iter()
+        .step_by(step)
+        .map(|p| normal.dot(p.as_dvec3()) + d)
+        .filter(|h| h.abs() <= NOISE_REACH)
+        .collect();
+    if r.len() < 3 {
+        return 0.0;
+    }
+    let mid = r.len() / 2;
+    let median = *r.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let mut dev: Vec<f64> = r.iter().map(|h| (h - median).abs()).collect();
+    1.4826 * *dev.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// The plane of three points, or `None` when they are (nearly) on a line.
@@ -89,7 +126,10 @@ fn fit(points: &[Vec3], idx: &[usize]) -> (DVec3, f64) {
 /// Finds the dominant plane of `points` by RANSAC and splits the rest into objects.
 /// `toward` (a camera) orients the plane's normal; without it the normal points to the
 /// side holding more of the other points. No plane with at least `min_cluster` inliers:
-/// `plane` is `None` and every point is clustered.
+/// `plane` is `None` and every point is clustered. The plane's band follows the table's own
+/// noise: when [`NOISE_SIGMAS`] times its spread is wider than `plane_tolerance`, the plane is
+/// fitted again with that band, and clusters lying flat within [`FLAT_BANDS`] bands of it
+/// are table, not objects (a noiseless view keeps the tolerance, and every cluster).
 pub fn segment_plane(
     points: &[Vec3],
     toward: Option<Vec3>,
@@ -129,19 +169,20 @@ pub fn segment_plane(
             }
         }
     }
-    let inliers = |normal: DVec3, d: f64| -> Vec<usize> {
+    let inliers = |normal: DVec3, d: f64, tol: f64| -> Vec<usize> {
         (0..n)
             .into_par_iter()
             .filter(|&i| (normal.dot(points[i].as_dvec3()) + d).abs() <= tol)
             .collect()
     };
-    let best = best.map(|(_, normal, d)| (normal, d, inliers(normal, d)));
+    let best = best.map(|(_, normal, d)| (normal, d, inliers(normal, d, tol)));
+    let (mut noise, mut band) = (0.0, tol);
     let (plane, on_plane) = match best {
         Some((normal, d, first)) if first.len() >= o.min_cluster.max(3) => {
             // Least squares on the inliers within half the tolerance (the table's own
             // points, not the feet of what stands on it), twice; the inliers are then those
             // within the tolerance of the result.
-            let core = |normal: DVec3, d: f64| -> Vec<usize> {
+            let core = |normal: DVec3, d: f64, tol: f64| -> Vec<usize> {
                 first
                     .par_iter()
                     .copied()
@@ -150,18 +191,37 @@ pub fn segment_plane(
             };
             let mut plane = (normal, d);
             for _ in 0..2 {
-                let c = core(plane.0, plane.1);
+                let c = core(plane.0, plane.1, tol);
                 plane = fit(points, if c.len() >= 3 { &c } else { &first });
             }
+            // The table's noise, and the band it asks for: the plane fitted again to the
+            // points within half of it.
+            noise = table_noise(points, plane.0, plane.1);
+            if NOISE_SIGMAS * noise > tol {
+                band = (NOISE_SIGMAS * noise).min(MAX_BAND);
+                let wide = inliers(plane.0, plane.1, band);
+                for _ in 0..2 {
+                    let c: Vec<usize> = wide
+                        .par_iter()
+                        .copied()
+                        .filter(|&i| {
+                            (plane.0.dot(points[i].as_dvec3()) + plane.1).abs() <= band / 2.0
+                        })
+                        .collect();
+                    if c.len() >= 3 {
+                        plane = fit(points, &c);
+                    }
+                }
+            }
             let (normal, d) = plane;
-            let on = inliers(normal, d);
+            let on = inliers(normal, d, band);
             let side = match toward {
                 Some(c) => normal.dot(c.as_dvec3()) + d,
                 None => {
                     let above = points
                         .iter()
                         .map(|p| normal.dot(p.as_dvec3()) + d)
-                        .filter(|h| h.abs() > tol)
+                        .filter(|h| h.abs() > band)
                         .map(|h| h.signum())
                         .sum::<f64>();
                     above
@@ -187,12 +247,29 @@ pub fn segment_plane(
         .into_par_iter()
         .filter(|&i| rest[i] && plane.is_none_or(|p| p.normal.dot(points[i]) + p.offset >= 0.0))
         .collect();
-    let (objects, dropped) = clusters(points, &candidates, o.cluster_tolerance, o.min_cluster);
+    let (mut objects, mut dropped) =
+        clusters(points, &candidates, o.cluster_tolerance, o.min_cluster);
+    if band > tol {
+        if let Some(p) = plane {
+            let flat = (FLAT_BANDS * band) as f32;
+            objects.retain(|idx| {
+                let table = idx
+                    .iter()
+                    .all(|&i| p.normal.dot(points[i]) + p.offset <= flat);
+                if table {
+                    dropped += idx.len();
+                }
+                !table
+            });
+        }
+    }
     Ok(Segments {
         plane,
         plane_points: on_plane,
         objects,
         dropped,
+        table_noise: noise as f32,
+        plane_band: band as f32,
     })
 }
 
@@ -376,5 +453,7 @@ pub fn segment_labels(
         plane_points,
         objects,
         dropped,
+        table_noise: 0.0,
+        plane_band: 0.0,
     })
 }

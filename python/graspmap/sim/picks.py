@@ -23,6 +23,7 @@ import pathlib
 import shlex
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Mapping, Sequence
@@ -129,13 +130,19 @@ def _text(v) -> str:
 
 
 def find_binary(path: str | None = None) -> str:
-    """The ``graspmap`` command pick runs (``scan``, ``plan``): `path`, else
-    ``GRASPMAP_BIN``, else ``graspmap`` on the ``PATH``."""
-    found = path or os.environ.get("GRASPMAP_BIN") or shutil.which("graspmap")
+    """The ``graspmap`` command pick and clutter run (``scan``, ``plan``): `path`, else
+    ``GRASPMAP_BIN``, else ``graspmap`` on the ``PATH``, else the one this package installed
+    beside the running Python (a virtual environment not activated)."""
+    found = (
+        path
+        or os.environ.get("GRASPMAP_BIN")
+        or shutil.which("graspmap")
+        or shutil.which("graspmap", path=os.path.dirname(sys.executable))
+    )
     if not found or not os.path.isfile(found):
         raise FileNotFoundError(
-            "pick runs the graspmap command (scan and plan): put it on the PATH "
-            "(cargo install --path . in the repository) or name it in GRASPMAP_BIN"
+            "pick runs the graspmap command (scan and plan), which pip install graspmap puts "
+            "on the PATH: put it there, or name one in GRASPMAP_BIN"
             + (f"; {found} is not a file" if found else "")
         )
     return os.fspath(found)

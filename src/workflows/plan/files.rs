@@ -83,6 +83,8 @@ pub fn write_plan(
         "poses_scored": plan.objects.iter().map(|o| o.poses_scored).sum::<usize>(),
         "plane": plan.plane.map(|p| p.to_array()),
         "plane_points": plan.plane_points,
+        "table_noise": plan.table_noise.0,
+        "plane_band": plan.table_noise.1,
         "view": {
             "cloud": plan.view.0.display().to_string(),
             "units": crate::base::names::Named::name(plan.view.1.units),

@@ -174,6 +174,9 @@ pub struct Plan {
     pub plane: Option<Plane>,
     /// Points on the plane.
     pub plane_points: usize,
+    /// The table's depth noise its points show, and the plane's band it asked for (metres;
+    /// [`Segments`]'s `table_noise` and `plane_band`).
+    pub table_noise: (f32, f32),
     /// Seconds per stage: segmentation, coarse maps, refinement.
     pub timings: Vec<(&'static str, f64)>,
     /// Why there is no grasp, when there is none.
@@ -775,6 +778,7 @@ pub fn plan(
         objects,
         plane: segments.plane,
         plane_points: segments.plane_points.len(),
+        table_noise: (segments.table_noise, segments.plane_band),
         timings,
         note,
         completed,

@@ -1,0 +1,5 @@
+"""``python -m graspmap ARGS…``: the ``graspmap`` command."""
+
+from ._cli import main
+
+main()
