@@ -35,6 +35,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--bin", default=ROOT / "target" / "release" / "graspmap", type=pathlib.Path)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--figure", type=pathlib.Path, help="also draw GSR and DR per scene and noise, with the anchors, as SVG")
     a = ap.parse_args()
     results = {}
     print("| scene | noise (view) | GSR | DR | success / dropped / empty / blocked | plan p50 / p95 | minutes |")
@@ -60,6 +61,42 @@ def main() -> None:
             )
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "results.json").write_text(json.dumps(results, indent=2))
+    if a.figure:
+        a.figure.write_text(svg(results))
+
+
+#: Published figures (their simulators, not this harness), GSR / DR in %: GIGA's protocol
+#: (dex noise, its side view) and Edge-Grasp's (a random view, Gaussian noise on the points).
+ANCHORS = {
+    ("pile", "dex"): [("GIGA", 69.3, 49.8), ("EquiIGD", 78.6, 78.0)],
+    ("packed", "dex"): [("GIGA", 83.5, 84.3), ("EquiIGD", 97.4, 91.4)],
+    ("pile", "0.0008"): [("Edge-Grasp", 89.9, 92.8), ("OrbitGrasp", 96.7, 97.9)],
+    ("packed", "0.0008"): [("Edge-Grasp", 92.0, 94.8), ("OrbitGrasp", 98.3, 98.8)],
+}
+
+
+def svg(results: dict) -> str:
+    """GSR and DR bars per scene and noise (this run's, then the anchors'), as SVG text."""
+    groups = [(k.split("-", 1)[0], k.split("-", 1)[1], v) for k, v in results.items()]
+    bars = []
+    for scene, noise, v in groups:
+        bars.append((f"{scene}, {noise}: plan", 100 * v["gsr"], 100 * v["dr"], "#3b75af"))
+        for name, gsr, dr in ANCHORS.get((scene, noise), []):
+            bars.append((f"{scene}, {noise}: {name}", gsr, dr, "#b0b0b0"))
+    row, width = 26, 760
+    h = 40 + row * len(bars)
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{h}" font-family="sans-serif" font-size="12">',
+           '<text x="10" y="18" font-weight="bold">Clutter removal: GSR (upper bar) and DR (lower bar), %</text>']  # fmt: skip
+    for k, (label, gsr, dr, colour) in enumerate(bars):
+        y = 32 + row * k
+        out.append(f'<text x="10" y="{y + 14}">{label}</text>')
+        for j, value in enumerate((gsr, dr)):
+            w = 4.0 * value
+            out.append(f'<rect x="230" y="{y + 2 + 11 * j}" width="{w:.1f}" height="10" fill="{colour}" '
+                       f'opacity="{1.0 if j == 0 else 0.6}"/>')  # fmt: skip
+            out.append(f'<text x="{236 + w:.1f}" y="{y + 11 + 11 * j}" font-size="10">{value:.1f}</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
 
 
 if __name__ == "__main__":

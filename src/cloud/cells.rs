@@ -105,6 +105,76 @@ impl<'a> Cells<'a> {
         }
     }
 
+    /// The `k` points nearest to point `i` (itself included, at distance 0), nearest first
+    /// (ties by index), their squared distances computed in f64 as a k-d tree over the f64
+    /// points computes them: the cells in growing cubes about its own, until the cube holds
+    /// the ball of the `k`-th distance (or every point).
+    pub fn nearest(&self, i: usize, k: usize) -> Vec<usize> {
+        let p = self.points[i].as_dvec3();
+        let c = ((self.points[i] - self.lo) / self.side).floor().as_ivec3();
+        let k = k.min(self.points.len()).max(1);
+        let key = |j: u32| {
+            let q = self.points[j as usize].as_dvec3();
+            (
+                (q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2),
+                j,
+            )
+        };
+        let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        let mut found: Vec<(f64, u32)> = Vec::new();
+        let mut reach: i32 = 1;
+        loop {
+            found.clear();
+            let cube = (2 * reach as i64 + 1).pow(3);
+            let every = cube >= self.ranges.len() as i64;
+            if every {
+                found.extend(self.order.iter().map(|&j| key(j)));
+            } else {
+                for dz in -reach..=reach {
+                    for dy in -reach..=reach {
+                        for dx in -reach..=reach {
+                            if let Some(&(a, b)) = self.ranges.get(&[c.x + dx, c.y + dy, c.z + dz])
+                            {
+                                found.extend(
+                                    self.order[a as usize..b as usize].iter().map(|&j| key(j)),
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+            if found.len() > k {
+                found.select_nth_unstable_by(k - 1, order);
+                found.truncate(k);
+            }
+            let covered = reach as f64 * self.side as f64;
+            if every || (found.len() == k && found.iter().all(|x| x.0 <= covered * covered)) {
+                break;
+            }
+            reach *= 2;
+        }
+        found.sort_unstable_by(order);
+        found.into_iter().map(|(_, j)| j as usize).collect()
+    }
+
+    /// A cell side for finding `k` neighbours: about the `k`-th neighbour's distance, from
+    /// the median nearest-neighbour spacing of a strided sample of at most 1 000 points.
+    pub fn side_for_neighbours(points: &[Vec3], k: usize) -> f32 {
+        let coarse = Cells::new(points, Cells::side_for(points));
+        let step = (points.len() / 1000).max(1);
+        let mut nn: Vec<f32> = (0..points.len())
+            .step_by(step)
+            .map(|i| coarse.kth_distance(i, 1))
+            .filter(|d| *d > 0.0)
+            .collect();
+        if nn.is_empty() {
+            return Cells::side_for(points);
+        }
+        let mid = nn.len() / 2;
+        let spacing = *nn.select_nth_unstable_by(mid, f32::total_cmp).1;
+        spacing * ((k as f32 / std::f32::consts::PI).sqrt() + 0.5)
+    }
+
     /// Per point, [`Cells::kth_distance`] of the first point of its cell (the cell's point of
     /// lowest index): the local spacing at a cell's resolution, a query per cell instead of
     /// per point.

@@ -1,9 +1,6 @@
 //! Normal estimation (SPEC §6): k nearest neighbours, covariance, smallest eigenvector.
 
-use std::num::NonZero;
-
 use glam::{DMat3, DVec3, Vec3};
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 
 /// How estimated normals are turned: away from the centre of mass or towards a sensor.
@@ -16,46 +13,42 @@ pub enum Orientation {
 }
 
 /// Estimated unit normals at the points `targets` of `points`, from their `k` nearest
-/// neighbours (the point included).
+/// neighbours (the point included), found by [`Cells`](super::cells::Cells): the neighbours
+/// a k-d tree finds, in its order (nearest first), at a fraction of its cost on a view.
 pub fn estimate_normals(
     points: &[Vec3],
     targets: &[usize],
     k: usize,
     orientation: Orientation,
 ) -> Vec<Vec3> {
-    let coords: Vec<[f64; 3]> = points.iter().map(|p| p.as_dvec3().to_array()).collect();
-    let tree: ImmutableKdTree<f64, 3> =
-        ImmutableKdTree::new_from_slice(&coords).expect("finite points build a k-d tree");
-    let k = NonZero::new(k.clamp(3, points.len().max(3))).expect("k ≥ 3");
+    let k = k.clamp(3, points.len().max(3));
+    let cells =
+        super::cells::Cells::new(points, super::cells::Cells::side_for_neighbours(points, k));
     targets
         .par_iter()
-        .map(|&i| {
-            let neighbours = tree
-                .query(&coords[i])
-                .nearest_n::<SquaredEuclidean<f64>>(k)
-                .execute();
-            let mean = neighbours
-                .iter()
-                .map(|nb| DVec3::from(coords[nb.item as usize]))
-                .sum::<DVec3>()
-                / neighbours.len() as f64;
-            let mut cov = DMat3::ZERO;
-            for nb in &neighbours {
-                let d = DVec3::from(coords[nb.item as usize]) - mean;
-                cov += DMat3::from_cols(d * d.x, d * d.y, d * d.z);
-            }
-            let mut n = smallest_eigenvector(cov);
-            let p = points[i].as_dvec3();
-            let facing = match orientation {
-                Orientation::Outward(c) => n.dot(p - c.as_dvec3()),
-                Orientation::Viewpoint(v) => n.dot(v.as_dvec3() - p),
-            };
-            if facing < 0.0 {
-                n = -n;
-            }
-            n.as_vec3()
-        })
+        .map(|&i| normal_of(points, &cells.nearest(i, k), i, orientation))
         .collect()
+}
+
+/// The normal at point `i` from its neighbours `nb` (nearest first): their covariance's
+/// smallest eigenvector, turned as `orientation` says.
+fn normal_of(points: &[Vec3], nb: &[usize], i: usize, orientation: Orientation) -> Vec3 {
+    let mean = nb.iter().map(|&j| points[j].as_dvec3()).sum::<DVec3>() / nb.len() as f64;
+    let mut cov = DMat3::ZERO;
+    for &j in nb {
+        let d = points[j].as_dvec3() - mean;
+        cov += DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+    }
+    let mut n = smallest_eigenvector(cov);
+    let p = points[i].as_dvec3();
+    let facing = match orientation {
+        Orientation::Outward(c) => n.dot(p - c.as_dvec3()),
+        Orientation::Viewpoint(v) => n.dot(v.as_dvec3() - p),
+    };
+    if facing < 0.0 {
+        n = -n;
+    }
+    n.as_vec3()
 }
 
 /// The unit eigenvector of the smallest eigenvalue of a symmetric 3×3 matrix (cyclic Jacobi).
@@ -159,6 +152,10 @@ pub fn median_spacing_in(
 
 #[cfg(test)]
 mod tests {
+    use std::num::NonZero;
+
+    use kiddo::{ImmutableKdTree, SquaredEuclidean};
+
     use super::*;
 
     #[test]
@@ -190,5 +187,59 @@ mod tests {
             "{:?}",
             &normals[..3]
         );
+    }
+
+    /// The k-d tree's normals, as they were estimated before the cells: the twin the cells'
+    /// must equal bit for bit.
+    fn by_tree(points: &[Vec3], k: usize, orientation: Orientation) -> Vec<Vec3> {
+        let coords: Vec<[f64; 3]> = points.iter().map(|p| p.as_dvec3().to_array()).collect();
+        let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&coords).unwrap();
+        let k = NonZero::new(k).unwrap();
+        (0..points.len())
+            .map(|i| {
+                let nb: Vec<usize> = tree
+                    .query(&coords[i])
+                    .nearest_n::<SquaredEuclidean<f64>>(k)
+                    .execute()
+                    .iter()
+                    .map(|n| n.item as usize)
+                    .collect();
+                normal_of(points, &nb, i, orientation)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_cells_normals_are_the_k_d_trees_bit_for_bit() {
+        let mut s = 11u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        // A noisy table and a sphere above it, as a view holds them.
+        let mut points: Vec<Vec3> = (0..4000)
+            .map(|_| Vec3::new(next() * 0.4, next() * 0.3, (next() - 0.5) * 0.002))
+            .collect();
+        points.extend((0..2000).map(|_| {
+            let (u, v) = (next() * std::f32::consts::TAU, next() * 2.0 - 1.0);
+            let r = (1.0 - v * v).sqrt();
+            Vec3::new(
+                0.2 + 0.04 * r * u.cos(),
+                0.15 + 0.04 * r * u.sin(),
+                0.05 + 0.04 * v,
+            )
+        }));
+        let all: Vec<usize> = (0..points.len()).collect();
+        for (k, orientation) in [
+            (20, Orientation::Viewpoint(Vec3::new(0.2, -0.4, 0.5))),
+            (5, Orientation::Outward(Vec3::new(0.2, 0.15, 0.05))),
+        ] {
+            let cells = estimate_normals(&points, &all, k, orientation);
+            let tree = by_tree(&points, k, orientation);
+            let differ = cells.iter().zip(&tree).filter(|(a, b)| a != b).count();
+            assert_eq!(differ, 0, "k {k}: {differ} normals differ");
+        }
     }
 }
