@@ -56,8 +56,6 @@ pub struct Segments {
     pub plane_band: f32,
 }
 
-/// Points within this distance of the plane show the table's noise (metres).
-pub const NOISE_REACH: f64 = 0.02;
 /// The plane's band widens to this many times the table's noise when that is wider than
 /// the tolerance: a depth camera's noisy table is then the table, not a scatter of objects.
 pub const NOISE_SIGMAS: f64 = 3.0;
@@ -68,15 +66,16 @@ pub const MAX_BAND: f64 = 0.025;
 pub const FLAT_BANDS: f64 = 2.0;
 
 /// The robust spread (1.4826 × median absolute deviation) of the distances to the plane
-/// `(normal, d)` of the points within [`NOISE_REACH`] of it (a strided sample of at most
-/// 20 000): a depth camera's noise on the table.
-fn table_noise(points: &[Vec3], normal: DVec3, d: f64) -> f64 {
+/// `(normal, d)` of the points within `reach` of it (a strided sample of at most 20 000): a
+/// depth camera's noise on the table. Taken within the band, not beyond it, so that the feet
+/// of what stands on the table do not count as noise.
+fn table_noise(points: &[Vec3], normal: DVec3, d: f64, reach: f64) -> f64 {
     let step = (points.len() / 20_000).max(1);
     let mut r: Vec<f64> = points
         .iter()
         .step_by(step)
         .map(|p| normal.dot(p.as_dvec3()) + d)
-        .filter(|h| h.abs() <= NOISE_REACH)
+        .filter(|h| h.abs() <= reach)
         .collect();
     if r.len() < 3 {
         return 0.0;
@@ -194,9 +193,18 @@ pub fn segment_plane(
                 let c = core(plane.0, plane.1, tol);
                 plane = fit(points, if c.len() >= 3 { &c } else { &first });
             }
-            // The table's noise, and the band it asks for: the plane fitted again to the
-            // points within half of it.
-            noise = table_noise(points, plane.0, plane.1);
+            // The table's noise within the band, then within the wider band it asks for
+            // (the first look, cut at the band, sees a wide noise as narrower), and the
+            // plane fitted again to the points within half of that.
+            noise = table_noise(points, plane.0, plane.1, tol);
+            if NOISE_SIGMAS * noise > tol {
+                noise = table_noise(
+                    points,
+                    plane.0,
+                    plane.1,
+                    (NOISE_SIGMAS * noise).min(MAX_BAND),
+                );
+            }
             if NOISE_SIGMAS * noise > tol {
                 band = (NOISE_SIGMAS * noise).min(MAX_BAND);
                 let wide = inliers(plane.0, plane.1, band);
