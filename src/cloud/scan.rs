@@ -450,7 +450,7 @@ pub struct SceneObject {
     pub rpy: Option<[f32; 3]>,
     /// The mesh's length unit: `m` (the default) or `mm`.
     pub units: Option<String>,
-    /// A factor the mesh is scaled by about its origin, before it is placed [1].
+    /// A factor the mesh is scaled by about its origin, before it is placed (default 1).
     pub scale: Option<f32>,
 }
 
