@@ -1320,7 +1320,10 @@ fn plan_finds_nearly_the_best_grasp_a_dense_map_of_each_object_finds() {
         "--camera",
         "file",
         // Every object's best grasp listed (the ranking is across objects), with no
-        // clearance and distinct grasps of any distance, as the dense map has them.
+        // clearance and distinct grasps of any distance, as the dense map has them; ranked
+        // by p_hold alone (SPEC §15), as the dense map is.
+        "--depth-scale",
+        "0",
         "--top",
         "100000",
         "--clearance",
@@ -1676,6 +1679,7 @@ fn support_counts_are_the_brute_force_counts() {
                 result,
                 score: u(),
                 predicted: false,
+                shifted: None,
             }
         })
         .collect();
@@ -1718,6 +1722,8 @@ fn plan_support_ranks_by_p_holds_logit_and_the_neighbours() {
             view.to_str().unwrap(),
             "--camera",
             "file",
+            "--depth-scale",
+            "0",
             "--backend",
             "cpu",
             "--out",
@@ -1881,4 +1887,140 @@ fn a_noisy_tables_band_follows_its_noise_so_no_piece_of_it_is_an_object() {
         checked += 1;
     }
     assert!(checked >= 3, "{checked} views with a field");
+}
+
+/// Where a hand moving in along `approach` from 5 cm back stops in the true scene (`dir`'s
+/// `true.ply`, the table `z = 0`): the status of the last pose before its first collision.
+fn stop_in_truth(dir: &std::path::Path, name: &str, pose: [f32; 7]) -> String {
+    let q = Quat::from_xyzw(pose[3], pose[4], pose[5], pose[6]);
+    let a = q * Vec3::Z;
+    let rows: Vec<String> = (0..=10)
+        .rev()
+        .map(|k| {
+            let o = Vec3::new(pose[0], pose[1], pose[2]) - a * (k as f32 * 0.005);
+            format!("{},{},{},{},{},{},{}", o.x, o.y, o.z, q.x, q.y, q.z, q.w)
+        })
+        .collect();
+    let poses = dir.join(format!("{name}.csv"));
+    std::fs::write(
+        &poses,
+        format!("px,py,pz,qx,qy,qz,qw\n{}\n", rows.join("\n")),
+    )
+    .unwrap();
+    let out = dir.join(name);
+    common::graspmap(&[
+        "-q",
+        "score",
+        dir.join("true.ply").to_str().unwrap(),
+        "--poses",
+        poses.to_str().unwrap(),
+        "--plane",
+        "0,0,1,0",
+        "--gripper",
+        "franka-hand",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let map = std::fs::read_to_string(out.join("map.csv")).unwrap();
+    let header: Vec<&str> = map.lines().next().unwrap().split(',').collect();
+    let status = header.iter().position(|h| *h == "status").unwrap();
+    let statuses: Vec<String> = map
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(status).unwrap().to_string())
+        .collect();
+    match statuses.iter().position(|s| s == "collision") {
+        Some(0) => "blocked".into(),
+        Some(k) => statuses[k - 1].clone(),
+        None => statuses.last().unwrap().clone(),
+    }
+}
+
+/// Views of the test scene scaled 3 % about their camera (a depth camera's scale error):
+/// `plan --depth-scale 0.03`'s first grasp, executed in the true scene as SPEC §18 does
+/// (in along the approach until the first contact), closes on an object more often than
+/// the unchecked plan's.
+#[test]
+fn depth_scale_picks_grasps_that_still_close_on_an_object_when_the_view_is_scaled() {
+    let dir = common::tempdir();
+    let scene = common::scene_file(dir.path(), 0.0);
+    let whole = whole_objects(&scene, 20_000);
+    let (points, normals): (Vec<Vec3>, Vec<Vec3>) = whole
+        .iter()
+        .flat_map(|(p, n)| p.iter().copied().zip(n.iter().copied()))
+        .unzip();
+    std::fs::write(
+        dir.path().join("true.ply"),
+        graspmap::cloud::encode(
+            &points,
+            Some(&normals),
+            graspmap::cloud::CloudFormat::Ply(graspmap::cloud::Encoding::BinaryLe),
+        ),
+    )
+    .unwrap();
+    let (mut held, mut views) = ([0usize; 2], 0);
+    for (c, camera) in [Vec3::new(0.4, 0.0, 0.5), Vec3::new(-0.3, 0.3, 0.45)]
+        .into_iter()
+        .enumerate()
+    {
+        let at = format!("{},{},{}", camera.x, camera.y, camera.z);
+        let view = common::scan_view(&scene, &at);
+        let cloud = graspmap::cloud::load(&view, &Default::default()).unwrap();
+        for g in [0.97f32, 1.03] {
+            // The depth image `g` times too deep: every point that much farther along its ray.
+            let scaled: Vec<Vec3> = cloud
+                .points
+                .iter()
+                .map(|p| camera + g * (*p - camera))
+                .collect();
+            let path = dir.path().join(format!("view{c}_{g}.ply"));
+            std::fs::write(
+                &path,
+                graspmap::cloud::encode(
+                    &scaled,
+                    Some(&cloud.normals),
+                    graspmap::cloud::CloudFormat::Ply(graspmap::cloud::Encoding::BinaryLe),
+                ),
+            )
+            .unwrap();
+            views += 1;
+            for (i, scale) in ["0", "0.03"].into_iter().enumerate() {
+                let out = dir.path().join(format!("plan{c}_{g}_{scale}"));
+                common::graspmap(&[
+                    "-q",
+                    "plan",
+                    path.to_str().unwrap(),
+                    "--camera",
+                    &at,
+                    "--gripper",
+                    "franka-hand",
+                    "--depth-scale",
+                    scale,
+                    "--top",
+                    "1",
+                    "--no-render",
+                    "--backend",
+                    "cpu",
+                    "--out",
+                    out.to_str().unwrap(),
+                ]);
+                let text = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+                let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+                let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+                let col = |n: &str| row[header.iter().position(|h| *h == n).unwrap()];
+                let pose =
+                    ["px", "py", "pz", "qx", "qy", "qz", "qw"].map(|n| col(n).parse().unwrap());
+                let status = stop_in_truth(dir.path(), &format!("exec{c}_{g}_{scale}"), pose);
+                eprintln!("camera {c}, g {g}, --depth-scale {scale}: {status}");
+                held[i] += usize::from(status == "ok");
+            }
+        }
+    }
+    // Measured: 1 of 4 unchecked, 4 of 4 checked.
+    assert!(
+        held[1] > held[0] && held[1] >= views - 1,
+        "{held:?} of {views}"
+    );
 }

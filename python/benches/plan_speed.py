@@ -1,7 +1,7 @@
 """Online planning's speed (issue 21): ``Scorer.plan`` on one view, p50 and p95 over warm
 calls, stage by stage, and ``graspmap plan`` as a process.
 
-    python python/benches/plan_speed.py [--calls 100] [--backend cpu]
+    python python/benches/plan_speed.py [--calls 100] [--backend cpu] [--depth-scale 0]
 
 The view is ``graspmap demo``'s table scene: a generated apple, box and sphere on a
 60 × 50 cm table, seen by a 640 × 480 ``scan --scene`` camera (labels, normals and the
@@ -30,6 +30,8 @@ def main():
     ap.add_argument("--backend", default="cpu")
     ap.add_argument("--camera", default="file", help="file (occlusion from the view's camera) or none")
     ap.add_argument("--complete", default=None, help="plan's completion (default: auto on the table; none: off)")
+    ap.add_argument("--depth-scale", type=float, default=None,
+                    help="plan's depth-scale check (default: plan's own, 0.03; 0: off)")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
         d = pathlib.Path(d)
@@ -40,6 +42,9 @@ def main():
         camera = None if a.camera == "none" else a.camera
         flags = [] if camera is None else ["--camera", camera]
         extra = {} if a.complete is None else {"complete": a.complete}
+        if a.depth_scale is not None:
+            extra["depth_scale"] = a.depth_scale
+            flags += ["--depth-scale", str(a.depth_scale)]
         scorer.plan(cloud, camera=camera, **extra)
         walls, stages = [], {}
         for _ in range(a.calls):

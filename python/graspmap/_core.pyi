@@ -258,12 +258,15 @@ class Scorer:
         min_cluster: int = 50,
         table_clearance: float = 0.002,
         support: float = 0.0,
+        depth_scale: float = 0.03,
         **options: Any,
     ) -> dict[str, Any]:
         """The best grasps of a scene (SPEC §15), as ``graspmap plan`` finds them (ranked by
         ``p_hold``, contact midpoints ``min_distance`` apart, ``clearance`` metres kept from
         the palm face, fingertips and open pads, ``table_clearance`` from the table; ``support`` > 0: by ``logit(p_hold)`` plus
-        ``support · ln(1 + n)``, ``n`` the grasp's ``ok`` neighbours): ``object``, ``score``, ``poses``
+        ``support · ln(1 + n)``, ``n`` the grasp's ``ok`` neighbours; ``depth_scale``: the best
+        64 by ``p_hold`` averaged over the view as seen and that fraction nearer and farther,
+        each grasp moved in until it touches, 0 for not): ``object``, ``score``, ``poses``
         (K, 7), each measure, the contacts and holding's columns, ``predicted`` (a contact
         on a point the completion of the unseen side predicted; ``complete="none"`` turns
         it off), ``timings_s``, ``objects`` (each with ``complete_candidates`` and ``complete_note``),

@@ -107,7 +107,10 @@ impl Scorer {
     /// the object and the palm face, fingertips and open pads, and `table_clearance` (m)
     /// between the table and the whole gripper. `support` (≥ 0) ranks by `logit(p_hold) +
     /// support · ln(1 + n)`, `n` the object's `ok` poses with contacts within 5 mm and an
-    /// approach within 46° of the grasp's (0: by `measure` alone). `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
+    /// approach within 46° of the grasp's (0: by `measure` alone). `depth_scale` (a fraction,
+    /// 0–0.2; 0: not checked) ranks the best 64 by their `measure` averaged over the grasp as
+    /// planned and as a hand moving in until it touches would execute it were the view that
+    /// much nearer or farther (a depth camera's scale error; needs a camera). `camera` is `--camera`: (X, Y, Z), `"file"` or a list of them; occlusion
     /// applies, and estimated normals face the first position. Takes the scoring options of
     /// `Scorer.score`. Returns a dict: `object` (K,), `score` (K,), `poses` (K, 7: px, py,
     /// pz, qx, qy, qz, qw), each measure (K,), `predicted` (K,: a contact on a point the
@@ -115,7 +118,7 @@ impl Scorer {
     /// `objects` (plan.json's: each object's label, points, mass, `ok` count, `complete`, its
     /// `complete_candidates` and `complete_note`, …), `plane` and `note` (why there is no
     /// grasp, else None).
-    #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, table_clearance=0.002, support=0.0, **options))]
+    #[pyo3(signature = (cloud, camera=None, segment="plane", top=5, measure="p_hold", normals=None, coarse=(256, 8), rounds=2, keep=16, min_distance=0.02, clearance=0.003, plane_tolerance=0.005, cluster_tolerance=0.01, min_cluster=50, table_clearance=0.002, support=0.0, depth_scale=0.03, **options))]
     #[allow(
         clippy::too_many_arguments,
         reason = "Python keywords, each with its default"
@@ -139,6 +142,7 @@ impl Scorer {
         min_cluster: usize,
         table_clearance: f32,
         support: f32,
+        depth_scale: f32,
         options: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         use graspmap::workflows::plan::{plan, PlanOptions, Segmentation};
@@ -212,6 +216,7 @@ impl Scorer {
             clearance,
             table_clearance,
             support,
+            depth_scale,
             keep_completed: o.completed_out.is_some(),
             ..Default::default()
         };
@@ -250,7 +255,7 @@ fn plan_dict<'py>(
     d.set_item(
         "score",
         g.iter()
-            .map(|x| reader(&x.result))
+            .map(|x| x.score_value(reader))
             .collect::<Vec<_>>()
             .into_pyarray(py),
     )?;

@@ -53,6 +53,9 @@ pub(crate) struct PlanArgs {
     /// Rank by logit(p_hold) + W · ln(1 + n), n the object's ok poses whose contacts lie within 5 mm of the grasp's and whose approach is within 46° of its own: grasps a few millimetres of error leave ok first (0: by p_hold alone).
     #[arg(long, value_name = "W", default_value_t = 0.0)]
     pub support: f32,
+    /// How far the depth camera's scale may be off, a fraction (0: not checked): the best 64 grasps are ranked by their p_hold averaged over the grasp as planned and as a hand moving in until it touches would execute it were the whole view this much nearer or farther (needs a camera).
+    #[arg(long, value_name = "F", default_value_t = PlanOptions::default().depth_scale)]
+    pub depth_scale: f32,
     /// Output folder for plan.csv, plan.json, plan_graspnet.npy, plan_poses.npy and the pictures plan.png (the view from its camera) and plan_side.png (from the side).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -133,6 +136,7 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
         clearance: args.clearance,
         table_clearance: args.table_clearance,
         support: args.support,
+        depth_scale: args.depth_scale,
         keep_completed: settings.completed_out.is_some(),
         ..Default::default()
     };

@@ -36,7 +36,7 @@ pub fn write_plan(
     crate::workflows::best::push_pose_columns(&mut csv, &poses);
     let figure = |get: &dyn Fn(usize) -> f32| Column::Float((0..g.len()).map(get).collect());
     let reader = crate::map::measure_reader(&options.measure)?;
-    csv.push("score", figure(&|i| reader(&g[i].result)));
+    csv.push("score", figure(&|i| g[i].score_value(reader)));
     for m in PLAN_FIGURES {
         let r = crate::map::figure_reader(m)?;
         csv.push(m, figure(&|i| r(&g[i].result)));
@@ -76,6 +76,7 @@ pub fn write_plan(
         "clearance": options.clearance,
         "table_clearance": options.table_clearance,
         "support": options.support,
+        "depth_scale": options.depth_scale,
         "coarse": [options.coarse.0, options.coarse.1],
         "rounds": options.rounds,
         "keep": options.keep,
@@ -103,7 +104,7 @@ pub fn write_plan(
         "objects": plan.objects,
         "note": plan.note,
         "grasps": g.iter().enumerate().map(|(rank, x)| serde_json::json!({
-            "rank": rank, "object": x.object, "pose": x.index, "score": reader(&x.result),
+            "rank": rank, "object": x.object, "pose": x.index, "score": x.score_value(reader),
             "position": x.pose.origin.to_array(),
             "quaternion_xyzw": [x.pose.rotation.x, x.pose.rotation.y, x.pose.rotation.z, x.pose.rotation.w],
         })).collect::<Vec<_>>(),

@@ -3,6 +3,7 @@
 //! return the best grasps across all objects.
 
 mod files;
+mod shift;
 
 use std::time::Instant;
 
@@ -22,6 +23,7 @@ use crate::views::Views;
 pub use files::{
     drawn_grasps, plan_picture, write_plan, write_plan_page, write_plan_pictures, PICTURE_SIZE,
 };
+pub use shift::SHIFT_CHECKED;
 
 /// How a scene is split into a plane and objects (SPEC §15).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -86,6 +88,11 @@ pub struct PlanOptions {
     /// of its own, itself included: grasps that a few millimetres of error leave `ok` first
     /// (0: by `p_hold` alone, SPEC §15).
     pub support: f32,
+    /// How far a depth camera's scale may be off (a fraction; 0: not checked): with a
+    /// measure ranked highest first (`p_hold`) and a camera known, the best
+    /// [`SHIFT_CHECKED`] grasps are ranked by that measure averaged (0 where not `ok`) over the grasp as planned and as a hand moving in
+    /// until it touches would execute it were the view this much nearer or farther.
+    pub depth_scale: f32,
     /// Keep every object's points and predicted points in [`Plan::completed`]
     /// (`--completed-out`).
     pub keep_completed: bool,
@@ -106,6 +113,7 @@ impl Default for PlanOptions {
             clearance: DEFAULT_CLEARANCE,
             table_clearance: DEFAULT_TABLE_CLEARANCE,
             support: 0.0,
+            depth_scale: DEFAULT_DEPTH_SCALE,
             keep_completed: false,
         }
     }
@@ -127,6 +135,18 @@ pub struct Grasp {
     pub score: f32,
     /// Whether a contact lies on a point completion predicted (SPEC §10).
     pub predicted: bool,
+    /// The measure averaged over the grasp as planned and as executed with the depth scale
+    /// off ([`PlanOptions::depth_scale`]), when that check ran: what it is ranked by, and
+    /// `plan.csv`'s `score`.
+    pub shifted: Option<f32>,
+}
+
+impl Grasp {
+    /// `plan.csv`'s `score`: [`Grasp::shifted`] when the depth-scale check ran, else the
+    /// measure (`reader`, from [`crate::map::measure_reader`]).
+    pub fn score_value(&self, reader: crate::map::Measure) -> f32 {
+        self.shifted.unwrap_or_else(|| reader(&self.result))
+    }
 }
 
 /// What `plan.json` says of an object.
@@ -385,6 +405,11 @@ pub fn support_counts(grasps: &[Grasp]) -> Vec<usize> {
         .collect()
 }
 
+/// `plan`'s [`PlanOptions::depth_scale`] by default: about one standard deviation of the
+/// depth scale of GIGA's `dex` noise (a Gamma(1000, 1/1000) factor), and of the few per cent
+/// a depth camera's calibration may be off.
+pub const DEFAULT_DEPTH_SCALE: f32 = 0.03;
+
 /// `plan`'s table clearance by default (metres). With the fingers [`DEFAULT_CLEARANCE`]
 /// longer, a fingertip pointing down keeps 5 mm from the table, a tilted one at least 2 mm.
 pub const DEFAULT_TABLE_CLEARANCE: f32 = 0.002;
@@ -473,6 +498,14 @@ fn score_list(
         .collect())
 }
 
+/// The ranking: by score, highest first, ties by object, then pose.
+fn rank_order(a: &Grasp, b: &Grasp) -> std::cmp::Ordering {
+    b.score
+        .total_cmp(&a.score)
+        .then(a.object.cmp(&b.object))
+        .then(a.index.cmp(&b.index))
+}
+
 /// Plans in `cloud` (the whole view, its normals facing the camera): segments it, maps each
 /// object (the other objects' points as obstacles, the plane as an exact one) and returns the
 /// best grasps. `inputs` carries the scoring options (gripper, μ, δ, cameras, noise, reach);
@@ -501,6 +534,12 @@ pub fn plan(
         if !(value.is_finite() && (0.0..=0.05).contains(&value)) {
             return Err(Error::invalid(name, "must be a length from 0 to 0.05 m"));
         }
+    }
+    if !(options.depth_scale.is_finite() && (0.0..=0.2).contains(&options.depth_scale)) {
+        return Err(Error::invalid(
+            "depth_scale",
+            "must be a fraction from 0 to 0.2",
+        ));
     }
     if !(options.support.is_finite() && (0.0..=10.0).contains(&options.support)) {
         return Err(Error::invalid("support", "must be a weight from 0 to 10"));
@@ -701,24 +740,33 @@ pub fn plan(
                     result: *r,
                     score: value(r),
                     predicted: false,
+                    shifted: None,
                 }),
         );
     }
+    let mut counts = (options.support > 0.0).then(|| support_counts(&candidates));
+    if let (Some(camera), true) = (camera, options.depth_scale > 0.0 && !lower) {
+        let t = Instant::now();
+        (candidates, counts) = shift::check(
+            candidates,
+            counts,
+            &mut prepared,
+            scorer,
+            camera,
+            options,
+            &value,
+        )?;
+        refine_s += t.elapsed().as_secs_f64();
+    }
     timings.push(("coarse", coarse_s));
     timings.push(("refine", refine_s));
-    if options.support > 0.0 {
-        let counts = support_counts(&candidates);
+    if let Some(counts) = counts {
         for (g, n) in candidates.iter_mut().zip(counts) {
             let p = g.score.clamp(1e-6, 1.0 - 1e-6);
             g.score = (p / (1.0 - p)).ln() + options.support * (n as f32).ln_1p();
         }
     }
-    candidates.sort_by(|a, b| {
-        b.score
-            .total_cmp(&a.score)
-            .then(a.object.cmp(&b.object))
-            .then(a.index.cmp(&b.index))
-    });
+    candidates.sort_by(rank_order);
     let mut grasps: Vec<Grasp> = Vec::new();
     for c in candidates {
         if grasps.len() == options.top {
