@@ -449,6 +449,22 @@ fn perturb(
 /// so that the scorer does not test again what it found.
 /// An `ok` pose whose contacts lie closer than `clearance` to a pad's inner face when open
 /// is a `collision` for `plan`: its fingers would brush the object on the way in.
+/// `f(prepared, views)`, `views` those the poses are judged against: with the views not strict
+/// and no pose noise, the prepass decides every scored pose's occlusion, and the scorer is
+/// handed the scene without them (they are put back after `f`).
+fn with_prepass_views<T>(
+    prepared: &mut crate::Prepared,
+    f: impl FnOnce(&crate::Prepared, &Views) -> Result<T>,
+) -> Result<T> {
+    if prepared.noise.is_some() || prepared.scene.views.strict {
+        return f(prepared, &prepared.scene.views);
+    }
+    let views = std::mem::take(&mut prepared.scene.views);
+    let result = f(prepared, &views);
+    prepared.scene.views = views;
+    result
+}
+
 fn score_list(
     prepared: &crate::Prepared,
     views: &Views,
@@ -637,68 +653,64 @@ pub fn plan(
     coarse_s += t.elapsed().as_secs_f64();
     for (o, (idx, prepared)) in segments.objects.iter().zip(&mut prepared).enumerate() {
         let t = Instant::now();
-        // Views not strict and no pose noise: the prepass decides every scored pose's
-        // occlusion, and the scorer is handed the scene without them.
-        let taken = (prepared.noise.is_none() && !prepared.scene.views.strict)
-            .then(|| std::mem::take(&mut prepared.scene.views));
-        let views = taken.as_ref().unwrap_or(&prepared.scene.views);
-        let mut evaluated = 0;
-        let mut scored: Vec<(Pose, PoseResult)> = prepared
-            .approach(Directions::Fibonacci(k), m, options.step, |poses| {
+        let (scored, evaluated) = with_prepass_views(prepared, |prepared, views| {
+            let mut evaluated = 0;
+            let mut scored: Vec<(Pose, PoseResult)> = prepared
+                .approach(Directions::Fibonacci(k), m, options.step, |poses| {
+                    evaluated += poses.len();
+                    Ok(
+                        score_list(prepared, views, scorer, poses, options.clearance)?
+                            .into_iter()
+                            .map(|(_, r)| r)
+                            .collect(),
+                    )
+                })?
+                .into_iter()
+                .map(|(p, r, _)| (p, r))
+                .collect();
+            coarse_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let com = prepared.params.com;
+            for round in 0..options.rounds {
+                let spread = 0.5f32.powi(round as i32);
+                let mut order: Vec<usize> = (0..scored.len())
+                    .filter(|&i| scored[i].1.status == Status::Ok)
+                    .collect();
+                order.sort_by(|&a, &b| {
+                    value(&scored[b].1)
+                        .total_cmp(&value(&scored[a].1))
+                        .then(a.cmp(&b))
+                });
+                order.truncate(options.keep);
+                if order.is_empty() {
+                    break;
+                }
+                let poses: Vec<Pose> = order
+                    .iter()
+                    .flat_map(|&i| {
+                        let base = scored[i].0;
+                        // Half the perturbations at the round's spread, half at a quarter of it.
+                        (0..PERTURBATIONS)
+                            .map(|j| {
+                                let spread = if j % 2 == 0 { spread } else { spread / 4.0 };
+                                perturb(&base, com, spread, grid, &mut rng)
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                    .collect();
                 evaluated += poses.len();
-                Ok(
-                    score_list(prepared, views, scorer, poses, options.clearance)?
-                        .into_iter()
-                        .map(|(_, r)| r)
-                        .collect(),
-                )
-            })?
-            .into_iter()
-            .map(|(p, r, _)| (p, r))
-            .collect();
-        coarse_s += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let com = prepared.params.com;
-        for round in 0..options.rounds {
-            let spread = 0.5f32.powi(round as i32);
-            let mut order: Vec<usize> = (0..scored.len())
-                .filter(|&i| scored[i].1.status == Status::Ok)
-                .collect();
-            order.sort_by(|&a, &b| {
-                value(&scored[b].1)
-                    .total_cmp(&value(&scored[a].1))
-                    .then(a.cmp(&b))
-            });
-            order.truncate(options.keep);
-            if order.is_empty() {
-                break;
+                scored.extend(score_list(
+                    prepared,
+                    views,
+                    scorer,
+                    poses,
+                    options.clearance,
+                )?);
             }
-            let poses: Vec<Pose> = order
-                .iter()
-                .flat_map(|&i| {
-                    let base = scored[i].0;
-                    // Half the perturbations at the round's spread, half at a quarter of it.
-                    (0..PERTURBATIONS)
-                        .map(|j| {
-                            let spread = if j % 2 == 0 { spread } else { spread / 4.0 };
-                            perturb(&base, com, spread, grid, &mut rng)
-                        })
-                        .collect::<Vec<_>>()
-                })
-                .collect();
-            evaluated += poses.len();
-            scored.extend(score_list(
-                prepared,
-                views,
-                scorer,
-                poses,
-                options.clearance,
-            )?);
-        }
-        refine_s += t.elapsed().as_secs_f64();
-        if let Some(views) = taken {
-            prepared.scene.views = views;
-        }
+            refine_s += t.elapsed().as_secs_f64();
+            Ok((scored, evaluated))
+        })?;
+        let com = prepared.params.com;
         let ok = scored
             .iter()
             .filter(|(_, r)| r.status == Status::Ok)

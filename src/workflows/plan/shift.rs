@@ -8,7 +8,7 @@
 
 use glam::Vec3;
 
-use super::{rank_order, score_list, Grasp, PlanOptions};
+use super::{rank_order, score_list, with_prepass_views, Grasp, PlanOptions};
 use crate::error::Result;
 use crate::poses::Pose;
 use crate::score::{PoseResult, Scorer, Status};
@@ -131,16 +131,12 @@ fn shifted_scores(
                     .flat_map(move |s| path(&grasps[i].pose, camera, s))
             })
             .collect();
-        let taken = (prepared.noise.is_none() && !prepared.scene.views.strict)
-            .then(|| std::mem::take(&mut prepared.scene.views));
-        let views = taken.as_ref().unwrap_or(&prepared.scene.views);
-        let results: Vec<PoseResult> = score_list(prepared, views, scorer, poses, clearance)?
-            .into_iter()
-            .map(|(_, r)| r)
-            .collect();
-        if let Some(views) = taken {
-            prepared.scene.views = views;
-        }
+        let results: Vec<PoseResult> = with_prepass_views(prepared, |prepared, views| {
+            score_list(prepared, views, scorer, poses, clearance)
+        })?
+        .into_iter()
+        .map(|(_, r)| r)
+        .collect();
         for (n, &i) in mine.iter().enumerate() {
             let near = &results[2 * n * steps..(2 * n + 1) * steps];
             let far = &results[(2 * n + 1) * steps..(2 * n + 2) * steps];
