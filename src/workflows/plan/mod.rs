@@ -3,6 +3,7 @@
 //! return the best grasps across all objects.
 
 mod files;
+mod rank;
 mod shift;
 
 use std::time::Instant;
@@ -23,6 +24,7 @@ use crate::views::Views;
 pub use files::{
     drawn_grasps, plan_picture, write_plan, write_plan_page, write_plan_pictures, PICTURE_SIZE,
 };
+use rank::distinct;
 pub use shift::SHIFT_CHECKED;
 
 /// How a scene is split into a plane and objects (SPEC §15).
@@ -514,14 +516,6 @@ fn score_list(
         .collect())
 }
 
-/// The ranking: by score, highest first, ties by object, then pose.
-fn rank_order(a: &Grasp, b: &Grasp) -> std::cmp::Ordering {
-    b.score
-        .total_cmp(&a.score)
-        .then(a.object.cmp(&b.object))
-        .then(a.index.cmp(&b.index))
-}
-
 /// Plans in `cloud` (the whole view, its normals facing the camera): segments it, maps each
 /// object (the other objects' points as obstacles, the plane as an exact one) and returns the
 /// best grasps. `inputs` carries the scoring options (gripper, μ, δ, cameras, noise, reach);
@@ -778,21 +772,10 @@ pub fn plan(
             g.score = (p / (1.0 - p)).ln() + options.support * (n as f32).ln_1p();
         }
     }
-    candidates.sort_by(rank_order);
-    let mut grasps: Vec<Grasp> = Vec::new();
-    for c in candidates {
-        if grasps.len() == options.top {
-            break;
-        }
-        // Distinct grasps: their contact midpoints lie at least `min_distance` apart.
-        let mid = |r: &PoseResult| 0.5 * (r.p1 + r.p2);
-        let close = grasps
-            .iter()
-            .any(|g| mid(&g.result).distance(mid(&c.result)) < options.min_distance);
-        if !close {
-            grasps.push(c);
-        }
-    }
+    let mut grasps: Vec<Grasp> = distinct(&candidates, options.top, options.min_distance)
+        .into_iter()
+        .map(|i| candidates[i])
+        .collect();
     // Which grasps hold a predicted point: one look per object at its own points.
     for (o, prepared) in prepared.iter().enumerate() {
         let mine: Vec<usize> = (0..grasps.len())

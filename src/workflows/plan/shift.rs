@@ -8,7 +8,8 @@
 
 use glam::Vec3;
 
-use super::{rank_order, score_list, with_prepass_views, Grasp, PlanOptions};
+use super::rank::distinct;
+use super::{score_list, with_prepass_views, Grasp, PlanOptions};
 use crate::error::Result;
 use crate::poses::Pose;
 use crate::score::{PoseResult, Scorer, Status};
@@ -60,21 +61,7 @@ pub(super) fn check(
     options: &PlanOptions,
     value: &dyn Fn(&PoseResult) -> f32,
 ) -> Result<(Vec<Grasp>, Option<Vec<usize>>)> {
-    let mut ranked: Vec<usize> = (0..candidates.len()).collect();
-    ranked.sort_by(|&a, &b| rank_order(&candidates[a], &candidates[b]));
-    let mid = |g: &Grasp| 0.5 * (g.result.p1 + g.result.p2);
-    let mut checked: Vec<usize> = Vec::new();
-    for i in ranked {
-        if checked.len() == SHIFT_CHECKED {
-            break;
-        }
-        let near = checked.iter().any(|&j| {
-            mid(&candidates[j]).distance(mid(&candidates[i])) < 0.5 * options.min_distance
-        });
-        if !near {
-            checked.push(i);
-        }
-    }
+    let checked = distinct(&candidates, SHIFT_CHECKED, 0.5 * options.min_distance);
     let grasps: Vec<Grasp> = checked.iter().map(|&i| candidates[i]).collect();
     let scores = shifted_scores(
         &grasps,
