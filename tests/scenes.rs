@@ -954,6 +954,43 @@ fn estimated_normals_of_a_view_face_its_camera() {
 }
 
 #[test]
+fn a_view_planned_with_its_normals_pending_plans_as_with_all_of_them() {
+    // The table scene's view read for its points only: `plan` estimates only its objects'
+    // normals; they are the full estimate's bit for bit, and so is the plan.
+    use graspmap::cloud::{LoadOptions, NormalsMode};
+    let dir = common::tempdir();
+    let view = common::scan_view(&common::scene_file(dir.path(), 0.02), "0.4,0,0.5");
+    let read = |defer_normals| {
+        let load = LoadOptions {
+            normals: NormalsMode::Estimate,
+            defer_normals,
+            ..Default::default()
+        };
+        graspmap::cloud::load(&view, &load).unwrap()
+    };
+    let (full, pending) = (read(false), read(true));
+    assert!(full.pending_normals.is_none() && full.normals.len() == full.points.len());
+    assert!(pending.pending_normals.is_some() && pending.normals.is_empty());
+    let some: Vec<usize> = (0..full.points.len()).step_by(97).collect();
+    let expected: Vec<Vec3> = some.iter().map(|&i| full.normals[i]).collect();
+    assert_eq!(pending.normals_at(&some), expected);
+    assert_eq!(pending.all_normals().as_ref(), full.normals.as_slice());
+    assert_eq!(pending.clone().with_normals().normals, full.normals);
+    let mut inputs = graspmap::Inputs::new("view");
+    inputs.backend = graspmap::Backend::Cpu;
+    inputs.cameras = vec![graspmap::map::pipeline::CameraSource::File];
+    let mut scorer = graspmap::score::Scorer::new(graspmap::Backend::Cpu, None).unwrap();
+    let options = graspmap::workflows::plan::PlanOptions::default();
+    let mut plan = |cloud| {
+        let p = graspmap::workflows::plan::plan(&inputs, cloud, &options, &mut scorer).unwrap();
+        format!("{:?}", p.grasps)
+    };
+    let (a, b) = (plan(&full), plan(&pending));
+    assert!(a.len() > 100, "{a}");
+    assert_eq!(a, b);
+}
+
+#[test]
 fn scanned_scenes_segment_into_their_table_and_each_labelled_object() {
     use graspmap::cloud::segment::{segment_plane, SegmentOptions};
     let dir = common::tempdir();

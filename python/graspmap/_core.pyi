@@ -27,7 +27,7 @@ class Cloud:
         """The points, (N, 3), metres."""
     @property
     def normals(self) -> npt.NDArray[np.float32]:
-        """The unit outward normals, (N, 3)."""
+        """The unit outward normals, (N, 3); estimated on first use when the file has none."""
     @property
     def com(self) -> npt.NDArray[np.float32]:
         """The centre of mass c_m, (3,)."""
@@ -47,7 +47,9 @@ def load(
 ) -> Cloud:
     """Reads a cloud or mesh (.ply, .xyz/.txt/.csv, .pcd, .obj, .stl) as the CLI does:
     ``sample`` area-weighted surface points of a mesh (seeded by ``seed``), normals from the
-    file when it has them, else estimated."""
+    file when it has them, else estimated (SPEC §6) when first needed: ``Scorer.plan``
+    estimates only its objects' (a view's table, most of its points, needs none), a map or
+    ``Cloud.normals`` all of them, the same normals either way."""
 
 class Map(Mapping[str, npt.NDArray[Any]]):
     """A scored map: each ``map.csv`` column name to a numpy array (``status`` as str,

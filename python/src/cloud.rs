@@ -1,6 +1,9 @@
 //! `Cloud` and `load`: a cloud read as the CLI reads it, and the object a call scores.
 
 use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use glam::Vec3;
 
 use crate::convert::{array_n3, points_of};
 use crate::options::Options;
@@ -14,8 +17,33 @@ use pyo3::types::PyString;
 /// A point cloud with normals (`graspmap.load`).
 #[pyclass(module = "graspmap", frozen)]
 pub(crate) struct Cloud {
+    /// As read: normals to be estimated wait (`plan` needs only its objects').
     pub(crate) cloud: CoreCloud,
+    /// Those normals once something asked for them.
+    estimated: OnceLock<Vec<Vec3>>,
     pub(crate) path: PathBuf,
+}
+
+impl Cloud {
+    /// Every point's normal, estimated on first use when the file had none.
+    fn all_normals(&self) -> &[Vec3] {
+        match self.cloud.pending_normals {
+            Some(_) => self
+                .estimated
+                .get_or_init(|| self.cloud.all_normals().into_owned()),
+            None => &self.cloud.normals,
+        }
+    }
+
+    /// The cloud with every normal there, for a map.
+    pub(crate) fn filled(&self, py: Python<'_>) -> CoreCloud {
+        let normals = py.detach(|| self.all_normals().to_vec());
+        CoreCloud {
+            normals,
+            pending_normals: None,
+            ..self.cloud.clone()
+        }
+    }
 }
 
 #[pymethods]
@@ -29,7 +57,8 @@ impl Cloud {
     /// The unit normals, (N, 3) float32.
     #[getter]
     fn normals<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        array_n3(py, &self.cloud.normals)
+        let normals = py.detach(|| self.all_normals());
+        array_n3(py, normals)
     }
 
     /// The centre of mass, (3,) float32.
@@ -70,7 +99,8 @@ impl Cloud {
 }
 
 /// Reads a cloud or mesh file as the CLI does: `sample` surface points of a mesh, `seed`
-/// for them, `units` "m" or "mm"; normals from the file, else estimated.
+/// for them, `units` "m" or "mm"; normals from the file, else estimated when first needed
+/// (`Scorer.plan` estimates only its objects').
 #[pyfunction]
 #[pyo3(signature = (path, sample=None, seed=0, units="m"))]
 pub(crate) fn load(
@@ -89,12 +119,17 @@ pub(crate) fn load(
         sample,
         seed,
         units,
+        defer_normals: true,
         ..LoadOptions::default()
     };
     let cloud = py
         .detach(|| graspmap::cloud::load(&path, &options))
         .map_err(py_error)?;
-    Ok(Cloud { cloud, path })
+    Ok(Cloud {
+        cloud,
+        estimated: OnceLock::new(),
+        path,
+    })
 }
 
 /// The object a call scores: a `Cloud`, a file path, or an (N, 3) array with optional normals.
@@ -107,7 +142,7 @@ pub(crate) fn object(
     if let Ok(c) = cloud.cast::<Cloud>() {
         let c = c.get();
         options.inputs.cloud = c.path.clone();
-        return Ok(Some(c.cloud.clone()));
+        return Ok(Some(c.filled(py)));
     }
     if cloud.is_instance_of::<PyString>() || cloud.hasattr("__fspath__")? {
         options.inputs.cloud = cloud.extract::<PathBuf>()?;

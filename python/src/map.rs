@@ -79,7 +79,7 @@ pub(crate) fn write_normals(o: &Options, c: &graspmap::cloud::Cloud) -> PyResult
             graspmap::cloud::CloudFormat::Pcd(_) => graspmap::cloud::CloudFormat::Pcd(o.pcd_data),
             other => other,
         };
-        let bytes = graspmap::cloud::encode(&c.points, Some(&c.normals), format);
+        let bytes = graspmap::cloud::encode(&c.points, Some(&c.all_normals()), format);
         graspmap::base::files::write_atomic(path, &bytes).map_err(py_error)?;
     }
     Ok(())
@@ -181,7 +181,7 @@ impl Map {
         let spec = crate::options::page_picture(options)?;
         let given: Option<CoreCloud> = match cloud {
             Some(c) => match c.cast::<crate::cloud::Cloud>() {
-                Ok(c) => Some(c.get().cloud.clone()),
+                Ok(c) => Some(c.get().filled(py)),
                 Err(_) => {
                     let path: PathBuf = c.extract().map_err(|_| {
                         value_error("invalid cloud: expected a Cloud or a file path")

@@ -123,7 +123,7 @@ pub(crate) fn draw_grasps<'py>(
     let backend = Backend::from_name(backend).map_err(value_error)?;
     let picture = PlanPicture {
         points: &points,
-        normals: &normals,
+        normals: normals.into(),
         segments: &segments,
         grasps: &drawn,
         gripper: &gripper,

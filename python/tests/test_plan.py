@@ -208,3 +208,22 @@ def test_plan_takes_the_centre_of_mass_of_the_object_nearest_to_it(tmp_path):
     after = [o["centre"] for o in scorer.plan(three, camera="file", com=com.tolist())["objects"]]
     assert np.allclose(after[1], com, atol=1e-6)
     assert np.allclose([after[0], after[2]], [before[0], before[2]], atol=1e-6)
+
+
+def test_a_clouds_pending_normals_plan_as_the_files_read_whole(tmp_path):
+    # A view of points only: `graspmap.load` leaves its normals pending and `Scorer.plan`
+    # estimates its objects' alone; planned from the path, the view is read with all of them.
+    with_normals = scene(tmp_path)
+    lines = with_normals.read_text().splitlines()
+    body = lines.index("end_header") + 1
+    header = [h for h in lines[:body] if not h.startswith("property float n")]
+    view = tmp_path / "points.ply"
+    view.write_text("\n".join(header + [" ".join(r.split()[:3]) for r in lines[body:]]) + "\n")
+    scorer = graspmap.Scorer(backend="cpu")
+    cloud = graspmap.load(view)
+    held = scorer.plan(cloud, camera="file", top=5)
+    read = scorer.plan(view, camera="file", top=5)
+    assert len(held["object"]) == 5
+    assert np.array_equal(held["poses"], read["poses"]) and np.array_equal(held["score"], read["score"])
+    normals = np.asarray(cloud.normals)
+    assert normals.shape == (len(cloud), 3) and np.allclose(np.linalg.norm(normals, axis=1), 1, atol=1e-5)

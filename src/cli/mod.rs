@@ -345,7 +345,7 @@ pub(crate) fn write_normals(
             graspmap::cloud::CloudFormat::Pcd(_) => graspmap::cloud::CloudFormat::Pcd(s.pcd_data),
             other => other,
         };
-        let bytes = graspmap::cloud::encode(&cloud.points, Some(&cloud.normals), format);
+        let bytes = graspmap::cloud::encode(&cloud.points, Some(&cloud.all_normals()), format);
         graspmap::base::files::write_atomic(path, &bytes)
             .with_context(|| "writing --normals-out")?;
     }

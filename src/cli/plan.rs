@@ -118,9 +118,13 @@ pub(super) fn run(args: PlanArgs, quiet: bool) -> anyhow::Result<()> {
         super::check_output_file(path, "glb", "--glb")?;
     }
     let start = std::time::Instant::now();
+    // Normals to be estimated wait: the plan needs only its objects'.
     let cloud = graspmap::cloud::load(
         &inputs.cloud,
-        &graspmap::map::pipeline::load_options(&inputs),
+        &graspmap::cloud::LoadOptions {
+            defer_normals: true,
+            ..graspmap::map::pipeline::load_options(&inputs)
+        },
     )?;
     super::warn_all(&cloud.warnings);
     let load_s = start.elapsed().as_secs_f64();

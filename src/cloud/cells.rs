@@ -19,29 +19,51 @@ pub struct Cells<'a> {
 }
 
 impl<'a> Cells<'a> {
-    /// `points` in cells of `side` metres (> 0).
+    /// `points` in cells of `side` metres (> 0), each cell's points in increasing index.
     pub fn new(points: &'a [Vec3], side: f32) -> Self {
         let (lo, _) = super::bounds(points);
-        let cell = |p: Vec3| ((p - lo) / side).floor().as_ivec3().to_array();
-        let mut keyed: Vec<([i32; 3], u32)> = points
+        let keys: Vec<[i32; 3]> = points
             .par_iter()
-            .enumerate()
-            .map(|(i, p)| (cell(*p), i as u32))
+            .map(|p| ((*p - lo) / side).floor().as_ivec3().to_array())
             .collect();
-        keyed.par_sort_unstable();
-        let mut ranges = FxHashMap::default();
-        let mut start = 0;
-        for i in 1..=keyed.len() {
-            if i == keyed.len() || keyed[i].0 != keyed[start].0 {
-                ranges.insert(keyed[start].0, (start as u32, i as u32));
-                start = i;
-            }
+        // A counting sort: each occupied cell numbered as first met (its number, then its
+        // count, held in `ranges` until they become the range), the points placed after.
+        let mut ranges: FxHashMap<[i32; 3], (u32, u32)> = FxHashMap::default();
+        let mut counts: Vec<u32> = Vec::new();
+        let cell_of: Vec<u32> = keys
+            .iter()
+            .map(|key| {
+                let next = counts.len() as u32;
+                let id = ranges.entry(*key).or_insert((next, 0)).0;
+                if id == next {
+                    counts.push(0);
+                }
+                counts[id as usize] += 1;
+                id
+            })
+            .collect();
+        let mut starts: Vec<u32> = counts
+            .iter()
+            .scan(0u32, |at, &c| {
+                let start = *at;
+                *at += c;
+                Some(start)
+            })
+            .collect();
+        for range in ranges.values_mut() {
+            let id = range.0 as usize;
+            *range = (starts[id], starts[id] + counts[id]);
+        }
+        let mut order = vec![0u32; points.len()];
+        for (i, &id) in cell_of.iter().enumerate() {
+            order[starts[id as usize] as usize] = i as u32;
+            starts[id as usize] += 1;
         }
         Cells {
             points,
             lo,
             side,
-            order: keyed.into_iter().map(|(_, i)| i).collect(),
+            order,
             ranges,
         }
     }

@@ -6,7 +6,7 @@ use glam::Vec3;
 
 use super::centroid::{mesh_centroid, point_centroid, ComSource};
 use super::normals::{estimate_normals, Orientation};
-use super::{read_raw, sample_surface, Cloud, NormalsSource, RawCloud};
+use super::{read_raw, sample_surface, Cloud, NormalsSource, PendingNormals, RawCloud};
 use crate::error::{Error, Result};
 
 /// The length unit of a file's coordinates.
@@ -76,6 +76,9 @@ pub struct LoadOptions {
     pub viewpoint: Option<Vec3>,
     /// The centre of mass, when the user knows it (metres, after unit scaling).
     pub com: Option<Vec3>,
+    /// Normals to be estimated are left pending ([`Cloud::pending_normals`]) until a caller
+    /// asks for them: `plan` estimates only its objects' (a view's table is most of it).
+    pub defer_normals: bool,
 }
 
 impl Default for LoadOptions {
@@ -88,6 +91,7 @@ impl Default for LoadOptions {
             knn: 20,
             viewpoint: None,
             com: None,
+            defer_normals: false,
         }
     }
 }
@@ -227,14 +231,25 @@ pub fn from_raw(name: &Path, raw: RawCloud, options: &LoadOptions) -> Result<Clo
         Some(v) => Orientation::Viewpoint(v),
         None => Orientation::Outward(com),
     };
-    let all: Vec<usize> = (0..points.len()).collect();
     let normals_start = std::time::Instant::now();
+    let estimate = matches!(
+        (options.normals, &file_normals),
+        (NormalsMode::Estimate, _) | (NormalsMode::Auto, None)
+    );
+    let pending_normals = (estimate && options.defer_normals).then_some(PendingNormals {
+        knn: options.knn,
+        orientation,
+    });
     let (normals, normals_source, bad_normals) = match (options.normals, file_normals) {
-        (NormalsMode::Estimate, _) | (NormalsMode::Auto, None) => (
-            estimate_normals(&points, &all, options.knn, orientation),
-            NormalsSource::Estimated,
-            0,
-        ),
+        _ if pending_normals.is_some() => (Vec::new(), NormalsSource::Estimated, 0),
+        (NormalsMode::Estimate, _) | (NormalsMode::Auto, None) => {
+            let all: Vec<usize> = (0..points.len()).collect();
+            (
+                estimate_normals(&points, &all, options.knn, orientation),
+                NormalsSource::Estimated,
+                0,
+            )
+        }
         (NormalsMode::File, None) => {
             return Err(bad("`normals` file, but the file has no normals"))
         }
@@ -285,6 +300,7 @@ pub fn from_raw(name: &Path, raw: RawCloud, options: &LoadOptions) -> Result<Clo
         warnings,
         viewpoint: raw.viewpoint,
         labels: raw.labels.clone().filter(|_| options.sample.is_none()),
+        pending_normals,
     })
 }
 

@@ -25,7 +25,9 @@ pub use formats::{
     read_raw, CloudFormat, Encoding, PcdData, RawCloud,
 };
 pub use load::{from_raw, load, load_mesh, load_obstacles, LoadOptions, Mesh, NormalsMode, Units};
-pub use normals::{estimate_normals, median_spacing, median_spacing_in, neighbour_distances};
+pub use normals::{
+    estimate_normals, median_spacing, median_spacing_in, neighbour_distances, Orientation,
+};
 pub use sample::sample_surface;
 
 /// Where a cloud's normals came from.
@@ -45,7 +47,8 @@ pub enum NormalsSource {
 pub struct Cloud {
     /// Positions in metres.
     pub points: Vec<Vec3>,
-    /// Unit normals, one per point.
+    /// Unit normals, one per point; empty while [`pending_normals`](Cloud::pending_normals)
+    /// says they are still to be estimated.
     pub normals: Vec<Vec3>,
     /// How many triangles the input mesh had (0 for a plain point cloud).
     pub face_count: usize,
@@ -70,12 +73,62 @@ pub struct Cloud {
     /// The file's per-point labels (SPEC §15's `label`: 0 the plane, k > 0 object k), for
     /// the points as read (not for sampled ones).
     pub labels: Option<Vec<i64>>,
+    /// How the normals will be estimated when asked for, for a cloud read with
+    /// [`LoadOptions::defer_normals`] (`normals` is empty until then); `None` when they are
+    /// there.
+    pub pending_normals: Option<PendingNormals>,
+}
+
+/// Normals not estimated yet (SPEC §6): the neighbours and the orientation they will have.
+#[derive(Clone, Copy, Debug)]
+pub struct PendingNormals {
+    /// Neighbours used, the point included.
+    pub knn: usize,
+    /// How each is turned.
+    pub orientation: Orientation,
 }
 
 impl Cloud {
     /// The axis-aligned extents `(min, max)` of the points.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         bounds(&self.points)
+    }
+
+    /// The normals at the points `idx`: the cloud's own, or, while they are pending,
+    /// estimated now from the neighbours among all its points, the same bit for bit as
+    /// [`fill_normals`](Cloud::fill_normals) gives them there.
+    pub fn normals_at(&self, idx: &[usize]) -> Vec<Vec3> {
+        match self.pending_normals {
+            Some(p) => estimate_normals(&self.points, idx, p.knn, p.orientation),
+            None => idx.iter().map(|&i| self.normals[i]).collect(),
+        }
+    }
+
+    /// Every point's normal: the cloud's own, or estimated now while they are pending.
+    pub fn all_normals(&self) -> std::borrow::Cow<'_, [Vec3]> {
+        match self.pending_normals {
+            Some(_) => {
+                let all: Vec<usize> = (0..self.points.len()).collect();
+                self.normals_at(&all).into()
+            }
+            None => self.normals.as_slice().into(),
+        }
+    }
+
+    /// Estimates the pending normals of every point (nothing when they are there).
+    pub fn fill_normals(&mut self) {
+        if self.pending_normals.is_some() {
+            let start = std::time::Instant::now();
+            self.normals = self.all_normals().into_owned();
+            self.pending_normals = None;
+            self.normals_seconds += start.elapsed().as_secs_f64();
+        }
+    }
+
+    /// The cloud with every normal there ([`fill_normals`](Cloud::fill_normals)).
+    pub fn with_normals(mut self) -> Self {
+        self.fill_normals();
+        self
     }
 }
 

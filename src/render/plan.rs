@@ -51,12 +51,12 @@ pub struct DrawnGrasp {
 }
 
 /// What a plan's picture shows.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct PlanPicture<'a> {
     /// The view's points.
     pub points: &'a [Vec3],
-    /// Their normals.
-    pub normals: &'a [Vec3],
+    /// Their normals (shading only).
+    pub normals: std::borrow::Cow<'a, [Vec3]>,
     /// Each point's segment: [`TABLE`], an object `k ≥ 1`, or [`UNSEGMENTED`].
     pub segments: &'a [u32],
     /// The grasps, best first.
@@ -284,7 +284,7 @@ fn draw_view(
         field: None,
         lut: &lut,
         points: plan.points,
-        normals: plan.normals,
+        normals: &plan.normals,
         radii,
         colors: &colors,
         triangles: &triangles,

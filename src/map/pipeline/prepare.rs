@@ -111,6 +111,8 @@ fn prepare_with(
     obstacles: Option<Vec<Vec3>>,
     start: Instant,
 ) -> Result<Prepared> {
+    // A map scores every point: normals left pending are estimated now.
+    cloud.fill_normals();
     // Obstacles handed over in memory are a scene's other objects, seen by the same cameras.
     let scene_obstacles = obstacles.is_some();
     let cameras: Vec<Vec3> = inputs

@@ -142,7 +142,7 @@ pub fn plan_picture<'a>(
 ) -> crate::render::plan::PlanPicture<'a> {
     crate::render::plan::PlanPicture {
         points: &cloud.points,
-        normals: &cloud.normals,
+        normals: picture_normals(cloud, &plan.segments, plan.plane),
         segments: &plan.segments,
         grasps,
         gripper,
@@ -151,6 +151,29 @@ pub fn plan_picture<'a>(
         measure,
         title,
     }
+}
+
+/// The normals a plan's pictures shade `cloud` with: its own, or while they are pending (a
+/// view of points only, whose plan estimated only its objects'), the plane's normal on the
+/// table's points (`segments` as [`point_segments`](super::point_segments) gives them) and
+/// the others estimated.
+fn picture_normals<'a>(
+    cloud: &'a Cloud,
+    segments: &[u32],
+    plane: Option<crate::cloud::plane::Plane>,
+) -> std::borrow::Cow<'a, [Vec3]> {
+    use crate::render::plan::TABLE;
+    let Some(plane) = plane.filter(|_| cloud.pending_normals.is_some()) else {
+        return cloud.all_normals();
+    };
+    let off: Vec<usize> = (0..cloud.points.len())
+        .filter(|&i| segments[i] != TABLE)
+        .collect();
+    let mut normals = vec![plane.normal; cloud.points.len()];
+    for (i, n) in off.iter().zip(cloud.normals_at(&off)) {
+        normals[*i] = n;
+    }
+    normals.into()
 }
 
 /// The size of `plan.png` and `plan_side.png`.
@@ -199,6 +222,7 @@ pub fn write_plan_page(dir: &Path, cloud: Option<&Path>, out: &Path) -> Result<(
         units,
         sample: view["sample"].as_u64().map(|n| n as usize),
         seed: view["seed"].as_u64().unwrap_or(0),
+        defer_normals: true,
         ..Default::default()
     };
     let view_cloud = crate::cloud::load(&path, &load)?;
@@ -277,7 +301,7 @@ pub fn write_plan_page(dir: &Path, cloud: Option<&Path>, out: &Path) -> Result<(
     );
     let picture = crate::render::plan::PlanPicture {
         points: &view_cloud.points,
-        normals: &view_cloud.normals,
+        normals: picture_normals(&view_cloud, &labels, segments.plane),
         segments: &labels,
         grasps: &grasps,
         gripper: &gripper,

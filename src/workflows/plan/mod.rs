@@ -216,15 +216,20 @@ pub struct Plan {
     pub view: (std::path::PathBuf, crate::cloud::LoadOptions),
 }
 
-/// The object of `idx` as a cloud of its own: its points and normals; its centre of mass
+/// The object of `idx` as a cloud of its own: its points and `normals`; its centre of mass
 /// the volume centroid of the hull of its points and their shadow on the support plane
 /// (the object stands on the table: a view sees its top and front, and the mean of those
 /// points lies too high and too near the camera), else the points' mean. A `given` centre
 /// (`--com`) is taken instead, and the volume, so the mass, is then the hull's of the points
 /// the completion leaves (as `map`'s).
-fn object_cloud(cloud: &Cloud, idx: &[usize], plane: Option<&Plane>, given: Option<Vec3>) -> Cloud {
+fn object_cloud(
+    cloud: &Cloud,
+    idx: &[usize],
+    normals: Vec<Vec3>,
+    plane: Option<&Plane>,
+    given: Option<Vec3>,
+) -> Cloud {
     let points: Vec<Vec3> = idx.iter().map(|&i| cloud.points[i]).collect();
-    let normals: Vec<Vec3> = idx.iter().map(|&i| cloud.normals[i]).collect();
     let hull = match given {
         Some(_) => None,
         None => plane.and_then(|p| crate::cloud::hull::shadow_hull(&points, Some(p))),
@@ -253,7 +258,19 @@ fn object_cloud(cloud: &Cloud, idx: &[usize], plane: Option<&Plane>, given: Opti
         warnings: Vec::new(),
         viewpoint: cloud.viewpoint,
         labels: None,
+        pending_normals: None,
     }
+}
+
+/// The normals of each object's points, estimated together when the view's are pending (a
+/// view's table, most of its points, never needs them).
+fn object_normals(cloud: &Cloud, objects: &[Vec<usize>]) -> Vec<Vec<Vec3>> {
+    let all: Vec<usize> = objects.concat();
+    let mut normals = cloud.normals_at(&all).into_iter();
+    objects
+        .iter()
+        .map(|idx| normals.by_ref().take(idx.len()).collect())
+        .collect()
 }
 
 /// A view's objects with their unseen sides predicted (SPEC §10).
@@ -308,8 +325,12 @@ pub fn complete_objects(
         ..
     } = &mut out;
     let mut tried = Vec::with_capacity(segments.objects.len());
-    for idx in &segments.objects {
-        let object = object_cloud(cloud, idx, segments.plane.as_ref(), None);
+    for (idx, seen) in segments
+        .objects
+        .iter()
+        .zip(object_normals(cloud, &segments.objects))
+    {
+        let object = object_cloud(cloud, idx, seen, segments.plane.as_ref(), None);
         let done = crate::views::complete::complete(
             method,
             &crate::views::complete::Input {
@@ -589,6 +610,7 @@ pub fn plan(
             .unwrap_or(0);
         (object, c)
     });
+    let mut object_normals = object_normals(cloud, &segments.objects);
     let mut timings = vec![("segment", start.elapsed().as_secs_f64())];
     let value = |r: &PoseResult| if lower { -reader(r) } else { reader(r) };
     let (mut coarse_s, mut refine_s) = (0.0, 0.0);
@@ -609,8 +631,9 @@ pub fn plan(
         segments
             .objects
             .par_iter()
+            .zip(object_normals.par_drain(..))
             .enumerate()
-            .map(|(o, idx)| {
+            .map(|(o, (idx, normals))| {
                 let obstacles: Vec<Vec3> = segments
                     .objects
                     .iter()
@@ -632,7 +655,7 @@ pub fn plan(
                     object_inputs.gravity = object_inputs.plane.map(|p| -p.normal);
                 }
                 let given = given_com.filter(|(given, _)| *given == o).map(|(_, c)| c);
-                let object = object_cloud(cloud, idx, segments.plane.as_ref(), given);
+                let object = object_cloud(cloud, idx, normals, segments.plane.as_ref(), given);
                 let mut prepared = prepare_parts(&object_inputs, object, obstacles)?;
                 // The table as an obstacle `table_clearance` higher: no part of the gripper
                 // comes closer to it.
