@@ -129,8 +129,8 @@ impl<'a> Cells<'a> {
 
     /// The `k` points nearest to point `i` (itself included, at distance 0), nearest first
     /// (ties by index), their squared distances computed in f64 as a k-d tree over the f64
-    /// points computes them: the cells in growing cubes about its own, until the cube holds
-    /// the ball of the `k`-th distance (or every point).
+    /// points computes them: the cells in growing cubes about its own, until the ball of the
+    /// `k`-th distance lies inside the cube (or it holds every point).
     pub fn nearest(&self, i: usize, k: usize) -> Vec<usize> {
         let p = self.points[i].as_dvec3();
         let c = ((self.points[i] - self.lo) / self.side).floor().as_ivec3();
@@ -169,8 +169,13 @@ impl<'a> Cells<'a> {
                 found.select_nth_unstable_by(k - 1, order);
                 found.truncate(k);
             }
-            let covered = reach as f64 * self.side as f64;
-            if every || (found.len() == k && found.iter().all(|x| x.0 <= covered * covered)) {
+            // Every point outside the cube lies farther than its nearest face (less a
+            // thousandth of a cell for the rounding of the cells' f32 keys).
+            let side = self.side as f64;
+            let from = self.lo.as_dvec3() + (c - reach).as_dvec3() * side;
+            let to = from + (2 * reach + 1) as f64 * side;
+            let covered = (p - from).min(to - p).min_element() - 1e-3 * side;
+            if every || (found.len() == k && found.iter().all(|x| x.0 < covered * covered)) {
                 break;
             }
             reach *= 2;
@@ -235,7 +240,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn kth_distances_are_the_brute_force_ones() {
+    fn kth_distances_and_nearest_are_the_brute_force_ones() {
         let mut s = 7u64;
         let mut next = || {
             s = s
@@ -265,6 +270,15 @@ mod tests {
                         d[k - 1].sqrt(),
                         "side {side}, k {k}, point {i}"
                     );
+                    let q = p.as_dvec3();
+                    let mut all: Vec<(f64, usize)> = points
+                        .iter()
+                        .enumerate()
+                        .map(|(j, r)| (r.as_dvec3().distance_squared(q), j))
+                        .collect();
+                    all.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    let brute: Vec<usize> = all[..k].iter().map(|x| x.1).collect();
+                    assert_eq!(cells.nearest(i, k), brute, "side {side}, k {k}, point {i}");
                 }
             }
         }
