@@ -22,11 +22,75 @@ pub fn estimate_normals(
     orientation: Orientation,
 ) -> Vec<Vec3> {
     let k = k.clamp(3, points.len().max(3));
+    if targets.len() * 4 < points.len() {
+        return few_normals(points, targets, k, orientation);
+    }
     let cells =
         super::cells::Cells::new(points, super::cells::Cells::side_for_neighbours(points, k));
     targets
         .par_iter()
         .map(|&i| normal_of(points, &cells.nearest(i, k), i, orientation))
+        .collect()
+}
+
+/// [`estimate_normals`] of a few `targets` of many points (a view's objects, its table
+/// aside): their neighbours are looked for among the points in the targets' bounding box
+/// grown by a quarter of its largest side (at least 1 cm) only, and among all of them for
+/// the targets whose `k`-th neighbour lies beyond the box's nearest face; the same
+/// neighbours either way (kept in the order of their indices, so ties fall alike).
+fn few_normals(
+    points: &[Vec3],
+    targets: &[usize],
+    k: usize,
+    orientation: Orientation,
+) -> Vec<Vec3> {
+    use super::cells::Cells;
+    let (lo, hi) = targets.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &i| (lo.min(points[i]), hi.max(points[i])),
+    );
+    let grow = (0.25 * (hi - lo).max_element()).max(0.01);
+    let (lo, hi) = (lo - grow, hi + grow);
+    let near: Vec<usize> = (0..points.len())
+        .filter(|&i| points[i].cmpge(lo).all() && points[i].cmple(hi).all())
+        .collect();
+    let local: Vec<Vec3> = near.iter().map(|&i| points[i]).collect();
+    let cells = Cells::new(&local, Cells::side_for_neighbours(&local, k));
+    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+    let found: Vec<Option<Vec3>> = targets
+        .par_iter()
+        .map(|&i| {
+            let at = near
+                .binary_search(&i)
+                .expect("a target lies in its own box");
+            let nb: Vec<usize> = cells.nearest(at, k).into_iter().map(|j| near[j]).collect();
+            let p = points[i].as_dvec3();
+            let face = (p - lo).min(hi - p).min_element();
+            let kth = nb.last().map_or(f64::INFINITY, |&j| {
+                let q = points[j].as_dvec3();
+                (q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)
+            });
+            (nb.len() == k && kth < face * face).then(|| normal_of(points, &nb, i, orientation))
+        })
+        .collect();
+    let rest: Vec<usize> = targets
+        .iter()
+        .zip(&found)
+        .filter(|(_, n)| n.is_none())
+        .map(|(&i, _)| i)
+        .collect();
+    let mut rest = if rest.is_empty() {
+        Vec::new()
+    } else {
+        let cells = Cells::new(points, Cells::side_for_neighbours(points, k));
+        rest.par_iter()
+            .map(|&i| normal_of(points, &cells.nearest(i, k), i, orientation))
+            .collect()
+    }
+    .into_iter();
+    found
+        .into_iter()
+        .map(|n| n.unwrap_or_else(|| rest.next().expect("a normal for every target left")))
         .collect()
 }
 
@@ -240,6 +304,13 @@ mod tests {
             let tree = by_tree(&points, k, orientation);
             let differ = cells.iter().zip(&tree).filter(|(a, b)| a != b).count();
             assert_eq!(differ, 0, "k {k}: {differ} normals differ");
+            // A few targets (every other point of the sphere; one table point, whose
+            // neighbours reach past their box): looked for near them, the same normals.
+            for few in [(4000..6000).step_by(2).collect::<Vec<usize>>(), vec![10]] {
+                let got = estimate_normals(&points, &few, k, orientation);
+                let want: Vec<Vec3> = few.iter().map(|&i| tree[i]).collect();
+                assert_eq!(got, want, "k {k}, {} targets", few.len());
+            }
         }
     }
 }
