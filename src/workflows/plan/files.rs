@@ -142,7 +142,7 @@ pub fn plan_picture<'a>(
 ) -> crate::render::plan::PlanPicture<'a> {
     crate::render::plan::PlanPicture {
         points: &cloud.points,
-        normals: picture_normals(cloud, &plan.segments, plan.plane),
+        normals: picture_normals(cloud, &plan.segments, plan.plane, &plan.object_normals),
         segments: &plan.segments,
         grasps,
         gripper,
@@ -155,22 +155,29 @@ pub fn plan_picture<'a>(
 
 /// The normals a plan's pictures shade `cloud` with: its own, or while they are pending (a
 /// view of points only, whose plan estimated only its objects'), the plane's normal on the
-/// table's points (`segments` as [`point_segments`](super::point_segments) gives them) and
+/// table's points (`segments` as [`point_segments`](super::point_segments) gives them),
+/// the normals of `objects` (points and normals, as [`Plan::object_normals`]) on theirs, and
 /// the others estimated.
 fn picture_normals<'a>(
     cloud: &'a Cloud,
     segments: &[u32],
     plane: Option<crate::cloud::plane::Plane>,
+    objects: &[(Vec<usize>, Vec<Vec3>)],
 ) -> std::borrow::Cow<'a, [Vec3]> {
     use crate::render::plan::TABLE;
     let Some(plane) = plane.filter(|_| cloud.pending_normals.is_some()) else {
         return cloud.all_normals();
     };
-    let off: Vec<usize> = (0..cloud.points.len())
-        .filter(|&i| segments[i] != TABLE)
-        .collect();
     let mut normals = vec![plane.normal; cloud.points.len()];
-    for (i, n) in off.iter().zip(cloud.normals_at(&off)) {
+    let mut known: Vec<bool> = segments.iter().map(|&s| s == TABLE).collect();
+    for (idx, seen) in objects {
+        for (&i, &n) in idx.iter().zip(seen) {
+            normals[i] = n;
+            known[i] = true;
+        }
+    }
+    let rest: Vec<usize> = (0..cloud.points.len()).filter(|&i| !known[i]).collect();
+    for (i, n) in rest.iter().zip(cloud.normals_at(&rest)) {
         normals[*i] = n;
     }
     normals.into()
@@ -301,7 +308,7 @@ pub fn write_plan_page(dir: &Path, cloud: Option<&Path>, out: &Path) -> Result<(
     );
     let picture = crate::render::plan::PlanPicture {
         points: &view_cloud.points,
-        normals: picture_normals(&view_cloud, &labels, segments.plane),
+        normals: picture_normals(&view_cloud, &labels, segments.plane, &[]),
         segments: &labels,
         grasps: &grasps,
         gripper: &gripper,

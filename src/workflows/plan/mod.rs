@@ -214,6 +214,9 @@ pub struct Plan {
     /// The view's file, and how it was read (`plan.json` records them, so that
     /// `graspmap view` can draw the plan's page from the folder).
     pub view: (std::path::PathBuf, crate::cloud::LoadOptions),
+    /// Each object's points (indices into the view) and their normals as the plan used
+    /// them (estimated then, when the view had none), for its pictures.
+    pub object_normals: Vec<(Vec<usize>, Vec<Vec3>)>,
 }
 
 /// The object of `idx` as a cloud of its own: its points and `normals`; its centre of mass
@@ -610,7 +613,8 @@ pub fn plan(
             .unwrap_or(0);
         (object, c)
     });
-    let mut object_normals = object_normals(cloud, &segments.objects);
+    let seen_normals = object_normals(cloud, &segments.objects);
+    let mut object_normals = seen_normals.clone();
     let mut timings = vec![("segment", start.elapsed().as_secs_f64())];
     let value = |r: &PoseResult| if lower { -reader(r) } else { reader(r) };
     let (mut coarse_s, mut refine_s) = (0.0, 0.0);
@@ -851,6 +855,7 @@ pub fn plan(
         segments: labels,
         camera: toward,
         view: (inputs.cloud.clone(), inputs.load.clone()),
+        object_normals: segments.objects.into_iter().zip(seen_normals).collect(),
     })
 }
 
