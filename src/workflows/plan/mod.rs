@@ -3,6 +3,7 @@
 //! return the best grasps across all objects.
 
 mod files;
+mod object;
 mod rank;
 mod shift;
 
@@ -14,7 +15,7 @@ use serde::Serialize;
 use crate::base::rng::SplitMix64;
 use crate::cloud::plane::Plane;
 use crate::cloud::segment::{segment_labels, segment_plane, SegmentOptions, Segments};
-use crate::cloud::{Cloud, ComSource};
+use crate::cloud::Cloud;
 use crate::error::{Error, Result};
 use crate::map::pipeline::{prepare_parts, Inputs};
 use crate::poses::{Directions, Pose};
@@ -24,6 +25,7 @@ use crate::views::Views;
 pub use files::{
     drawn_grasps, plan_picture, write_plan, write_plan_page, write_plan_pictures, PICTURE_SIZE,
 };
+use object::{object_cloud, object_normals};
 use rank::distinct;
 pub use shift::SHIFT_CHECKED;
 
@@ -217,63 +219,6 @@ pub struct Plan {
     /// Each object's points (indices into the view) and their normals as the plan used
     /// them (estimated then, when the view had none), for its pictures.
     pub object_normals: Vec<(Vec<usize>, Vec<Vec3>)>,
-}
-
-/// The object of `idx` as a cloud of its own: its points and `normals`; its centre of mass
-/// the volume centroid of the hull of its points and their shadow on the support plane
-/// (the object stands on the table: a view sees its top and front, and the mean of those
-/// points lies too high and too near the camera), else the points' mean. A `given` centre
-/// (`--com`) is taken instead, and the volume, so the mass, is then the hull's of the points
-/// the completion leaves (as `map`'s).
-fn object_cloud(
-    cloud: &Cloud,
-    idx: &[usize],
-    normals: Vec<Vec3>,
-    plane: Option<&Plane>,
-    given: Option<Vec3>,
-) -> Cloud {
-    let points: Vec<Vec3> = idx.iter().map(|&i| cloud.points[i]).collect();
-    let hull = match given {
-        Some(_) => None,
-        None => plane.and_then(|p| crate::cloud::hull::shadow_hull(&points, Some(p))),
-    };
-    let (com, com_source, volume) = match (given, hull) {
-        (Some(c), _) => (c, ComSource::User, None),
-        (None, Some((v, c))) => (c.as_vec3(), ComSource::Hull, Some(v)),
-        (None, None) => (
-            points.iter().sum::<Vec3>() / points.len() as f32,
-            ComSource::Points,
-            None,
-        ),
-    };
-    let r_max = points.iter().map(|p| p.distance(com)).fold(0.0, f32::max);
-    Cloud {
-        points,
-        normals,
-        face_count: 0,
-        com,
-        com_source,
-        volume,
-        r_max,
-        normals_source: cloud.normals_source,
-        bad_normals: 0,
-        normals_seconds: 0.0,
-        warnings: Vec::new(),
-        viewpoint: cloud.viewpoint,
-        labels: None,
-        pending_normals: None,
-    }
-}
-
-/// The normals of each object's points, estimated together when the view's are pending (a
-/// view's table, most of its points, never needs them).
-fn object_normals(cloud: &Cloud, objects: &[Vec<usize>]) -> Vec<Vec<Vec3>> {
-    let all: Vec<usize> = objects.concat();
-    let mut normals = cloud.normals_at(&all).into_iter();
-    objects
-        .iter()
-        .map(|idx| normals.by_ref().take(idx.len()).collect())
-        .collect()
 }
 
 /// A view's objects with their unseen sides predicted (SPEC §10).
