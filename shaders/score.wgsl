@@ -36,6 +36,7 @@ const MIN_AXIS_COSINE: f32 = 0.1;
 const OCCLUSION_BUDGET: u32 = 16384u;
 const OCCLUSION_STACK: u32 = 24u;
 const HALF_DIAGONAL: f32 = 0.7072;
+const REACH_SLACK: f32 = 1e-4;
 
 const KIND_OBJECT: u32 = 0u;
 const OCCLUSION_BOXES: u32 = 50u;
@@ -602,6 +603,7 @@ fn box_unseen(k: u32, f: PoseFrame, lo: vec3<f32>, hi: vec3<f32>, steps: ptr<fun
     let slack_pixel = 1.0 + rho_pixel * rho_pixel;
     let slack_tile = 1.0 + rho_tile * rho_tile;
     let margin = params.margin;
+    let reach_tile = t_far * (1.0 + sqrt(3.0) * rho_tile) * slack_tile * (1.0 + REACH_SLACK);
     for (var ty = ja / TILE; ty <= jb / TILE; ty++) {
         *steps += 1u;
         for (var tx = ia / TILE; tx <= ib / TILE; tx++) {
@@ -610,7 +612,7 @@ fn box_unseen(k: u32, f: PoseFrame, lo: vec3<f32>, hi: vec3<f32>, steps: ptr<fun
                 return Unseen(true, footprint);
             }
             let nearest = images[cam.tile_offset + ty * cam.tiles_x + tx];
-            if (nearest >= FAR) {
+            if (nearest >= FAR || reach_tile <= nearest + margin) {
                 continue;
             }
             let u = (f32(cam.i0) + f32(tx * TILE) + 0.5 * f32(TILE)) * alpha;

@@ -313,6 +313,10 @@ fn the_shader_occlusion_constants_are_the_cpu_twins() {
         wgsl_const("HALF_DIAGONAL").parse::<f32>().unwrap(),
         cpu::HALF_DIAGONAL
     );
+    assert_eq!(
+        wgsl_const("REACH_SLACK").parse::<f32>().unwrap(),
+        cpu::REACH_SLACK
+    );
 }
 
 #[test]

@@ -3,8 +3,9 @@
 //! cameras' depth images, with a tile pyramid to skip what is plainly free or hidden.
 
 use glam::Vec3;
+use wide::{f32x8, CmpGt, CmpLt};
 
-use super::{Extremes, Regions, Transform};
+use super::{Extremes, Regions, Transform, WIDE};
 use crate::views::depth::{Camera, Views, FAR, MIN_AXIS_COSINE, TILE};
 
 /// Loop steps (tiles, pixels, rows, boxes) one pose's occlusion test may take; past them the
@@ -15,6 +16,10 @@ pub const OCCLUSION_BUDGET: u32 = 16384;
 pub const OCCLUSION_STACK: usize = 24;
 /// `√2/2`, rounded up: a pixel's cone has at most this angular radius, in pixels.
 pub const HALF_DIAGONAL: f32 = 0.7072;
+/// Relative room for f32 rounding in [`box_unseen`]'s first look at a tile: the farthest a
+/// point of the tile-grown box lies from the camera, `t_far (1 + √3 ρ)`, is taken this much
+/// farther, so a tile whose nearest point lies beyond it is one the ray test would skip too.
+pub const REACH_SLACK: f32 = 1e-4;
 
 /// The distance along `d` (unnormalised) from `o` at which the ray leaves the box
 /// `[lo, hi]`, or −1 when it misses the box.
@@ -98,6 +103,7 @@ pub fn box_unseen(
     let slack_pixel = 1.0 + rho_pixel * rho_pixel;
     let slack_tile = 1.0 + rho_tile * rho_tile;
     let margin = views.margin;
+    let reach_tile = t_far * (1.0 + 3f32.sqrt() * rho_tile) * slack_tile * (1.0 + REACH_SLACK);
     for ty in j_lo / TILE..=j_hi / TILE {
         *steps += 1;
         for tx in i_lo / TILE..=i_hi / TILE {
@@ -106,7 +112,7 @@ pub fn box_unseen(
                 return (true, footprint);
             }
             let nearest = views.images[(cam.tile_offset + ty * cam.tiles_x + tx) as usize];
-            if nearest >= FAR {
+            if nearest >= FAR || reach_tile <= nearest + margin {
                 continue;
             }
             let u = (cam.i0 as f32 + (tx * TILE) as f32 + 0.5 * TILE as f32) * alpha;
@@ -116,30 +122,102 @@ pub fn box_unseen(
             if exit < 0.0 || exit * ray.length() * slack_tile <= nearest + margin {
                 continue;
             }
+            let (i_first, i_last) = ((tx * TILE).max(i_lo), (tx * TILE + TILE - 1).min(i_hi));
+            let pixels = PixelRow {
+                o,
+                w,
+                e1,
+                e2,
+                lo: lo - grow_pixel,
+                hi: hi + grow_pixel,
+                slack: slack_pixel,
+                margin,
+            };
             for j in (ty * TILE).max(j_lo)..=(ty * TILE + TILE - 1).min(j_hi) {
                 *steps += 1;
-                for i in (tx * TILE).max(i_lo)..=(tx * TILE + TILE - 1).min(i_hi) {
-                    *steps += 1;
-                    if *steps > OCCLUSION_BUDGET {
-                        return (true, footprint);
-                    }
-                    let depth = views.images[(cam.depth_offset + j * cam.width + i) as usize];
-                    if depth >= FAR {
-                        continue;
-                    }
-                    let u = (cam.i0 as f32 + i as f32 + 0.5) * alpha;
-                    let v = (cam.j0 as f32 + j as f32 + 0.5) * alpha;
-                    let ray = w + u * e1 + v * e2;
-                    let exit = ray_box_exit(o, ray, lo - grow_pixel, hi + grow_pixel);
-                    if exit >= 0.0 && exit * ray.length() * slack_pixel > depth + margin {
-                        return (true, footprint);
-                    }
+                let start = (cam.depth_offset + j * cam.width + i_first) as usize;
+                let depths = &views.images[start..=start + (i_last - i_first) as usize];
+                let u0 = cam.i0 as f32 + i_first as f32;
+                let v = (cam.j0 as f32 + j as f32 + 0.5) * alpha;
+                if pixels.unseen(depths, u0, v, alpha, steps) {
+                    return (true, footprint);
                 }
             }
         }
     }
     (false, footprint)
 }
+
+/// A tile row's pixel test in [`box_unseen`], [`WIDE`] pixels at a time: each lane takes
+/// the scalar test's operations in its order (the ray `w + u·e1 + v·e2`, [`ray_box_exit`]
+/// of the grown box, the ray's length), so each lane is the scalar answer bit for bit.
+struct PixelRow {
+    o: Vec3,
+    w: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+    lo: Vec3,
+    hi: Vec3,
+    slack: f32,
+    margin: f32,
+}
+
+impl PixelRow {
+    /// Whether a pixel of `depths` (at most [`WIDE`], the first at column `u0` less the
+    /// image's `i0`, the row's `v` already scaled by `alpha`) sees the box reach past its
+    /// depth by more than the margin, with `steps` counted as the scalar loop counts them:
+    /// one per pixel, and `true` once they pass [`OCCLUSION_BUDGET`]; when it says `true`,
+    /// `steps` is where the scalar loop stopped.
+    fn unseen(&self, depths: &[f32], u0: f32, v: f32, alpha: f32, steps: &mut u32) -> bool {
+        let s = f32x8::splat;
+        let n = depths.len() as u32;
+        let mut d = [FAR; WIDE];
+        d[..depths.len()].copy_from_slice(depths);
+        let depth = f32x8::from(d);
+        // `i0 + i` as the scalar test adds it: whole numbers far below 2^24, so exact.
+        let u = (s(u0) + f32x8::from(LANES) + s(0.5)) * s(alpha);
+        let v = s(v);
+        let ray = [
+            s(self.w.x) + u * s(self.e1.x) + v * s(self.e2.x),
+            s(self.w.y) + u * s(self.e1.y) + v * s(self.e2.y),
+            s(self.w.z) + u * s(self.e1.z) + v * s(self.e2.z),
+        ];
+        let safe = |x: f32x8| x.abs().cmp_lt(s(1e-12)).blend(s(1e-12), x);
+        let lt = |a: f32x8, b: f32x8| a.cmp_lt(b).blend(a, b);
+        let gt = |a: f32x8, b: f32x8| a.cmp_gt(b).blend(a, b);
+        let (o, lo, hi) = (self.o.to_array(), self.lo.to_array(), self.hi.to_array());
+        let mut near = [s(0.0); 3];
+        let mut far = [s(0.0); 3];
+        for k in 0..3 {
+            let inv = s(1.0) / safe(ray[k]);
+            let t1 = (s(lo[k]) - s(o[k])) * inv;
+            let t2 = (s(hi[k]) - s(o[k])) * inv;
+            near[k] = lt(t1, t2);
+            far[k] = gt(t1, t2);
+        }
+        let near = gt(near[0], gt(near[1], near[2]));
+        let far = lt(far[0], lt(far[1], far[2]));
+        let missed = far.cmp_lt(near.max(s(0.0)));
+        let length = (ray[0] * ray[0] + ray[1] * ray[1] + ray[2] * ray[2]).sqrt();
+        let hit = !missed
+            & depth.cmp_lt(s(FAR))
+            & (far * length * s(self.slack)).cmp_gt(depth + s(self.margin));
+        let first_hit = (hit.move_mask() as u32).trailing_zeros().min(n);
+        let past_budget = OCCLUSION_BUDGET.saturating_sub(*steps);
+        let stop = first_hit.min(past_budget);
+        if stop < n {
+            *steps += stop + 1;
+            return true;
+        }
+        *steps += n;
+        false
+    }
+}
+
+/// Lane `k` holds `k`: the column offsets of a [`PixelRow`].
+const LANES: [f32; WIDE] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+
+const _: () = assert!(TILE as usize == WIDE, "a tile row is one set of lanes");
 
 /// Whether some location of the box `[lo, hi]` may be unseen by every camera. One camera
 /// decides at once; with several, a box that each camera sees partly hidden is halved along
@@ -280,4 +358,81 @@ pub fn occlusion(views: &Views, regions: &Regions<'_>, t: &Transform, ex: &Extre
     boxes[..count]
         .iter()
         .any(|&(lo, hi)| box_occluded(views, t, lo, hi, &mut steps))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::base::rng::SplitMix64;
+
+    /// The pixel loop [`PixelRow`] replaces, one pixel at a time.
+    fn scalar_row(
+        row: &PixelRow,
+        depths: &[f32],
+        u0: f32,
+        v: f32,
+        alpha: f32,
+        steps: &mut u32,
+    ) -> bool {
+        for (k, &depth) in depths.iter().enumerate() {
+            *steps += 1;
+            if *steps > OCCLUSION_BUDGET {
+                return true;
+            }
+            if depth >= FAR {
+                continue;
+            }
+            let u = (u0 + k as f32 + 0.5) * alpha;
+            let ray = row.w + u * row.e1 + v * row.e2;
+            let exit = ray_box_exit(row.o, ray, row.lo, row.hi);
+            if exit >= 0.0 && exit * ray.length() * row.slack > depth + row.margin {
+                return true;
+            }
+        }
+        false
+    }
+
+    #[test]
+    fn a_pixel_row_in_lanes_is_the_scalar_loop_with_its_steps() {
+        let mut rng = SplitMix64::new(7);
+        let mut f = |lo: f32, hi: f32| lo + (hi - lo) * rng.next_f64() as f32;
+        let (mut hits, mut budget) = (0, 0);
+        for case in 0..20_000 {
+            let w = Vec3::new(f(-0.05, 0.05), f(-0.05, 0.05), 1.0).normalize();
+            let e1 = w.cross(Vec3::Y).normalize();
+            let e2 = w.cross(e1);
+            let lo = Vec3::new(f(-0.05, 0.0), f(-0.05, 0.0), f(0.3, 0.6));
+            let row = PixelRow {
+                o: Vec3::new(f(-0.01, 0.01), f(-0.01, 0.01), f(-0.01, 0.01)),
+                w,
+                e1,
+                e2,
+                lo,
+                hi: lo + Vec3::new(f(0.0, 0.05), f(0.0, 0.05), f(0.0, 0.1)),
+                slack: 1.0 + f(0.0, 1e-5),
+                margin: f(0.0, 0.005),
+            };
+            let alpha = f(5e-4, 2e-3);
+            let n = 1 + case % WIDE;
+            let depths: Vec<f32> = (0..n)
+                .map(|_| if f(0.0, 1.0) < 0.2 { FAR } else { f(0.3, 0.7) })
+                .collect();
+            let (u0, v) = ((f(-60.0, 60.0)).round(), f(-60.0, 60.0) * alpha);
+            let start = if case % 5 == 0 {
+                OCCLUSION_BUDGET + 1 - (case as u32 / 5) % 12
+            } else {
+                case as u32 % 1000
+            };
+            let (mut lanes, mut scalar) = (start, start);
+            let got = row.unseen(&depths, u0, v, alpha, &mut lanes);
+            let want = scalar_row(&row, &depths, u0, v, alpha, &mut scalar);
+            assert_eq!((got, lanes), (want, scalar), "case {case}");
+            hits += usize::from(want && scalar <= OCCLUSION_BUDGET);
+            budget += usize::from(scalar > OCCLUSION_BUDGET);
+        }
+        assert!(
+            hits > 1000 && budget > 500,
+            "both ways out are taken: {hits}, {budget}"
+        );
+    }
 }
