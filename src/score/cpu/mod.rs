@@ -5,6 +5,8 @@
 //! side of `reduce` (the means over a pose's noise samples, SPEC §11).
 
 mod occlusion;
+#[cfg(test)]
+mod tests;
 
 use glam::Vec3;
 use wide::{f32x8, CmpGe, CmpLe, CmpLt};
@@ -19,7 +21,7 @@ use crate::views::depth::Views;
 use occlusion::seen_at_a_glance;
 pub use occlusion::{
     box_occluded, box_unseen, occlusion, ray_box_exit, HALF_DIAGONAL, OCCLUSION_BOXES,
-    OCCLUSION_BUDGET, OCCLUSION_STACK,
+    OCCLUSION_BUDGET, OCCLUSION_STACK, REACH_SLACK,
 };
 
 /// A pose frame prepared for transforming points: `q = (c·p − c·o, b·p − b·o, a·p − a·o)`.
@@ -514,6 +516,17 @@ fn outermost_leaf(
 /// between the extremes less δ (`skippable`; so `count` is 0 exactly when the closing
 /// region is empty, not a count of all its points). Stops at the first collision.
 pub fn extremes(scene: &Scene, regions: &Regions<'_>, t: &Transform) -> Extremes {
+    extremes_and_leaves(scene, regions, t, &mut Vec::new())
+}
+
+/// [`extremes`], appending to `leaves` (in the order classified) every object leaf it
+/// classifies: they hold every point of both contact patches ([`patches`]).
+pub fn extremes_and_leaves(
+    scene: &Scene,
+    regions: &Regions<'_>,
+    t: &Transform,
+    leaves: &mut Vec<u32>,
+) -> Extremes {
     let mut ex = Extremes::new();
     let nodes = &scene.forest.nodes;
     let slack = skip_slack(t);
@@ -527,6 +540,7 @@ pub fn extremes(scene: &Scene, regions: &Regions<'_>, t: &Transform) -> Extremes
             }
             for seed in seeds.into_iter().filter(|&s| s != u32::MAX) {
                 extremes_leaf(scene, regions, t, &nodes[seed as usize], &mut ex);
+                leaves.push(seed);
             }
         }
         let mut i = tree.root;
@@ -547,6 +561,9 @@ pub fn extremes(scene: &Scene, regions: &Regions<'_>, t: &Transform) -> Extremes
             }
             if !skip {
                 extremes_leaf(scene, regions, t, node, &mut ex);
+                if node.kind == KIND_OBJECT {
+                    leaves.push(i);
+                }
             }
             i = node.skip;
         }
@@ -557,9 +574,11 @@ pub fn extremes(scene: &Scene, regions: &Regions<'_>, t: &Transform) -> Extremes
     ex
 }
 
-/// The lanes of a leaf that may be patch points (closing region, beyond a limit), as bits,
-/// computed [`WIDE`] lanes at a time; [`patches`] then visits them in point order, so its sums
-/// are the scalar ones bit for bit.
+/// The lanes of a leaf in each contact patch (closing region, and `q_x ≥ lim1` for patch+,
+/// `q_x ≤ lim2` for patch−), as bits, computed [`WIDE`] lanes at a time with the operations
+/// of [`Transform::apply`] and [`Regions::closing`] in their order, so each bit is the scalar
+/// test's answer; [`patches`] then visits them in point order, so its sums are the scalar
+/// ones bit for bit.
 fn patch_lanes(
     scene: &Scene,
     regions: &Regions<'_>,
@@ -567,67 +586,69 @@ fn patch_lanes(
     node: &Node,
     lim1: f32,
     lim2: f32,
-) -> u32 {
+) -> (u32, u32) {
     let lanes = &scene.lanes[node.block as usize];
     let s = f32x8::splat;
-    let mut bits = 0u32;
+    let (mut plus, mut minus) = (0u32, 0u32);
     for k in (0..BLOCK).step_by(WIDE) {
         let [qx, qy, qz] = t.apply_lanes(lanes, k);
         let closing = qz.cmp_ge(s(regions.z0))
             & qz.cmp_le(s(regions.length))
             & qy.abs().cmp_le(s(regions.half_finger_width))
             & qx.abs().cmp_lt(s(regions.h));
-        let beyond = qx.cmp_ge(s(lim1)) | qx.cmp_le(s(lim2));
-        bits |= ((closing & beyond).move_mask() as u32) << k;
+        plus |= ((closing & qx.cmp_ge(s(lim1))).move_mask() as u32) << k;
+        minus |= ((closing & qx.cmp_le(s(lim2))).move_mask() as u32) << k;
     }
-    bits
+    (plus, minus)
 }
 
-/// Pass 2: the contact patches `q_x ≥ x_max − δ` and `q_x ≤ x_min + δ` of the closing region,
-/// walking the object's trees and skipping every node that cannot reach the closing region or
-/// lies between the two limits.
-pub fn patches(scene: &Scene, regions: &Regions<'_>, t: &Transform, ex: &Extremes) -> Patches {
+/// Pass 2: the contact patches `q_x ≥ x_max − δ` and `q_x ≤ x_min + δ` of the closing region.
+/// The shader walks the object's trees again, skipping every node that cannot reach the
+/// closing region or lies between the two limits; the CPU visits only `leaves`, the object
+/// leaves [`extremes_and_leaves`] classified, in depth-first order (sorted here), with the
+/// same test per leaf. They hold every patch point: a leaf it did not classify has a node
+/// whose sphere misses the gripper's regions (so the closing region), lies between the
+/// fingers strictly between limits that only widened since (so between `lim2` and `lim1`),
+/// or the pose collides. A node's sphere holds its points with room for f32 rounding
+/// (`bounding_sphere`), so a leaf whose ancestor the walk would skip has no patch point
+/// either: the sums are the walk's, bit for bit, in its order.
+pub fn patches(
+    scene: &Scene,
+    regions: &Regions<'_>,
+    t: &Transform,
+    ex: &Extremes,
+    leaves: &mut [u32],
+) -> Patches {
     let mut p = Patches::default();
     let (lim1, lim2) = (ex.x_max - regions.depth, ex.x_min + regions.depth);
     let nodes = &scene.forest.nodes;
-    for tree in scene.forest.trees.iter().filter(|t| t.kind == KIND_OBJECT) {
-        let mut i = tree.root;
-        let end = nodes[i as usize].skip;
-        while i < end {
-            let node = &nodes[i as usize];
-            p.nodes += 1;
-            let q = node_center(t, node);
-            let r = node.radius;
-            let skip = !regions.sphere_touches_closing(q, r) || (q.x + r < lim1 && q.x - r > lim2);
-            if !skip && !node.is_leaf() {
-                i += 1;
-                continue;
+    leaves.sort_unstable();
+    for &leaf in leaves.iter() {
+        let node = &nodes[leaf as usize];
+        p.nodes += 1;
+        let q = node_center(t, node);
+        let r = node.radius;
+        if !regions.sphere_touches_closing(q, r) || (q.x + r < lim1 && q.x - r > lim2) {
+            continue;
+        }
+        p.pairs += node.points;
+        let (plus, minus) = patch_lanes(scene, regions, t, node, lim1, lim2);
+        let mut candidates = plus | minus;
+        while candidates != 0 {
+            let lane = candidates.trailing_zeros();
+            candidates &= candidates - 1;
+            let i = node.start as usize + lane as usize;
+            let n = scene.normals[i];
+            let nx = t.c.dot(n);
+            if plus >> lane & 1 == 1 {
+                p.sum_p1 += scene.point(i);
+                p.sum_n1 += if nx >= 0.0 { n } else { -n };
+                p.count1 += 1;
             }
-            i = node.skip;
-            if skip {
-                continue;
-            }
-            p.pairs += node.points;
-            let mut candidates = patch_lanes(scene, regions, t, node, lim1, lim2);
-            while candidates != 0 {
-                let i = node.start as usize + candidates.trailing_zeros() as usize;
-                candidates &= candidates - 1;
-                let q = t.apply(scene.x[i], scene.y[i], scene.z[i]);
-                if !regions.closing(q) {
-                    continue;
-                }
-                let n = scene.normals[i];
-                let nx = t.c.dot(n);
-                if q.x >= lim1 {
-                    p.sum_p1 += scene.point(i);
-                    p.sum_n1 += if nx >= 0.0 { n } else { -n };
-                    p.count1 += 1;
-                }
-                if q.x <= lim2 {
-                    p.sum_p2 += scene.point(i);
-                    p.sum_n2 += if nx <= 0.0 { n } else { -n };
-                    p.count2 += 1;
-                }
+            if minus >> lane & 1 == 1 {
+                p.sum_p2 += scene.point(i);
+                p.sum_n2 += if nx <= 0.0 { n } else { -n };
+                p.count2 += 1;
             }
         }
     }
@@ -761,24 +782,35 @@ pub fn certainly_not_ok(
     occlusion(views, &regions, &t, &Extremes::new()).then_some(Status::Occluded)
 }
 
+thread_local! {
+    /// The object leaves [`extremes_and_leaves`] classified for the pose being scored, kept
+    /// between poses so that scoring allocates nothing.
+    static LEAVES: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Scores one pose: the plane (a pose reaching below it collides at once), `extremes`, then `occlusion` unless it collides, then `patches` when
 /// the pose is neither a collision, occluded nor empty, then `finish`.
 pub fn score_pose(scene: &Scene, params: &ScoreParams, frame: &Frame) -> PoseResult {
     let regions = Regions::new(params);
     let t = Transform::new(frame);
-    let ex = match &scene.plane {
-        Some(plane) if plane_collides(&regions, plane, &t) => Extremes {
-            collision: true,
-            ..Extremes::new()
-        },
-        _ => extremes(scene, &regions, &t),
-    };
-    let occluded = !ex.collision && occlusion(&scene.views, &regions, &t, &ex);
-    let p = if ex.collision || occluded || ex.count == 0 {
-        Patches::default()
-    } else {
-        patches(scene, &regions, &t, &ex)
-    };
+    let (ex, p) = LEAVES.with_borrow_mut(|leaves| {
+        leaves.clear();
+        let ex = match &scene.plane {
+            Some(plane) if plane_collides(&regions, plane, &t) => Extremes {
+                collision: true,
+                ..Extremes::new()
+            },
+            _ => extremes_and_leaves(scene, &regions, &t, leaves),
+        };
+        let occluded = !ex.collision && occlusion(&scene.views, &regions, &t, &ex);
+        let p = if ex.collision || occluded || ex.count == 0 {
+            Patches::default()
+        } else {
+            patches(scene, &regions, &t, &ex, leaves)
+        };
+        (ex, (occluded, p))
+    });
+    let (occluded, p) = p;
     let mut result = finish(params, frame, &ex, occluded, &p);
     result.work = Work {
         evaluations: 1,
