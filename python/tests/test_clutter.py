@@ -144,3 +144,48 @@ def test_a_small_run_its_files_its_seed_and_its_command(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "graspmap.sim", "clutter", tmp_path / "none", "--out", tmp_path / "x"],
                          capture_output=True, check=False, text=True)  # fmt: skip
     assert bad.returncode == 2 and "none" in bad.stderr, bad.stderr
+
+
+def test_labelled_candidates_start_from_the_same_world(tmp_path):
+    # A box held from above and one beside it, from one saved world: each candidate is
+    # labelled as if it were the only attempt, and the world is put back after each.
+    boxes(tmp_path)
+    objs, _ = gc.read_folder(tmp_path)
+    tall = objs[1]
+    q = {"qx": 1.0, "qy": 0.0, "qz": 0.0, "qw": 0.0}
+    w = world_with(tall, [0.15, 0.15, 0.04])
+    top = w.centre(0)[2] + 0.04
+    at = lambda x, z: {"px": x, "py": 0.15, "pz": z, **q, "p1x": x - 0.025, "p1y": 0.15, "p1z": 0.04,
+                       "p2x": x + 0.025, "p2y": 0.15, "p2z": 0.04, "score": 1.0}  # fmt: skip
+    grasps = [at(0.25, top + 0.03), at(0.15, top + 0.03), at(0.15, top + 0.03)]
+    before = w.centre(0)
+    rows = gc._label(w, grasps, {"round": 0, "attempt": 0, "view": "", "objects_left": 1})
+    assert [r["outcome"] for r in rows] == ["empty", "success", "success"], rows
+    assert [r["rank"] for r in rows] == [0, 1, 2] and rows[1]["lifted"] == "tall"
+    # The contacts' midpoint at the box's centre: its nearest vertex is a corner, 5.1 cm away.
+    assert all(r["target"] == "tall" for r in rows)
+    assert rows[1]["target_distance_m"] == pytest.approx(0.0512, abs=0.002)
+    assert rows[0]["target_distance_m"] > rows[1]["target_distance_m"]
+    np.testing.assert_allclose(w.centre(0), before, atol=1e-9)
+    # A run that labels its plans' first three grasps: the first is the attempt itself.
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [sys.executable, "-m", "graspmap.sim", "clutter", tmp_path, "--scene", "packed", "--rounds", "1",
+         "--objects", "2", "--plan-args", "--coarse 64,4 --rounds 1", "--candidates", "3", "--out", out],
+        capture_output=True, check=False, text=True,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    with open(out / "attempts.csv", newline="") as f:
+        attempts = list(csv.DictReader(f))
+    with open(out / "candidates.csv", newline="") as f:
+        labelled = list(csv.DictReader(f))
+    assert list(labelled[0])[: len(gc.CANDIDATE_COLUMNS)] == list(gc.CANDIDATE_COLUMNS)
+    assert {"px", "p_hold", "tip_depth"} <= set(labelled[0])
+    first = {(r["round"], r["attempt"]): r for r in labelled if r["rank"] == "0"}
+    assert len(first) == len(attempts) > 0
+    for a in attempts:
+        c = first[(a["round"], a["attempt"])]
+        assert (c["outcome"], c["lifted"]) == (a["outcome"], a["lifted"]), (a, c)
+        assert abs(float(c["px"]) - float(a["px"])) < 1e-5, (a, c)
+    info = json.loads((out / "clutter.json").read_text())
+    assert info["candidates"]["labelled"] == len(labelled) and info["settings"]["candidates"] == 3

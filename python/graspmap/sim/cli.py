@@ -151,6 +151,7 @@ def clutter_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the scenes, the views and the noise [0]")
     p.add_argument("--views", action="store_true", help="keep each attempt's view: DIR/views/r<round>_a<attempt>.pcd (attempts.csv names it)")
     p.add_argument("--pictures", action="store_true", help="a picture of each attempt that failed, DIR/pictures/r<round>_a<attempt>.png: the grasp as planned on the view, and the scene after the attempt")
+    p.add_argument("--candidates", type=int, default=0, metavar="K", help="label the first K grasps of every attempt's plan, each executed from the same start (a scene dataset, SPEC §17): DIR/candidates.csv, one row per grasp with its outcome, its target object and every plan.csv column [0: none]")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     return p
 
@@ -177,6 +178,7 @@ def clutter_main(argv) -> int:
             seed=args.seed,
             views=os.path.join(args.out, "views") if args.views else None,
             pictures=os.path.join(args.out, "pictures") if args.pictures else None,
+            candidates=args.candidates,
             progress=None if args.quiet else Progress("rounds"),
             command=shlex.join(["graspmap-sim", "clutter", *argv]),
         )
@@ -198,7 +200,11 @@ def clutter_main(argv) -> int:
         )
         for s in i["skipped"]:
             print(f"skipped {s['file']}: {s['error']}", file=sys.stderr)
-        print(f"wrote {args.out}/attempts.csv and clutter.json")
+        if result.candidates is not None:
+            n = i["candidates"]["labelled"]
+            held = i["candidates"]["counts"]["success"]
+            print(f"{n} candidates labelled, {held} succeed ({100 * held / max(n, 1):.1f} %)")
+        print(f"wrote {args.out}/attempts.csv and clutter.json" + (" and candidates.csv" if result.candidates is not None else ""))
     return 0
 
 

@@ -86,6 +86,12 @@ ATTEMPT_COLUMNS = (
     "object", "score", "p_hold", "width", "predicted", "outcome", "blocked_by", "lifted",
     "plan_ms", "plan_process_ms",
 )  # fmt: skip
+#: The leading columns of ``candidates.csv`` (``candidates=K``); every column of the
+#: attempt's ``plan.csv`` but its ``rank`` follows them, in ``plan.csv``'s order.
+CANDIDATE_COLUMNS = (
+    "round", "attempt", "view", "objects_left", "rank", "target", "target_distance_m",
+    "outcome", "blocked_by", "lifted",
+)  # fmt: skip
 #: A parked object or hand is this far from the workspace, its collisions off.
 PARK = np.array([20.0, 0.0, 5.0])
 
@@ -382,6 +388,34 @@ class World:
         for _ in range(n):
             self.mj.mj_step(self.model, self.data)
 
+    def snapshot(self) -> np.ndarray:
+        """The world's whole integration state (MuJoCo's ``mjSTATE_INTEGRATION``)."""
+        mj = self.mj
+        spec = mj.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mj.mj_stateSize(self.model, spec))
+        mj.mj_getState(self.model, self.data, state, spec)
+        return state
+
+    def restore(self, state: np.ndarray) -> None:
+        """Back to a :meth:`snapshot`: the next attempt starts as that one did."""
+        mj = self.mj
+        mj.mj_setState(self.model, self.data, state, mj.mjtState.mjSTATE_INTEGRATION)
+        mj.mj_forward(self.model, self.data)
+
+    def nearest(self, point: np.ndarray) -> tuple[str, float]:
+        """The placed object whose visual mesh has the vertex nearest `point`, and how far
+        that vertex is (metres); ``("", nan)`` when none is placed."""
+        best, far = "", math.inf
+        for i, o in enumerate(self.objects):
+            if not self.active[i]:
+                continue
+            b = self.bodies[i]
+            v = o.visual_vertices @ self.data.xmat[b].reshape(3, 3).T + self.data.xpos[b]
+            dist = float(np.sqrt(((v - point) ** 2).sum(axis=1).min()))
+            if dist < far:
+                best, far = o.name, dist
+        return best, far if best else math.nan
+
     # What touches what.
 
     def _body_of(self, g: int) -> str:
@@ -621,7 +655,7 @@ def _round(job) -> dict:
     placed = build_scene(world, opts["scene"], opts["objects"], rng)
     phi = float(rng.uniform(0.0, 360.0)) if opts["random_view"] else opts["phi"]
     rows, failures, end = [], 0, "clear"
-    removed = []
+    removed, candidates = [], []
     with tempfile.TemporaryDirectory(prefix="graspmap-clutter-") as tmp:
         folder = pathlib.Path(tmp)
         for attempt in range(MAX_ATTEMPTS):
@@ -646,7 +680,7 @@ def _round(job) -> dict:
                 raise RuntimeError(f"round {index}: graspmap scan failed: {done.stderr.strip()}")
             t = time.perf_counter()
             done = _run(opts["binary"], "plan", view, "--camera", "file", "--gripper", opts["gripper_arg"],
-                        *opts["render"], *opts["plan_args"], "--out", folder / "plan")  # fmt: skip
+                        *opts["render"], *opts["plan_args"], *opts["top"], "--out", folder / "plan")  # fmt: skip
             process_ms = 1000.0 * (time.perf_counter() - t)
             if done.returncode != 0:
                 raise RuntimeError(f"round {index}: graspmap plan failed: {done.stderr.strip()}")
@@ -664,6 +698,10 @@ def _round(job) -> dict:
             if opts["views"] is not None:
                 kept = os.path.join(opts["views"], f"r{index:04d}_a{attempt:02d}.pcd")
                 shutil.copyfile(view, kept)
+            if opts["candidates"]:
+                candidates += _label(world, grasps[: opts["candidates"]], {
+                    "round": index, "attempt": attempt, "view": kept, "objects_left": left,
+                })  # fmt: skip
             result = world.attempt(pose[:3], pose[3:])
             row = {
                 "round": index, "attempt": attempt, "view": kept, "objects_left": left,
@@ -690,8 +728,29 @@ def _round(job) -> dict:
             end = "attempts"
     return {
         "round": index, "rows": rows, "placed": [chosen[i].name for i in placed], "removed": removed,
-        "end": end, "phi": phi,
+        "end": end, "phi": phi, "candidates": candidates,
     }  # fmt: skip
+
+
+def _label(world: World, grasps: list, where: dict) -> list:
+    """Each of `grasps` (``plan.csv`` rows) executed from the world as it stands, the world
+    put back after each: ``candidates.csv``'s rows, the object nearest the midpoint of each
+    grasp's contacts as its target."""
+    start = world.snapshot()
+    rows = []
+    for k, g in enumerate(grasps):
+        pose = np.array([float(g[c]) for c in ("px", "py", "pz", "qx", "qy", "qz", "qw")])
+        p1 = np.array([float(g[c]) for c in ("p1x", "p1y", "p1z")])
+        p2 = np.array([float(g[c]) for c in ("p2x", "p2y", "p2z")])
+        target, dist = world.nearest((p1 + p2) / 2)
+        result = world.attempt(pose[:3], pose[3:])
+        world.restore(start)
+        rows.append({
+            **where, "rank": k, "target": target, "target_distance_m": dist, "outcome": result["outcome"],
+            "blocked_by": result["blocked_by"], "lifted": result["lifted"],
+            **{c: v for c, v in g.items() if c != "rank"},
+        })  # fmt: skip
+    return rows
 
 
 def _picture(world: World, camera, view, pose, g, result, path, opts, what: str) -> None:
@@ -733,9 +792,11 @@ class Clutter(Mapping):
     """A clutter-removal run: ``attempts.csv``'s columns (a numpy array each) and, in
     ``.info``, ``clutter.json`` (GSR, DR, outcome counts, per object, settings)."""
 
-    def __init__(self, columns: dict, info: dict):
+    def __init__(self, columns: dict, info: dict, candidates: list | None = None):
         self._columns = columns
         self.info = info
+        #: ``candidates.csv``'s rows (dicts), when the run labelled candidates; else ``None``.
+        self.candidates = candidates
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self._columns[key]
@@ -747,7 +808,8 @@ class Clutter(Mapping):
         return len(self._columns)
 
     def write(self, dir: str | os.PathLike) -> None:
-        """Writes ``attempts.csv`` and ``clutter.json`` into `dir` (each whole or not at all)."""
+        """Writes ``attempts.csv``, ``clutter.json`` and, when candidates were labelled,
+        ``candidates.csv`` into `dir` (each whole or not at all)."""
         from .picks import _text
 
         out = pathlib.Path(dir)
@@ -758,7 +820,10 @@ class Clutter(Mapping):
         n = len(self._columns["round"])
         for k in range(n):
             w.writerow([_text(self._columns[c][k]) for c in ATTEMPT_COLUMNS])
-        for name, text in (("attempts.csv", buf.getvalue()), ("clutter.json", json.dumps(self.info, indent=2))):
+        files = [("attempts.csv", buf.getvalue()), ("clutter.json", json.dumps(self.info, indent=2))]
+        if self.candidates is not None:
+            files.append(("candidates.csv", _candidates_text(self.candidates)))
+        for name, text in files:
             tmp = out / f".{name}.tmp"
             tmp.write_text(text)
             os.replace(tmp, out / name)
@@ -766,6 +831,21 @@ class Clutter(Mapping):
     def __repr__(self) -> str:
         i = self.info
         return f"<Clutter {i['settings']['scene']}: {i['attempts']} attempts, GSR {i['gsr']}, DR {i['dr']}>"
+
+
+def _candidates_text(rows: list) -> str:
+    """``candidates.csv``: `CANDIDATE_COLUMNS`, then the plan's columns in its order."""
+    from .picks import _text
+
+    extra = []
+    for r in rows:
+        extra += [c for c in r if c not in CANDIDATE_COLUMNS and c not in extra]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*CANDIDATE_COLUMNS, *extra])
+    for r in rows:
+        w.writerow([_text(r.get(c, "")) for c in CANDIDATE_COLUMNS] + [r.get(c, "") for c in extra])
+    return buf.getvalue()
 
 
 def clutter(
@@ -783,6 +863,7 @@ def clutter(
     workers: int | None = None,
     views: str | os.PathLike | None = None,
     pictures: str | os.PathLike | None = None,
+    candidates: int = 0,
     progress: Callable[[int, int], Any] | None = None,
     binary: str | None = None,
     command: str | None = None,
@@ -796,7 +877,11 @@ def clutter(
     GIGA's side view], or ``random_view`` (a new azimuth for every attempt); gripper: a preset
     or a TOML file, for ``plan`` and the trials; plan_args: more ``graspmap plan`` flags;
     views: a folder to keep each attempt's view in (``r<round>_a<attempt>.pcd``); pictures: a
-    folder for a picture of each attempt that failed (as planned, and after). The same seed
+    folder for a picture of each attempt that failed (as planned, and after); candidates: label
+    the first ``candidates`` grasps of every attempt's plan (``plan --top`` that many), each
+    executed from the same start and the world put back (SPEC §17's scene datasets): the
+    result's ``.candidates`` and ``candidates.csv``, with each grasp's target (the object
+    nearest the midpoint of its contacts); the attempt itself is the first of them, as without. The same seed
     gives the same rounds, on any number of workers. Objects that cannot be read are left
     out and listed in ``.info["skipped"]``.
     """
@@ -805,6 +890,8 @@ def clutter(
 
     if scene not in ("pile", "packed"):
         raise ValueError(f"scene must be pile or packed, got {scene!r}")
+    if not (isinstance(candidates, (int, np.integer)) and candidates >= 0):
+        raise ValueError(f"candidates must be a whole number ≥ 0, got {candidates!r}")
     for name, v in (("rounds", rounds), ("objects", count)):
         if not (isinstance(v, (int, np.integer)) and v >= 1):
             raise ValueError(f"{name} must be a whole number ≥ 1, got {v!r}")
@@ -830,6 +917,8 @@ def clutter(
         "render": ["--no-render"] if _draws(bin_) and "--no-render" not in plan_list else [],
         "views": None if views is None else os.fspath(views),
         "pictures": None if pictures is None else os.fspath(pictures),
+        "candidates": int(candidates),
+        "top": ["--top", str(int(candidates))] if candidates and "--top" not in plan_list else [],
     }  # fmt: skip
     t0 = time.perf_counter()
     results = _map(_round, [(r, found, opts) for r in range(int(rounds))], n_workers, progress)
@@ -875,7 +964,7 @@ def clutter(
             "objects": os.fspath(objects), "scene": scene, "rounds": int(rounds), "count": int(count),
             "noise": opts["noise"], "phi": float(phi), "random_view": bool(random_view),
             "gripper": os.fspath(gripper), "gripper_boxes": g, "force": force, "plan_args": plan_list,
-            "seed": int(seed), "workers": n_workers,
+            "seed": int(seed), "workers": n_workers, "candidates": int(candidates),
         },
         "protocol": {
             "workspace_m": SIZE, "image": list(IMAGE), "focal_px": FOCAL_PX, "range_m": list(RANGE_M),
@@ -891,4 +980,10 @@ def clutter(
         for row in rows:
             if "picture" in row:
                 row["picture"] = os.path.basename(row["picture"])
-    return Clutter(columns, info)
+    labelled = [c for res in results for c in res["candidates"]] if candidates else None
+    if labelled is not None:
+        info["candidates"] = {
+            "labelled": len(labelled),
+            "counts": {o: sum(c["outcome"] == o for c in labelled) for o in OUTCOMES},
+        }
+    return Clutter(columns, info, labelled)
