@@ -793,7 +793,7 @@ thread_local! {
 pub fn score_pose(scene: &Scene, params: &ScoreParams, frame: &Frame) -> PoseResult {
     let regions = Regions::new(params);
     let t = Transform::new(frame);
-    let (ex, p) = LEAVES.with_borrow_mut(|leaves| {
+    let (ex, occluded, p) = LEAVES.with_borrow_mut(|leaves| {
         leaves.clear();
         let ex = match &scene.plane {
             Some(plane) if plane_collides(&regions, plane, &t) => Extremes {
@@ -808,9 +808,8 @@ pub fn score_pose(scene: &Scene, params: &ScoreParams, frame: &Frame) -> PoseRes
         } else {
             patches(scene, &regions, &t, &ex, leaves)
         };
-        (ex, (occluded, p))
+        (ex, occluded, p)
     });
-    let (occluded, p) = p;
     let mut result = finish(params, frame, &ex, occluded, &p);
     result.work = Work {
         evaluations: 1,
